@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.25)
+project(host3r VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(HOST3R_BUILD_TESTS "Build the test suite" ON)
+option(HOST3R_BUILD_BENCH "Build the benchmarks" ON)
+option(HOST3R_UNIT_TESTS_ONLY "Build only the libraries and unit tests (sanitizer preset)" OFF)
+option(HOST3R_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(host3r_helpers)
+include(host3r_dependencies)
+
+if(HOST3R_BUILD_TESTS)
+  enable_testing()
+endif()
+
+# Modules in dependency order; links point downward only.
+set(HOST3R_MODULES core render datagen nn train infer eval cli bench)
+foreach(module IN LISTS HOST3R_MODULES)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -1,0 +1,14 @@
+configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h @ONLY)
+
+add_executable(host3r
+  main.cpp
+  cmd_info.cpp)
+target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS})
+target_link_libraries(host3r PRIVATE host3r::core_util CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
+
+if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
+  add_test(NAME cli_help COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r>
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+  set_tests_properties(cli_help PROPERTIES LABELS "cli")
+endif()

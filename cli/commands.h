@@ -1,0 +1,5 @@
+#pragma once
+// Declarations of every subcommand's entry point. Each lives beside its library (cmd_*.cpp).
+namespace host3r::cli {
+int cmd_info(int argc, char** argv);
+}  // namespace host3r::cli

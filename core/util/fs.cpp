@@ -1,0 +1,108 @@
+#include "core/util/fs.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+
+#include "core/util/check.h"
+
+namespace host3r::core {
+
+std::vector<uint8_t> read_file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw_input_error("{}: cannot open for reading ({})", path.string(), std::strerror(errno));
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  std::vector<uint8_t> bytes(static_cast<size_t>(std::max<std::streamoff>(size, 0)));
+  if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), size)) {
+    throw_input_error("{}: read failed after {} of {} bytes", path.string(), in.gcount(), size);
+  }
+  return bytes;
+}
+
+std::string read_file_text(const fs::path& path) {
+  const auto bytes = read_file_bytes(path);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+fs::path temp_path_beside(const fs::path& path) {
+  static std::atomic<uint64_t> counter{0};
+  return path.string() + ".tmp." + std::to_string(getpid()) + "." + std::to_string(counter++);
+}
+
+void ensure_directory(const fs::path& dir) {
+  if (dir.empty()) return;
+  if (fs::exists(dir) && !fs::is_directory(dir)) {
+    throw_input_error("{}: cannot create folder (a file is in the way)", dir.string());
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (!fs::is_directory(dir)) {
+    throw_input_error("{}: cannot create folder ({})", dir.string(), ec ? ec.message() : "unknown error");
+  }
+}
+
+void require_exists(const fs::path& path, std::string_view what) {
+  if (!fs::exists(path)) throw_input_error("{} '{}' does not exist", what, path.string());
+}
+
+namespace {
+void rename_over(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::rename(from, to, ec);
+  if (ec) {
+    fs::remove(from, ec);
+    throw_input_error("{}: cannot move the written file into place ({})", to.string(), ec.message());
+  }
+}
+}  // namespace
+
+void write_file_atomic(const fs::path& path, std::span<const uint8_t> bytes) {
+  ensure_directory(path.parent_path());
+  const fs::path tmp = temp_path_beside(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw_input_error("{}: cannot create ({})", tmp.string(), std::strerror(errno));
+  size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw_input_error("{}: write failed ({})", path.string(), std::strerror(err));
+    }
+    written += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw_input_error("{}: flush failed ({})", path.string(), std::strerror(err));
+  }
+  rename_over(tmp, path);
+}
+
+void write_file_atomic(const fs::path& path, std::string_view text) {
+  write_file_atomic(path, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(text.data()), text.size()));
+}
+
+void write_atomic_via(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+  ensure_directory(path.parent_path());
+  const fs::path tmp = temp_path_beside(path);
+  try {
+    write(tmp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+  if (!fs::exists(tmp)) throw_input_error("{}: the writer produced no file", path.string());
+  rename_over(tmp, path);
+}
+
+}  // namespace host3r::core
