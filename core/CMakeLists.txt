@@ -15,3 +15,5 @@ host3r_add_test(core_util
     util/progress_test.cpp
     util/rng_test.cpp
   DEPS host3r::core_util)
+
+add_subdirectory(io)

@@ -1,0 +1,270 @@
+#include "core/io/mesh_io.h"
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+
+#include "core/io/image.h"
+#include "core/util/check.h"
+
+namespace host3r::core {
+namespace {
+
+TextureImage to_texture(const ImageU8& image) {
+  TextureImage t;
+  t.width = image.width;
+  t.height = image.height;
+  t.rgb = image.data;
+  return t;
+}
+
+TextureImage decode_embedded(const aiTexture* tex, const std::string& file) {
+  if (tex->mHeight == 0) {
+    // Compressed bytes (PNG/JPEG...): OIIO opens files by name, so decode via a temp file.
+    static std::atomic<int> counter{0};
+    std::string hint = tex->achFormatHint;
+    if (hint.empty()) hint = "png";
+    const fs::path tmp = fs::temp_directory_path() /
+                         fmt::format("host3r_tex_{}_{}.{}", ::getpid(), counter++, hint);
+    write_file_atomic(tmp, std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(tex->pcData), tex->mWidth));
+    try {
+      TextureImage t = to_texture(read_image_u8(tmp, 3));
+      fs::remove(tmp);
+      return t;
+    } catch (const InputError& e) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw_input_error("{}: cannot decode the embedded texture ({})", file, e.what());
+    }
+  }
+  TextureImage t;
+  t.width = int(tex->mWidth);
+  t.height = int(tex->mHeight);
+  t.rgb.resize(size_t(t.width) * t.height * 3);
+  for (size_t i = 0; i < size_t(t.width) * t.height; ++i) {
+    t.rgb[3 * i] = tex->pcData[i].r;
+    t.rgb[3 * i + 1] = tex->pcData[i].g;
+    t.rgb[3 * i + 2] = tex->pcData[i].b;
+  }
+  return t;
+}
+
+TextureImage load_first_texture(const aiScene* scene, const fs::path& path) {
+  const std::string file = path.string();
+  for (unsigned m = 0; m < scene->mNumMaterials; ++m) {
+    const aiMaterial* mat = scene->mMaterials[m];
+    for (const aiTextureType type : {aiTextureType_DIFFUSE, aiTextureType_BASE_COLOR}) {
+      if (mat->GetTextureCount(type) == 0) continue;
+      aiString name;
+      if (mat->GetTexture(type, 0, &name) != AI_SUCCESS) continue;
+      if (const aiTexture* embedded = scene->GetEmbeddedTexture(name.C_Str())) return decode_embedded(embedded, file);
+      std::string rel = name.C_Str();
+      std::replace(rel.begin(), rel.end(), '\\', '/');
+      const fs::path tex_path = path.parent_path() / rel;
+      if (!fs::exists(tex_path)) {
+        throw_input_error("{}: texture '{}' does not exist (looked for {})", file, name.C_Str(), tex_path.string());
+      }
+      return to_texture(read_image_u8(tex_path, 3));
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+void validate_mesh(const TriangleMesh& mesh, const std::string& what) {
+  if (mesh.faces.empty()) throw_input_error("{}: mesh has no triangles", what);
+  if (mesh.vertices.empty()) throw_input_error("{}: mesh has no vertices", what);
+  const int n = int(mesh.vertices.size());
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    if (!mesh.vertices[i].allFinite()) {
+      throw_input_error("{}: vertex {} is not finite ({}, {}, {})", what, i, mesh.vertices[i].x(), mesh.vertices[i].y(),
+                        mesh.vertices[i].z());
+    }
+  }
+  for (size_t i = 0; i < mesh.faces.size(); ++i) {
+    const auto& f = mesh.faces[i];
+    if (f.minCoeff() < 0 || f.maxCoeff() >= n) {
+      throw_input_error("{}: face {} has vertex indices ({}, {}, {}) outside [0, {})", what, i, f[0], f[1], f[2], n);
+    }
+  }
+  const auto box = bounds(mesh);
+  if (!(box.extent().maxCoeff() > 0)) throw_input_error("{}: mesh has zero extent (all vertices coincide)", what);
+  const auto check_size = [&](size_t size, const char* name) {
+    if (size != 0 && size != mesh.vertices.size()) {
+      throw_input_error("{}: mesh has {} {} for {} vertices", what, size, name, mesh.vertices.size());
+    }
+  };
+  check_size(mesh.normals.size(), "normals");
+  check_size(mesh.uvs.size(), "uvs");
+  check_size(mesh.colors.size(), "colors");
+  if (!mesh.texture.empty() && mesh.texture.rgb.size() != size_t(mesh.texture.width) * mesh.texture.height * 3) {
+    throw_input_error("{}: texture has {} bytes for {}x{} RGB", what, mesh.texture.rgb.size(), mesh.texture.width,
+                      mesh.texture.height);
+  }
+}
+
+TriangleMesh load_mesh(const fs::path& path) {
+  const std::string file = path.string();
+  if (!fs::exists(path)) throw_input_error("{}: mesh file does not exist", file);
+  Assimp::Importer importer;
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
+                         aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+  const aiScene* scene = importer.ReadFile(file, flags);
+  if (scene == nullptr) throw_input_error("{}: cannot load mesh ({})", file, importer.GetErrorString());
+  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) throw_input_error("{}: mesh file is incomplete", file);
+
+  bool any_uv = false, any_color = false;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    any_uv = any_uv || scene->mMeshes[m]->HasTextureCoords(0);
+    any_color = any_color || scene->mMeshes[m]->HasVertexColors(0);
+  }
+  TriangleMesh mesh;
+  mesh.name = file;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* am = scene->mMeshes[m];
+    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    const int base = int(mesh.vertices.size());
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      mesh.vertices.emplace_back(am->mVertices[v].x, am->mVertices[v].y, am->mVertices[v].z);
+      if (am->HasNormals()) mesh.normals.emplace_back(am->mNormals[v].x, am->mNormals[v].y, am->mNormals[v].z);
+      else mesh.normals.emplace_back(0.f, 0.f, 0.f);
+      if (any_uv) {
+        if (am->HasTextureCoords(0)) mesh.uvs.emplace_back(am->mTextureCoords[0][v].x, am->mTextureCoords[0][v].y);
+        else mesh.uvs.emplace_back(0.f, 0.f);
+      }
+      if (any_color) {
+        if (am->HasVertexColors(0)) mesh.colors.emplace_back(am->mColors[0][v].r, am->mColors[0][v].g, am->mColors[0][v].b);
+        else mesh.colors.emplace_back(1.f, 1.f, 1.f);
+      }
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace& face = am->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      mesh.faces.emplace_back(base + int(face.mIndices[0]), base + int(face.mIndices[1]), base + int(face.mIndices[2]));
+    }
+  }
+  validate_mesh(mesh, file);
+  bool normals_ok = true;
+  for (auto& n : mesh.normals) {
+    const float len = n.norm();
+    if (!(len > 0) || !std::isfinite(len)) {
+      normals_ok = false;
+      break;
+    }
+    n /= len;
+  }
+  if (!normals_ok) compute_vertex_normals(mesh);
+  mesh.texture = load_first_texture(scene, path);
+  return mesh;
+}
+
+namespace {
+
+void put_f32(std::vector<uint8_t>& out, float v) {
+  uint8_t b[4];
+  std::memcpy(b, &v, 4);
+  out.insert(out.end(), b, b + 4);
+}
+
+uint8_t to_u8(float c) { return uint8_t(std::lround(std::clamp(c, 0.0f, 1.0f) * 255.0f)); }
+
+void write_texture(const fs::path& path, const TextureImage& t) {
+  ImageU8 image(t.width, t.height, 3);
+  image.data = t.rgb;
+  write_image(path, image);
+}
+
+void save_ply(const fs::path& path, const TriangleMesh& mesh, const std::string& texture_name) {
+  const bool normals = !mesh.normals.empty(), colors = !mesh.colors.empty(), uvs = !mesh.uvs.empty();
+  std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by host3r\n";
+  if (!texture_name.empty()) header += "comment TextureFile " + texture_name + "\n";
+  header += fmt::format("element vertex {}\nproperty float x\nproperty float y\nproperty float z\n", mesh.vertices.size());
+  if (normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
+  if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (uvs) header += "property float s\nproperty float t\n";
+  header += fmt::format("element face {}\nproperty list uchar int vertex_indices\nend_header\n", mesh.faces.size());
+  std::vector<uint8_t> out(header.begin(), header.end());
+  out.reserve(out.size() + mesh.vertices.size() * 36 + mesh.faces.size() * 13);
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    for (int k = 0; k < 3; ++k) put_f32(out, mesh.vertices[i][k]);
+    if (normals) for (int k = 0; k < 3; ++k) put_f32(out, mesh.normals[i][k]);
+    if (colors) for (int k = 0; k < 3; ++k) out.push_back(to_u8(mesh.colors[i][k]));
+    if (uvs) for (int k = 0; k < 2; ++k) put_f32(out, mesh.uvs[i][k]);
+  }
+  for (const auto& f : mesh.faces) {
+    out.push_back(3);
+    for (int k = 0; k < 3; ++k) {
+      const int32_t idx = f[k];
+      uint8_t b[4];
+      std::memcpy(b, &idx, 4);
+      out.insert(out.end(), b, b + 4);
+    }
+  }
+  write_file_atomic(path, out);
+}
+
+void save_obj(const fs::path& path, const TriangleMesh& mesh, const std::string& mtl_name) {
+  const bool normals = !mesh.normals.empty(), colors = !mesh.colors.empty(), uvs = !mesh.uvs.empty();
+  fmt::memory_buffer b;
+  fmt::format_to(std::back_inserter(b), "# written by host3r: {} vertices, {} faces\n", mesh.vertices.size(), mesh.faces.size());
+  if (!mtl_name.empty()) fmt::format_to(std::back_inserter(b), "mtllib {}\nusemtl material0\n", mtl_name);
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const auto& v = mesh.vertices[i];
+    if (colors) {
+      const auto& c = mesh.colors[i];
+      fmt::format_to(std::back_inserter(b), "v {} {} {} {} {} {}\n", v.x(), v.y(), v.z(), c.x(), c.y(), c.z());
+    } else {
+      fmt::format_to(std::back_inserter(b), "v {} {} {}\n", v.x(), v.y(), v.z());
+    }
+  }
+  if (uvs) for (const auto& t : mesh.uvs) fmt::format_to(std::back_inserter(b), "vt {} {}\n", t.x(), t.y());
+  if (normals) for (const auto& n : mesh.normals) fmt::format_to(std::back_inserter(b), "vn {} {} {}\n", n.x(), n.y(), n.z());
+  for (const auto& f : mesh.faces) {
+    b.push_back('f');
+    for (int k = 0; k < 3; ++k) {
+      const int i = f[k] + 1;
+      if (uvs && normals) fmt::format_to(std::back_inserter(b), " {}/{}/{}", i, i, i);
+      else if (uvs) fmt::format_to(std::back_inserter(b), " {}/{}", i, i);
+      else if (normals) fmt::format_to(std::back_inserter(b), " {}//{}", i, i);
+      else fmt::format_to(std::back_inserter(b), " {}", i);
+    }
+    b.push_back('\n');
+  }
+  write_file_atomic(path, std::string_view(b.data(), b.size()));
+}
+
+}  // namespace
+
+void save_mesh(const fs::path& path, const TriangleMesh& mesh) {
+  validate_mesh(mesh, mesh.name.empty() ? path.string() : mesh.name);
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const bool textured = !mesh.texture.empty() && !mesh.uvs.empty();
+  const std::string stem = path.stem().string();
+  const std::string texture_name = textured ? stem + "_texture.png" : "";
+  if (ext == ".ply") {
+    if (textured) write_texture(path.parent_path() / texture_name, mesh.texture);
+    save_ply(path, mesh, texture_name);
+  } else if (ext == ".obj") {
+    std::string mtl_name;
+    if (textured) {
+      write_texture(path.parent_path() / texture_name, mesh.texture);
+      mtl_name = stem + ".mtl";
+      write_file_atomic(path.parent_path() / mtl_name,
+                        std::string_view(fmt::format("newmtl material0\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nillum 1\nmap_Kd {}\n", texture_name)));
+    }
+    save_obj(path, mesh, mtl_name);
+  } else {
+    throw_input_error("{}: cannot write meshes with extension '{}' (expected .ply or .obj)", path.string(), ext);
+  }
+}
+
+}  // namespace host3r::core
