@@ -5,6 +5,7 @@ host3r_add_library(core_io
     exr.cpp
     hdf5.cpp
     image.cpp
+    inspect.cpp
     mapped_file.cpp
     mesh_io.cpp
     npy.cpp
@@ -12,3 +13,16 @@ host3r_add_library(core_io
     zip.cpp
   DEPS host3r::core_util host3r_hdf5 yaml-cpp nlohmann_json::nlohmann_json Eigen3::Eigen
   PRIVATE_DEPS OpenImageIO::OpenImageIO OpenEXR::OpenEXR assimp::assimp ZLIB::ZLIB)
+
+host3r_add_test(core_io
+  SOURCES
+    config_test.cpp
+    dtype_test.cpp
+    hdf5_test.cpp
+    image_test.cpp
+    inspect_test.cpp
+    mesh_io_test.cpp
+    npy_test.cpp
+    safetensors_test.cpp
+  DEPS host3r::core_io OpenEXR::OpenEXR
+  TIMEOUT 120)

@@ -87,13 +87,17 @@ template <typename E>
 concept TabledEnum = std::is_enum_v<E> && requires(E e) { config_enum_table(e); };
 
 // Where a value came from, for messages: "file.yaml:12: key 'camera.fov_deg'".
+struct Source {
+  std::string name;
+  bool show_lines = true;  // false for text we made up (command-line overrides)
+};
 struct Where {
-  const std::string* source;
+  const Source* source;
   std::string key;
   int line;  // 1-based, 0 = unknown
   std::string str() const {
-    std::string s = *source;
-    if (line > 0) s += ":" + std::to_string(line);
+    std::string s = source->name;
+    if (line > 0 && source->show_lines) s += ":" + std::to_string(line);
     return key.empty() ? s : s + ": key '" + key + "'";
   }
 };
@@ -352,14 +356,21 @@ YAML::Node load_yaml_file(const fs::path& path);
 
 }  // namespace config_detail
 
+namespace config_detail {
+template <OptionsStruct T>
+void parse_into(std::string_view yaml, const Source& source, T& options) {
+  const YAML::Node root = load_yaml_text(yaml, source.name);
+  if (!root.IsNull() && !root.IsMap()) {
+    throw_input_error("{}: expected a mapping of options at the top level, got {}", source.name, describe(root));
+  }
+  decode_struct(root, options, Where{&source, "", 0});
+}
+}  // namespace config_detail
+
 // Reads YAML text into `options` (fields not mentioned keep their current values).
 template <config_detail::OptionsStruct T>
 void parse_config_into(std::string_view yaml, const std::string& source, T& options) {
-  const YAML::Node root = config_detail::load_yaml_text(yaml, source);
-  if (!root.IsNull() && !root.IsMap()) {
-    throw_input_error("{}: expected a mapping of options at the top level, got {}", source, config_detail::describe(root));
-  }
-  config_detail::decode_struct(root, options, config_detail::Where{&source, "", 0});
+  config_detail::parse_into(yaml, config_detail::Source{source, true}, options);
 }
 
 template <config_detail::OptionsStruct T>
@@ -404,7 +415,7 @@ void apply_config_overrides(T& options, std::span<const std::string> overrides, 
       start = dot + 1;
     }
     yaml += " " + o.substr(eq + 1) + "\n";
-    parse_config_into(yaml, source + " '" + o + "'", options);
+    config_detail::parse_into(yaml, config_detail::Source{source + " '" + o + "'", false}, options);
   }
 }
 

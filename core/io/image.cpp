@@ -7,10 +7,20 @@
 namespace host3r::core {
 namespace {
 
+// OIIO error texts end with newlines; messages here are one line.
+std::string trimmed(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  for (auto& c : s) c = c == '\n' ? ' ' : c;
+  return s;
+}
+
 std::unique_ptr<OIIO::ImageInput> open_input(const fs::path& path) {
   if (!fs::exists(path)) throw_input_error("{}: image file does not exist", path.string());
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) throw_input_error("{}: cannot read image ({})", path.string(), OIIO::geterror());
+  // Keep alpha as stored: by default OIIO premultiplies it on read, which is lossy for 8 bits.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path.string(), &config);
+  if (!in) throw_input_error("{}: cannot read image ({})", path.string(), trimmed(OIIO::geterror()));
   return in;
 }
 
@@ -28,7 +38,7 @@ Image<T> read_as(const fs::path& path, OIIO::TypeDesc type, int want_channels, T
   }
   Image<T> image(spec.width, spec.height, spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, type, image.data.data())) {
-    throw_input_error("{}: cannot decode image ({})", path.string(), in->geterror());
+    throw_input_error("{}: cannot decode image ({})", path.string(), trimmed(in->geterror()));
   }
   in->close();
   if (want_channels == 0 || want_channels == image.channels) return image;
@@ -44,19 +54,20 @@ void write_as(const fs::path& path, const Image<T>& image, OIIO::TypeDesc mem_ty
   write_atomic_via(path, [&](const fs::path& tmp) {
     // The format comes from the final name; the temp name's extension is meaningless to OIIO.
     auto out = OIIO::ImageOutput::create(path.string());
-    if (!out) throw_input_error("{}: no image writer for this extension ({})", path.string(), OIIO::geterror());
+    if (!out) throw_input_error("{}: no image writer for this extension ({})", path.string(), trimmed(OIIO::geterror()));
     const std::string format = out->format_name();
     OIIO::TypeDesc file_type = mem_type;
     if (format == "openexr") file_type = OIIO::TypeDesc::FLOAT;
     else if (format == "png" || format == "jpeg" || format == "bmp" || format == "targa") file_type = OIIO::TypeDesc::UINT8;
     OIIO::ImageSpec spec(image.width, image.height, image.channels, file_type);
     if (format == "jpeg") spec.attribute("CompressionQuality", 95);
+    spec.attribute("oiio:UnassociatedAlpha", 1);
     if (format == "openexr") spec.attribute("compression", "zip");
-    if (!out->open(tmp.string(), spec)) throw_input_error("{}: cannot open for writing ({})", path.string(), out->geterror());
+    if (!out->open(tmp.string(), spec)) throw_input_error("{}: cannot open for writing ({})", path.string(), trimmed(out->geterror()));
     if (!out->write_image(mem_type, image.data.data())) {
-      throw_input_error("{}: cannot write image ({})", path.string(), out->geterror());
+      throw_input_error("{}: cannot write image ({})", path.string(), trimmed(out->geterror()));
     }
-    if (!out->close()) throw_input_error("{}: cannot finish image ({})", path.string(), out->geterror());
+    if (!out->close()) throw_input_error("{}: cannot finish image ({})", path.string(), trimmed(out->geterror()));
   });
 }
 

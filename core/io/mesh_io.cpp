@@ -1,5 +1,8 @@
 #include "core/io/mesh_io.h"
 
+// triangle_mesh.h calls cross() but includes only Eigen/Core; the definition lives here.
+#include <Eigen/Geometry>
+
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -117,8 +120,20 @@ TriangleMesh load_mesh(const fs::path& path) {
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                          aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(file, flags);
+  // Check the raw vertices before post-processing: vertex joining silently drops NaNs.
+  const aiScene* scene = importer.ReadFile(file, 0);
   if (scene == nullptr) throw_input_error("{}: cannot load mesh ({})", file, importer.GetErrorString());
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh* am = scene->mMeshes[m];
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D& p = am->mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        throw_input_error("{}: vertex {} of mesh {} is not finite ({}, {}, {})", file, v, m, p.x, p.y, p.z);
+      }
+    }
+  }
+  scene = importer.ApplyPostProcessing(flags);
+  if (scene == nullptr) throw_input_error("{}: cannot process mesh ({})", file, importer.GetErrorString());
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) throw_input_error("{}: mesh file is incomplete", file);
 
   bool any_uv = false, any_color = false;

@@ -1,0 +1,147 @@
+#include "core/io/image.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+#include <gtest/gtest.h>
+
+#include "core/io/exr.h"
+#include "core/io/io_test_util.h"
+
+namespace host3r::core {
+namespace {
+
+using testing::TempDir;
+using testing::throws_input_error;
+
+ImageU8 gradient(int w, int h, int c) {
+  ImageU8 im(w, h, c);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int k = 0; k < c; ++k) im.at(x, y, k) = uint8_t((x * 7 + y * 13 + k * 50) % 256);
+  return im;
+}
+
+TEST(Image, PngRoundTripIsExact) {
+  TempDir dir("image");
+  for (int c : {1, 3, 4}) {
+    const auto im = gradient(37, 21, c);
+    const auto path = dir / ("a" + std::to_string(c) + ".png");
+    write_image(path, im);
+    const auto back = read_image_u8(path);
+    EXPECT_EQ(back.width, 37);
+    EXPECT_EQ(back.height, 21);
+    EXPECT_EQ(back.channels, c);
+    EXPECT_EQ(back.data, im.data);
+    EXPECT_EQ(read_image_info(path).format, "png");
+  }
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir.path())) ++files;
+  EXPECT_EQ(files, 3);  // no temp files left behind
+}
+
+TEST(Image, JpegRoundTripIsClose) {
+  TempDir dir("image");
+  ImageU8 im(32, 16, 3, 0);
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 32; ++x)
+      for (int k = 0; k < 3; ++k) im.at(x, y, k) = uint8_t(60 + 4 * x + 2 * k);
+  write_image(dir / "a.jpg", im);
+  const auto back = read_image_u8(dir / "a.jpg");
+  ASSERT_EQ(back.data.size(), im.data.size());
+  double err = 0;
+  for (size_t i = 0; i < im.data.size(); ++i) err += std::abs(int(im.data[i]) - int(back.data[i]));
+  EXPECT_LT(err / double(im.data.size()), 3.0);
+}
+
+TEST(Image, ExrFloatRoundTripAndChannelConversion) {
+  TempDir dir("image");
+  ImageF32 im(5, 4, 3);
+  for (size_t i = 0; i < im.data.size(); ++i) im.data[i] = 0.25f * float(i) - 3.0f;
+  write_image(dir / "a.exr", im);
+  const auto back = read_image_f32(dir / "a.exr");
+  EXPECT_EQ(back.data, im.data);
+  const auto rgba = read_image_f32(dir / "a.exr", 4);
+  EXPECT_EQ(rgba.channels, 4);
+  EXPECT_EQ(rgba.at(2, 1, 3), 1.0f);
+  EXPECT_EQ(rgba.at(2, 1, 1), im.at(2, 1, 1));
+  const auto grey = gradient(3, 2, 1);
+  write_image(dir / "g.png", grey);
+  const auto rgb = read_image_u8(dir / "g.png", 3);
+  EXPECT_EQ(rgb.at(2, 1, 2), grey.at(2, 1, 0));
+}
+
+TEST(Image, ErrorsNameTheFile) {
+  TempDir dir("image");
+  EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "missing.png"); }, {"missing.png", "does not exist"}));
+  testing::write_bytes(dir / "junk.png", {1, 2, 3, 4, 5, 6, 7, 8, 9});
+  EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "junk.png"); }, {"junk.png"}));
+  write_image(dir / "t.png", gradient(64, 64, 3));
+  testing::truncate_file(dir / "t.png", 100);
+  EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "t.png"); }, {"t.png"}));
+  EXPECT_TRUE(throws_input_error([&] { write_image(dir / "x.unknownext", gradient(2, 2, 3)); }, {"x.unknownext"}));
+  EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "missing.png", 2); }, {"missing.png", "2 channels"}));
+}
+
+TEST(Exr, NamedChannelsRoundTrip) {
+  TempDir dir("exr");
+  ExrImage im(6, 3);
+  std::vector<float> x(18), y(18), z(18), conf(18);
+  for (int i = 0; i < 18; ++i) {
+    x[i] = float(i);
+    y[i] = -float(i) * 0.5f;
+    z[i] = 1.0f + 0.001f * float(i);
+    conf[i] = float(i % 4);
+  }
+  im.add("X", x);
+  im.add("Y", y);
+  im.add("Z", z);
+  im.add("conf", conf);
+  write_exr(dir / "pm.exr", im);
+  const auto info = read_exr_info(dir / "pm.exr");
+  EXPECT_EQ(info.width, 6);
+  EXPECT_EQ(info.height, 3);
+  ASSERT_EQ(info.channels.size(), 4u);
+  EXPECT_EQ(info.channels[0].type, "float");
+  const auto back = read_exr(dir / "pm.exr", {"conf", "X", "Y", "Z"});
+  EXPECT_EQ(back.names[0], "conf");
+  EXPECT_EQ(back.channel("X"), x);
+  EXPECT_EQ(back.channel("Y"), y);
+  EXPECT_EQ(back.channel("Z"), z);
+  EXPECT_EQ(back.channel("conf"), conf);
+  write_depth_exr(dir / "d.exr", 6, 3, z);
+  int w = 0, h = 0;
+  EXPECT_EQ(read_depth_exr(dir / "d.exr", &w, &h), z);
+  EXPECT_EQ(w, 6);
+  EXPECT_EQ(h, 3);
+}
+
+TEST(Exr, HeaderValidation) {
+  TempDir dir("exr");
+  write_depth_exr(dir / "d.exr", 4, 4, std::vector<float>(16, 2.0f));
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "d.exr", {"conf"}); }, {"d.exr", "channel 'conf'", "missing"}));
+  {  // A half-float channel is rejected by the float reader.
+    Imf::Header header(4, 4);
+    header.channels().insert("Z", Imf::Channel(Imf::HALF));
+    std::vector<Imath::half> pixels(16, Imath::half(1.5f));
+    Imf::FrameBuffer fb;
+    fb.insert("Z", Imf::Slice(Imf::HALF, reinterpret_cast<char*>(pixels.data()), sizeof(Imath::half), 4 * sizeof(Imath::half)));
+    Imf::OutputFile out((dir / "h.exr").c_str(), header);
+    out.setFrameBuffer(fb);
+    out.writePixels(4);
+  }
+  EXPECT_EQ(read_exr_info(dir / "h.exr").channels[0].type, "half");
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "h.exr", {"Z"}); }, {"h.exr", "channel 'Z'", "half", "expected float"}));
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "nope.exr"); }, {"nope.exr", "does not exist"}));
+  testing::write_bytes(dir / "bad.exr", {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0, 'x'});
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "bad.exr"); }, {"bad.exr"}));
+  testing::write_bytes(dir / "magic.exr", {'n', 'o', 't', 'e', 'x', 'r', 0, 0, 0, 0});
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "magic.exr"); }, {"magic.exr"}));
+  const auto bytes = read_file_bytes(dir / "d.exr");
+  testing::write_bytes(dir / "trunc.exr", std::vector<uint8_t>(bytes.begin(), bytes.begin() + ptrdiff_t(bytes.size() - 20)));
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "trunc.exr", {"Z"}); }, {"trunc.exr"}));
+}
+
+}  // namespace
+}  // namespace host3r::core

@@ -1,0 +1,139 @@
+#include "core/io/mesh_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <limits>
+
+#include "core/io/io_test_util.h"
+
+namespace host3r::core {
+namespace {
+
+using testing::TempDir;
+using testing::throws_input_error;
+
+// A unit cube with per-face vertices (24), so normals, uvs and colours are per face.
+TriangleMesh textured_cube() {
+  TriangleMesh m;
+  const Eigen::Vector3f axes[3] = {Eigen::Vector3f::UnitX(), Eigen::Vector3f::UnitY(), Eigen::Vector3f::UnitZ()};
+  for (int a = 0; a < 3; ++a) {
+    for (int s = -1; s <= 1; s += 2) {
+      const Eigen::Vector3f n = axes[a] * float(s);
+      const Eigen::Vector3f u = axes[(a + 1) % 3] * float(s), v = axes[(a + 2) % 3];
+      const int base = int(m.vertices.size());
+      const float corners[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+      for (const auto& c : corners) {
+        m.vertices.push_back(0.5f * (n + c[0] * u + c[1] * v));
+        m.normals.push_back(n);
+        m.uvs.emplace_back(0.5f * (c[0] + 1) * 0.5f + 0.25f * float(s > 0), 0.5f * (c[1] + 1) / 3.0f + float(a) / 3.0f);
+        m.colors.emplace_back(float(a) / 2.0f, float(s > 0), 0.2f);
+      }
+      m.faces.emplace_back(base, base + 1, base + 2);
+      m.faces.emplace_back(base, base + 2, base + 3);
+    }
+  }
+  m.texture.width = 8;
+  m.texture.height = 4;
+  for (int i = 0; i < 32; ++i) {
+    m.texture.rgb.push_back(uint8_t(i * 8));
+    m.texture.rgb.push_back(uint8_t(255 - i * 8));
+    m.texture.rgb.push_back(uint8_t(i % 3 * 100));
+  }
+  return m;
+}
+
+// Every loaded vertex matches some original one (position, normal, uv, colour).
+void expect_same_surface(const TriangleMesh& a, const TriangleMesh& b, bool check_colors) {
+  EXPECT_EQ(a.faces.size(), b.faces.size());
+  ASSERT_EQ(b.normals.size(), b.vertices.size());
+  ASSERT_EQ(b.uvs.size(), b.vertices.size());
+  for (size_t i = 0; i < b.vertices.size(); ++i) {
+    bool found = false;
+    for (size_t j = 0; j < a.vertices.size() && !found; ++j) {
+      found = (a.vertices[j] - b.vertices[i]).norm() < 1e-6f && (a.normals[j] - b.normals[i]).norm() < 1e-5f &&
+              (a.uvs[j] - b.uvs[i]).norm() < 1e-6f &&
+              (!check_colors || (a.colors[j] - b.colors[i]).norm() < 1.0f / 255);
+    }
+    EXPECT_TRUE(found) << "vertex " << i << " = " << b.vertices[i].transpose();
+  }
+  EXPECT_EQ(b.texture.width, a.texture.width);
+  EXPECT_EQ(b.texture.rgb, a.texture.rgb);
+}
+
+TEST(MeshIo, PlyAndObjRoundTripWithTexture) {
+  TempDir dir("mesh");
+  const auto cube = textured_cube();
+  for (const std::string ext : {".ply", ".obj"}) {
+    const fs::path path = dir / ("cube" + ext);
+    save_mesh(path, cube);
+    EXPECT_TRUE(fs::exists(dir / "cube_texture.png"));
+    EXPECT_EQ(fs::exists(dir / "cube.mtl"), ext == ".obj");
+    const auto back = load_mesh(path);
+    EXPECT_EQ(back.vertices.size(), 24u) << ext;
+    ASSERT_EQ(back.colors.size(), back.vertices.size()) << ext;
+    expect_same_surface(cube, back, true);
+    EXPECT_EQ(back.name, path.string());
+    EXPECT_NEAR(bounds(back).extent().x(), 1.0f, 1e-6f);
+  }
+}
+
+TEST(MeshIo, NormalsAreGeneratedWhenAbsent) {
+  TempDir dir("mesh");
+  auto cube = textured_cube();
+  cube.normals.clear();
+  cube.colors.clear();
+  cube.uvs.clear();
+  save_mesh(dir / "plain.obj", cube);
+  const auto back = load_mesh(dir / "plain.obj");
+  ASSERT_EQ(back.normals.size(), back.vertices.size());
+  for (const auto& n : back.normals) EXPECT_NEAR(n.norm(), 1.0f, 1e-5f);
+  EXPECT_TRUE(back.uvs.empty());
+  EXPECT_TRUE(back.texture.empty());
+}
+
+std::vector<uint8_t> binary_ply(const std::vector<float>& xyz, const std::vector<int>& faces) {
+  std::string h = "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(xyz.size() / 3) +
+                  "\nproperty float x\nproperty float y\nproperty float z\nelement face " + std::to_string(faces.size() / 3) +
+                  "\nproperty list uchar int vertex_indices\nend_header\n";
+  std::vector<uint8_t> out(h.begin(), h.end());
+  const auto* p = reinterpret_cast<const uint8_t*>(xyz.data());
+  out.insert(out.end(), p, p + xyz.size() * 4);
+  for (size_t f = 0; f < faces.size(); f += 3) {
+    out.push_back(3);
+    const auto* q = reinterpret_cast<const uint8_t*>(&faces[f]);
+    out.insert(out.end(), q, q + 12);
+  }
+  return out;
+}
+
+TEST(MeshIo, DegenerateAndBrokenInputsAreInputErrors) {
+  TempDir dir("mesh");
+  const auto put = [&](const std::string& name, const std::string& text) {
+    write_file_atomic(dir / name, std::string_view(text));
+    return dir / name;
+  };
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "none.obj"); }, {"none.obj", "does not exist"}));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(put("empty.obj", "")); }, {"empty.obj"}));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(put("garbage.ply", "ply\nformat nonsense\n\x01\x02")); }, {"garbage.ply"}));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(put("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")); }, {"points.obj"}));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  testing::write_bytes(dir / "nan.ply", binary_ply({0, 0, 0, 1, 0, 0, nan, 1, 0}, {0, 1, 2}));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "nan.ply"); }, {"nan.ply", "not finite"}));
+  const float inf = std::numeric_limits<float>::infinity();
+  testing::write_bytes(dir / "inf.ply", binary_ply({0, 0, 0, inf, 0, 0, 0, 1, 0}, {0, 1, 2}));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "inf.ply"); }, {"inf.ply", "not finite"}));
+  testing::write_bytes(dir / "flat.ply", binary_ply({1, 2, 3, 1, 2, 3, 1, 2, 3, 1, 2, 3}, {0, 1, 2, 1, 2, 3}));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "flat.ply"); }, {"flat.ply"}));
+  put("tex.mtl", "newmtl m\nKd 1 1 1\nmap_Kd missing_texture.png\n");
+  EXPECT_TRUE(throws_input_error(
+      [&] { load_mesh(put("tex.obj", "mtllib tex.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")); },
+      {"tex.obj", "texture 'missing_texture.png' does not exist"}));
+  TriangleMesh empty;
+  EXPECT_TRUE(throws_input_error([&] { save_mesh(dir / "e.ply", empty); }, {"e.ply", "no triangles"}));
+  EXPECT_TRUE(throws_input_error([&] { save_mesh(dir / "cube.stl", textured_cube()); }, {"cube.stl", "expected .ply or .obj"}));
+  EXPECT_FALSE(fs::exists(dir / "e.ply"));
+}
+
+}  // namespace
+}  // namespace host3r::core
