@@ -9,6 +9,7 @@ host3r_add_library(core_io
     mapped_file.cpp
     mesh_io.cpp
     npy.cpp
+    pickle.cpp
     safetensors.cpp
     zip.cpp
   DEPS host3r::core_util host3r_hdf5 yaml-cpp nlohmann_json::nlohmann_json Eigen3::Eigen
@@ -23,6 +24,13 @@ host3r_add_test(core_io
     inspect_test.cpp
     mesh_io_test.cpp
     npy_test.cpp
+    pickle_test.cpp
     safetensors_test.cpp
   DEPS host3r::core_io OpenEXR::OpenEXR
   TIMEOUT 120)
+
+host3r_add_test(core_io_torch
+  SOURCES torch_interop_test.cpp
+  DEPS host3r::core_io
+  LABELS torch
+  TIMEOUT 300)

@@ -151,32 +151,45 @@ std::string descr_of(DType t) {
   return {};
 }
 
+}  // namespace
+
 // Fortran (column-major) data -> C order: element (i0..ik) sits at sum i_j * prod_{l<j} n_l.
-std::vector<uint8_t> fortran_to_c(const std::vector<uint8_t>& in, const std::vector<int64_t>& shape, size_t elem) {
+std::vector<uint8_t> fortran_to_c_order(const std::vector<uint8_t>& in, const std::vector<int64_t>& shape, size_t elem) {
   const size_t rank = shape.size();
   if (rank < 2) return in;
   std::vector<uint8_t> out(in.size());
   const uint64_t n = *shape_numel(shape);
-  std::vector<uint64_t> fstride(rank);
+  // Per axis: {C-order index, Fortran stride}; one vector (two trip a GCC 12 -Wfree-nonheap-object false positive).
+  std::vector<std::pair<int64_t, uint64_t>> axis(rank);
   uint64_t s = 1;
   for (size_t j = 0; j < rank; ++j) {
-    fstride[j] = s;
+    axis[j] = {0, s};
     s *= uint64_t(shape[j]);
   }
-  std::vector<int64_t> idx(rank, 0);
   for (uint64_t c = 0; c < n; ++c) {
     uint64_t f = 0;
-    for (size_t j = 0; j < rank; ++j) f += uint64_t(idx[j]) * fstride[j];
+    for (const auto& [i, stride] : axis) f += uint64_t(i) * stride;
     std::memcpy(out.data() + c * elem, in.data() + f * elem, elem);
     for (size_t j = rank; j-- > 0;) {  // advance the C-order index, last axis fastest
-      if (++idx[j] < shape[j]) break;
-      idx[j] = 0;
+      if (++axis[j].first < shape[j]) break;
+      axis[j].first = 0;
     }
   }
   return out;
 }
 
-}  // namespace
+void byteswap_elements(std::vector<uint8_t>& data, size_t elem) {
+  for (size_t i = 0; i + elem <= data.size(); i += elem) {
+    std::reverse(data.begin() + std::ptrdiff_t(i), data.begin() + std::ptrdiff_t(i + elem));
+  }
+}
+
+std::optional<DType> npy_dtype_from_descr(const std::string& descr, bool* big_endian) {
+  const auto d = parse_descr(descr);
+  if (!d) return std::nullopt;
+  if (big_endian) *big_endian = d->big_endian;
+  return d->dtype;
+}
 
 void NpyArray::check_shape(std::span<const int64_t> expected) const {
   if (!std::equal(shape.begin(), shape.end(), expected.begin(), expected.end())) {
@@ -241,10 +254,8 @@ NpyArray parse_npy(std::span<const uint8_t> bytes, const std::string& source) {
                       shape_string(a.shape), descr.str, need, have - need);
   }
   a.data.assign(bytes.begin() + std::ptrdiff_t(data_start), bytes.end());
-  if (d->big_endian) {
-    for (size_t i = 0; i < a.data.size(); i += elem) std::reverse(a.data.begin() + std::ptrdiff_t(i), a.data.begin() + std::ptrdiff_t(i + elem));
-  }
-  if (fortran.boolean) a.data = fortran_to_c(a.data, a.shape, elem);
+  if (d->big_endian) byteswap_elements(a.data, elem);
+  if (fortran.boolean) a.data = fortran_to_c_order(a.data, a.shape, elem);
   if (a.dtype == DType::kBool) {
     for (uint8_t v : a.data) {
       if (v > 1) throw_input_error("{}: .npy bool array holds the byte {} (expected 0 or 1)", source, v);

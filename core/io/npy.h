@@ -10,6 +10,7 @@
 // Writing: version 1.0 headers (2.0 when the header exceeds 65535 bytes), data aligned to 64
 // bytes, '<' byte order, C order; atomic. .npz writing deflates entries by default.
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -56,6 +57,13 @@ struct NpyArray {
 };
 
 NpyArray parse_npy(std::span<const uint8_t> bytes, const std::string& source);
+// The DType of a numpy type string such as "<f4", "|u1", ">i8" (nullopt if unsupported);
+// *big_endian says whether the data needs byte-swapping.
+std::optional<DType> npy_dtype_from_descr(const std::string& descr, bool* big_endian);
+// Reorders column-major (Fortran) element data into row-major (C) order.
+std::vector<uint8_t> fortran_to_c_order(const std::vector<uint8_t>& data, const std::vector<int64_t>& shape, size_t elem_size);
+// Byte-swaps every element in place (big-endian -> little-endian).
+void byteswap_elements(std::vector<uint8_t>& data, size_t elem_size);
 NpyArray read_npy(const fs::path& path);
 std::vector<uint8_t> encode_npy(const NpyArray& array);
 void write_npy(const fs::path& path, const NpyArray& array);
