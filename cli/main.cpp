@@ -18,7 +18,7 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
-    Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
+    Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
 };
 
 void print_help(std::FILE* out) {

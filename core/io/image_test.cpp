@@ -9,6 +9,10 @@
 #include "core/io/exr.h"
 #include "core/io/io_test_util.h"
 
+// OIIO's PNG reader reports libpng errors through setjmp/longjmp, which skips the destructor of
+// a std::string inside ImageInput::geterror (a 31-byte leak per truncated PNG, not ours).
+extern "C" const char* __lsan_default_suppressions() { return "leak:OpenImageIO_v2_4::ImageInput::geterror\n"; }
+
 namespace host3r::core {
 namespace {
 

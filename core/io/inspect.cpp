@@ -10,6 +10,7 @@
 #include "core/io/image.h"
 #include "core/io/mesh_io.h"
 #include "core/io/npy.h"
+#include "core/io/pickle.h"
 #include "core/io/safetensors.h"
 
 namespace host3r::core {
@@ -163,6 +164,36 @@ void inspect_image(Out& out, const fs::path& path, const InspectOptions& o) {
   else channel_stats(out, read_image_f32(path), info.channel_names);
 }
 
+void inspect_torch(Out& out, const fs::path& path, const InspectOptions& o) {
+  const auto c = TorchCheckpoint::open(path);
+  const auto& root = c.root();
+  line(out, 0, "torch checkpoint: root {}", root.kind_name());
+  for (const auto& [k, v] : root.entries) {
+    if (!k->is(PickleNode::Kind::kString) || is_torch_tensor(*v)) continue;
+    std::string value = v->kind_name();
+    if (v->is(PickleNode::Kind::kInt)) value = fmt::format("{}", v->integer);
+    else if (v->is(PickleNode::Kind::kFloat)) value = fmt::format("{:.9g}", v->real);
+    else if (v->is(PickleNode::Kind::kString)) value = fmt::format("\"{}\"", v->text);
+    else if (v->is(PickleNode::Kind::kDict)) value = fmt::format("dict of {}", v->entries.size());
+    line(out, 1, "{}: {}", k->text, value);
+  }
+  if (!root.is(PickleNode::Kind::kDict)) return;
+  const auto tensors = c.state_dict();
+  uint64_t total = 0;
+  for (const auto& [name, t] : tensors) total += t.numel();
+  line(out, 1, "{} tensors, {} elements", tensors.size(), total);
+  int shown = 0;
+  for (const auto& [name, t] : tensors) {
+    if (shown++ >= o.max_items) {
+      line(out, 2, "... {} more", tensors.size() - size_t(o.max_items));
+      break;
+    }
+    std::vector<uint8_t> bytes;
+    if (o.stats) bytes = t.contiguous_bytes();
+    line(out, 2, "{}{}", array_line(name, t.dtype, t.shape, bytes, o), t.is_contiguous() ? "" : "  (strided view)");
+  }
+}
+
 void inspect_mesh(Out& out, const fs::path& path, const InspectOptions&) {
   const auto m = load_mesh(path);
   const auto b = bounds(m);
@@ -186,12 +217,13 @@ std::string inspect_file(const fs::path& path, const InspectOptions& options) {
   else if (ext == ".npy") inspect_npy(out, path, options);
   else if (ext == ".npz") inspect_npz(out, path, options);
   else if (ext == ".exr") inspect_exr(out, path, options);
+  else if (ext == ".pth" || ext == ".pt" || ext == ".ckpt") inspect_torch(out, path, options);
   else if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" || ext == ".bmp" || ext == ".hdr")
     inspect_image(out, path, options);
   else if (ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off" || ext == ".glb" || ext == ".gltf" || ext == ".fbx" || ext == ".dae")
     inspect_mesh(out, path, options);
   else
-    throw_input_error("{}: unknown file type '{}' (known: .safetensors .h5 .hdf5 .npy .npz .exr .png .jpg .jpeg .tif .tiff "
+    throw_input_error("{}: unknown file type '{}' (known: .safetensors .h5 .hdf5 .npy .npz .exr .pth .pt .ckpt .png .jpg .jpeg .tif .tiff "
                       ".bmp .hdr .obj .ply .stl .off .glb .gltf .fbx .dae)", path.string(), ext);
   return fmt::to_string(out);
 }

@@ -1,6 +1,6 @@
 #pragma once
 // Human-readable summaries of the files the project reads and writes, for `host3r inspect`:
-// .safetensors, .h5/.hdf5, .npy, .npz, .exr, images (.png .jpg .jpeg .tif .tiff .bmp .hdr),
+// .safetensors, .h5/.hdf5, .npy, .npz, .exr, torch zip checkpoints (.pth .pt .ckpt), images (.png .jpg .jpeg .tif .tiff .bmp .hdr),
 // meshes (.obj .ply .stl .off .glb .gltf .fbx .dae). Names, shapes, dtypes, attributes and
 // metadata; with stats, min/max/mean (and the count of NaN/inf) of every numeric array.
 #include <string>

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <memory>
 
+#include "core/io/inspect.h"
 #include "core/io/io_test_util.h"
 #include "core/io/npy.h"
 #include "core/io/pickle.h"
@@ -134,6 +135,11 @@ TEST_F(TorchInterop, ReadsTorchZipCheckpoints) {
   const auto lw = as_f64(model.at("weight"));
   const auto ew = read_npy(dir / "expect_lin.npy").to_f64();
   EXPECT_EQ(lw, ew);
+  const std::string summary = inspect_file(dir / "ckpt.pth", {.stats = true});
+  for (const std::string part : {"root dict", "epoch: 3", "args: object argparse.Namespace", "2 tensors, 10 elements",
+                                 "model.weight  f32 [2,4]  min", "model.bias  f32 [2]"}) {
+    EXPECT_NE(summary.find(part), std::string::npos) << part << " not in\n" << summary;
+  }
   EXPECT_TRUE(throws_input_error([&] { c2.state_dict("optimizer"); }, {"ckpt.pth", "no dict entry 'optimizer'"}));
   EXPECT_TRUE(throws_input_error([&] { c2.state_dict("epoch"); }, {"ckpt.pth", "'epoch' has type int"}));
 }
