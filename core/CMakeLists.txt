@@ -15,3 +15,21 @@ host3r_add_test(core_util
     util/progress_test.cpp
     util/rng_test.cpp
   DEPS host3r::core_util)
+
+host3r_add_library(core_geometry
+  SOURCES
+    geometry/camera.cpp
+    geometry/pointmap.cpp
+    geometry/rigid3.cpp
+    geometry/so3.cpp
+    geometry/umeyama.cpp
+  DEPS host3r::core_util Eigen3::Eigen)
+
+host3r_add_test(core_geometry
+  SOURCES
+    geometry/camera_test.cpp
+    geometry/pointmap_test.cpp
+    geometry/rigid3_test.cpp
+    geometry/so3_test.cpp
+    geometry/umeyama_test.cpp
+  DEPS host3r::core_geometry)
