@@ -33,3 +33,5 @@ host3r_add_test(core_geometry
     geometry/so3_test.cpp
     geometry/umeyama_test.cpp
   DEPS host3r::core_geometry)
+
+add_subdirectory(io)
