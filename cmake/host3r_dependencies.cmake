@@ -25,3 +25,8 @@ if(NOT TARGET host3r_hdf5)
   target_link_libraries(host3r_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
   target_compile_definitions(host3r_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 endif()
+
+# Headless OpenGL for render/: EGL + libepoxy (GL entry points), via pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)

@@ -1,0 +1,196 @@
+#include "render/shaders.h"
+
+#include <fmt/format.h>
+
+namespace host3r::render::shaders {
+namespace {
+
+std::string header(int bits) {
+  std::string s = "#version 450 core\n";
+  if (bits & 1) s += "#define OUT_RGB\n";
+  if (bits & 2) s += "#define OUT_DEPTH\n";
+  if (bits & 4) s += "#define OUT_MASK\n";
+  if (bits & 8) s += "#define OUT_NORMALS\n";
+  if (bits & 16) s += "#define OUT_POINTS\n";
+  return s;
+}
+
+constexpr const char* kOutputs = R"(
+#ifdef OUT_RGB
+layout(location = 0) out vec4 o_rgb;
+#endif
+#ifdef OUT_DEPTH
+layout(location = 1) out float o_depth;
+#endif
+#ifdef OUT_MASK
+layout(location = 2) out uint o_label;
+#endif
+#ifdef OUT_NORMALS
+layout(location = 3) out vec4 o_normal;
+#endif
+#ifdef OUT_POINTS
+layout(location = 4) out vec4 o_point;
+#endif
+)";
+
+constexpr const char* kMeshVertex = R"(
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec2 a_uv;
+layout(location = 3) in vec3 a_color;
+uniform mat4 u_clip_from_cam;
+uniform mat4 u_cam_from_mesh;
+uniform mat3 u_normal_cam_from_mesh;
+out vec3 v_pos_cam;
+out vec3 v_normal_cam;
+out vec2 v_uv;
+out vec3 v_color;
+out vec3 v_pos_mesh;
+void main() {
+  vec4 p = u_cam_from_mesh * vec4(a_position, 1.0);
+  v_pos_cam = p.xyz;
+  v_normal_cam = u_normal_cam_from_mesh * a_normal;
+  v_uv = a_uv;
+  v_color = a_color;
+  v_pos_mesh = a_position;
+  gl_Position = u_clip_from_cam * p;
+}
+)";
+
+constexpr const char* kMeshFragment = R"(
+in vec3 v_pos_cam;
+in vec3 v_normal_cam;
+in vec2 v_uv;
+in vec3 v_color;
+in vec3 v_pos_mesh;
+uniform uint u_label;
+#ifdef OUT_RGB
+uniform mat3 u_world_from_cam;
+uniform vec3 u_sh[9];
+uniform int u_num_lights;
+uniform vec4 u_light_vector[8];  // camera frame; w = 0 direction to light, w = 1 position
+uniform vec3 u_light_color[8];
+uniform vec3 u_base_color;
+uniform int u_use_texture;
+uniform int u_use_vertex_color;
+uniform float u_specular;
+uniform float u_shininess;
+uniform int u_procedural;  // 0 none, 1 checker, 2 noise
+uniform vec3 u_albedo2;
+uniform float u_procedural_scale;
+layout(binding = 0) uniform sampler2D u_texture;
+
+float hash3(vec3 p) {
+  p = fract(p * 0.3183099 + vec3(0.1, 0.2, 0.3));
+  p *= 17.0;
+  return fract(p.x * p.y * p.z * (p.x + p.y + p.z));
+}
+float value_noise(vec3 x) {
+  vec3 i = floor(x);
+  vec3 f = fract(x);
+  f = f * f * (3.0 - 2.0 * f);
+  return mix(mix(mix(hash3(i), hash3(i + vec3(1, 0, 0)), f.x),
+                 mix(hash3(i + vec3(0, 1, 0)), hash3(i + vec3(1, 1, 0)), f.x), f.y),
+             mix(mix(hash3(i + vec3(0, 0, 1)), hash3(i + vec3(1, 0, 1)), f.x),
+                 mix(hash3(i + vec3(0, 1, 1)), hash3(i + vec3(1, 1, 1)), f.x), f.y), f.z);
+}
+vec3 eval_sh(vec3 n) {
+  return u_sh[0] * 0.282095
+       + u_sh[1] * (0.488603 * n.y) + u_sh[2] * (0.488603 * n.z) + u_sh[3] * (0.488603 * n.x)
+       + u_sh[4] * (1.092548 * n.x * n.y) + u_sh[5] * (1.092548 * n.y * n.z)
+       + u_sh[6] * (0.315392 * (3.0 * n.z * n.z - 1.0)) + u_sh[7] * (1.092548 * n.x * n.z)
+       + u_sh[8] * (0.546274 * (n.x * n.x - n.y * n.y));
+}
+vec3 linear_to_srgb(vec3 c) {
+  c = clamp(c, 0.0, 1.0);
+  return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), c));
+}
+#endif
+void main() {
+#if defined(OUT_RGB) || defined(OUT_NORMALS)
+  vec3 n = normalize(v_normal_cam);
+  if (!gl_FrontFacing) n = -n;
+#endif
+#ifdef OUT_RGB
+  vec3 albedo = u_base_color;
+  if (u_use_texture != 0) albedo *= texture(u_texture, v_uv).rgb;
+  if (u_use_vertex_color != 0) albedo *= v_color;
+  if (u_procedural == 1) {
+    vec3 c = floor(v_pos_mesh / u_procedural_scale);
+    if (mod(c.x + c.y + c.z, 2.0) >= 1.0) albedo = u_albedo2;
+  } else if (u_procedural == 2) {
+    albedo = mix(albedo, u_albedo2, value_noise(v_pos_mesh / u_procedural_scale));
+  }
+  vec3 diffuse = max(eval_sh(u_world_from_cam * n), vec3(0.0));
+  vec3 specular = vec3(0.0);
+  vec3 view = -normalize(v_pos_cam);
+  for (int i = 0; i < u_num_lights; ++i) {
+    vec3 l = u_light_vector[i].xyz;
+    vec3 c = u_light_color[i];
+    if (u_light_vector[i].w > 0.5) {
+      l -= v_pos_cam;
+      float d2 = max(dot(l, l), 1e-12);
+      c /= d2;
+      l *= inversesqrt(d2);
+    }
+    float ndl = dot(n, l);
+    if (ndl > 0.0) {
+      diffuse += c * ndl;
+      vec3 h = normalize(l + view);
+      specular += c * pow(max(dot(n, h), 0.0), u_shininess);
+    }
+  }
+  o_rgb = vec4(linear_to_srgb(albedo * diffuse + u_specular * specular), 1.0);
+#endif
+#ifdef OUT_DEPTH
+  o_depth = v_pos_cam.z;
+#endif
+#ifdef OUT_MASK
+  o_label = u_label;
+#endif
+#ifdef OUT_NORMALS
+  o_normal = vec4(n, 0.0);
+#endif
+#ifdef OUT_POINTS
+  o_point = vec4(v_pos_cam, 1.0);
+#endif
+}
+)";
+
+constexpr const char* kBackgroundVertex = R"(#version 450 core
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+constexpr const char* kBackgroundFragment = R"(
+uniform vec2 u_size;
+layout(binding = 0) uniform sampler2D u_background;
+void main() {
+#ifdef OUT_RGB
+  o_rgb = vec4(texture(u_background, gl_FragCoord.xy / u_size).rgb, 1.0);
+#endif
+#ifdef OUT_DEPTH
+  o_depth = 0.0;
+#endif
+#ifdef OUT_MASK
+  o_label = 0u;
+#endif
+#ifdef OUT_NORMALS
+  o_normal = vec4(0.0);
+#endif
+#ifdef OUT_POINTS
+  o_point = vec4(0.0);
+#endif
+}
+)";
+
+}  // namespace
+
+std::string mesh_vertex(int bits) { return header(bits) + kMeshVertex; }
+std::string mesh_fragment(int bits) { return header(bits) + kOutputs + kMeshFragment; }
+std::string background_vertex() { return kBackgroundVertex; }
+std::string background_fragment(int bits) { return header(bits) + kOutputs + kBackgroundFragment; }
+
+}  // namespace host3r::render::shaders
