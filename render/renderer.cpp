@@ -52,15 +52,11 @@ enum Uniform {
   kLabel,
   kWorldFromCam,
   kSh,
-  kNumLights,
   kLightVector,
   kLightColor,
   kBaseColor,
-  kUseTexture,
-  kUseVertexColor,
   kSpecular,
   kShininess,
-  kProcedural,
   kAlbedo2,
   kProceduralScale,
   kSize,
@@ -68,9 +64,8 @@ enum Uniform {
 };
 constexpr std::array<const char*, kNumUniforms> kUniformNames = {
     "u_clip_from_cam", "u_cam_from_mesh", "u_normal_cam_from_mesh", "u_label",   "u_world_from_cam",
-    "u_sh",            "u_num_lights",    "u_light_vector",         "u_light_color", "u_base_color",
-    "u_use_texture",   "u_use_vertex_color", "u_specular",          "u_shininess", "u_procedural",
-    "u_albedo2",       "u_procedural_scale", "u_size"};
+    "u_sh",            "u_light_vector",  "u_light_color",          "u_base_color",  "u_specular",
+    "u_shininess",     "u_albedo2",       "u_procedural_scale",     "u_size"};
 
 struct Program {
   GlObject program;
@@ -161,12 +156,13 @@ struct Renderer::Impl {
     return p;
   }
 
-  Program& mesh_program(int bits) {
-    auto it = mesh_programs.find(bits);
+  Program& mesh_program(const shaders::MeshKey& key) {
+    const int packed = key.packed();
+    auto it = mesh_programs.find(packed);
     if (it == mesh_programs.end()) {
       it = mesh_programs
-               .emplace(bits, make_program(link_program(shaders::mesh_vertex(bits), shaders::mesh_fragment(bits),
-                                                        fmt::format("mesh (outputs {})", bits))))
+               .emplace(packed, make_program(link_program(shaders::mesh_vertex(key), shaders::mesh_fragment(key),
+                                                          fmt::format("mesh (variant {})", packed))))
                .first;
     }
     return it->second;
@@ -334,44 +330,71 @@ struct Renderer::Impl {
     glEnable(GL_DEPTH_TEST);
     glDepthMask(GL_TRUE);
     glDepthFunc(GL_GREATER);
-    Program& p = mesh_program(bits);
-    glUseProgram(p.program.id());
-    const auto& loc = p.location;
-    glUniformMatrix4fv(loc[kClipFromCam], 1, GL_FALSE, to_float(clip_from_cam).data());
-    const Eigen::Matrix3d world_from_cam = view.cam_from_world.topLeftCorner<3, 3>().transpose();
-    if (bits & kRgbBit) {
-      const Eigen::Matrix3f wfc = world_from_cam.cast<float>();
-      glUniformMatrix3fv(loc[kWorldFromCam], 1, GL_FALSE, wfc.data());
-      std::array<float, 27> sh{};
-      for (size_t k = 0; k < 9; ++k)
-        for (int c = 0; c < 3; ++c) sh[k * 3 + static_cast<size_t>(c)] = scene.lighting.sh[k][c];
-      glUniform3fv(loc[kSh], 9, sh.data());
-      const int n = static_cast<int>(scene.lighting.lights.size());
-      std::array<float, 4 * Lighting::kMaxLights> vectors{};
-      std::array<float, 3 * Lighting::kMaxLights> colors{};
-      for (int i = 0; i < n; ++i) {
-        const Light& light = scene.lighting.lights[static_cast<size_t>(i)];
-        Eigen::Vector3d v;
-        if (light.kind == Light::Kind::kDirectional) {
-          v = (view.cam_from_world.topLeftCorner<3, 3>() * light.vector.cast<double>()).normalized();
-        } else {
-          v = (view.cam_from_world * light.vector.cast<double>().homogeneous()).head<3>();
-        }
-        for (int c = 0; c < 3; ++c) {
-          vectors[static_cast<size_t>(4 * i + c)] = float(v[c]);
-          colors[static_cast<size_t>(3 * i + c)] = light.color[c];
-        }
-        vectors[static_cast<size_t>(4 * i + 3)] = light.kind == Light::Kind::kPoint ? 1.0f : 0.0f;
+
+    // View-dependent uniform values, uploaded whenever a program is bound.
+    const Eigen::Matrix4f clip_f = to_float(clip_from_cam);
+    const Eigen::Matrix3f world_from_cam = view.cam_from_world.topLeftCorner<3, 3>().transpose().cast<float>();
+    std::array<float, 27> sh{};
+    for (size_t k = 0; k < 9; ++k)
+      for (int c = 0; c < 3; ++c) sh[k * 3 + static_cast<size_t>(c)] = scene.lighting.sh[k][c];
+    const int num_lights = static_cast<int>(scene.lighting.lights.size());
+    std::array<float, 4 * Lighting::kMaxLights> light_vectors{};
+    std::array<float, 3 * Lighting::kMaxLights> light_colors{};
+    for (int i = 0; i < num_lights; ++i) {
+      const Light& light = scene.lighting.lights[static_cast<size_t>(i)];
+      Eigen::Vector3d v;
+      if (light.kind == Light::Kind::kDirectional) {
+        v = (view.cam_from_world.topLeftCorner<3, 3>() * light.vector.cast<double>()).normalized();
+      } else {
+        v = (view.cam_from_world * light.vector.cast<double>().homogeneous()).head<3>();
       }
-      glUniform1i(loc[kNumLights], n);
-      if (n > 0) {
-        glUniform4fv(loc[kLightVector], n, vectors.data());
-        glUniform3fv(loc[kLightColor], n, colors.data());
+      for (int c = 0; c < 3; ++c) {
+        light_vectors[static_cast<size_t>(4 * i + c)] = float(v[c]);
+        light_colors[static_cast<size_t>(3 * i + c)] = light.color[c];
       }
+      light_vectors[static_cast<size_t>(4 * i + 3)] = light.kind == Light::Kind::kPoint ? 1.0f : 0.0f;
     }
+
+    // Front to back (by bounding-box centre depth) so early depth tests reject hidden fragments.
+    std::vector<std::pair<double, const Instance*>> order;
     for (const Instance& inst : scene.instances) {
       if (!inst.visible || !filter(inst)) continue;
+      const GpuMesh& m = mesh(inst.mesh);
+      const Eigen::Vector3d c = m.box.valid() ? Eigen::Vector3d(m.box.center().cast<double>()) : Eigen::Vector3d::Zero();
+      order.emplace_back((view.cam_from_world * inst.world_from_mesh * c.homogeneous()).z(), &inst);
+    }
+    std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+
+    const Program* bound = nullptr;
+    for (const auto& [depth, inst_ptr] : order) {
+      const Instance& inst = *inst_ptr;
       GpuMesh& m = mesh(inst.mesh);
+      const Material& mat = inst.material;
+      shaders::MeshKey key;
+      key.output_bits = bits;
+      const bool textured = mat.use_texture && m.has_texture;
+      if (bits & kRgbBit) {
+        key.texture = textured;
+        key.vertex_color = mat.use_vertex_colors && m.has_colors;
+        key.procedural = static_cast<int>(mat.procedural);
+        key.num_lights = num_lights;
+        key.specular = mat.specular > 0 && num_lights > 0;
+      }
+      const Program& p = mesh_program(key);
+      const auto& loc = p.location;
+      if (&p != bound) {
+        bound = &p;
+        glUseProgram(p.program.id());
+        glUniformMatrix4fv(loc[kClipFromCam], 1, GL_FALSE, clip_f.data());
+        if (bits & kRgbBit) {
+          glUniformMatrix3fv(loc[kWorldFromCam], 1, GL_FALSE, world_from_cam.data());
+          glUniform3fv(loc[kSh], 9, sh.data());
+          if (num_lights > 0) {
+            glUniform4fv(loc[kLightVector], num_lights, light_vectors.data());
+            glUniform3fv(loc[kLightColor], num_lights, light_colors.data());
+          }
+        }
+      }
       const Eigen::Matrix4d cam_from_mesh = view.cam_from_world * inst.world_from_mesh;
       const Eigen::Matrix3d linear = cam_from_mesh.topLeftCorner<3, 3>();
       const Eigen::Matrix3f normal_matrix = linear.inverse().transpose().cast<float>();
@@ -379,14 +402,9 @@ struct Renderer::Impl {
       glUniformMatrix3fv(loc[kNormalCamFromMesh], 1, GL_FALSE, normal_matrix.data());
       glUniform1ui(loc[kLabel], inst.label);
       if (bits & kRgbBit) {
-        const Material& mat = inst.material;
-        const bool textured = mat.use_texture && m.has_texture;
         glUniform3f(loc[kBaseColor], mat.base_color.x(), mat.base_color.y(), mat.base_color.z());
-        glUniform1i(loc[kUseTexture], textured ? 1 : 0);
-        glUniform1i(loc[kUseVertexColor], mat.use_vertex_colors && m.has_colors ? 1 : 0);
         glUniform1f(loc[kSpecular], mat.specular);
         glUniform1f(loc[kShininess], mat.shininess);
-        glUniform1i(loc[kProcedural], static_cast<int>(mat.procedural));
         glUniform3f(loc[kAlbedo2], mat.albedo2.x(), mat.albedo2.y(), mat.albedo2.z());
         glUniform1f(loc[kProceduralScale], std::max(mat.procedural_scale, 1e-6f));
         if (textured) glBindTextureUnit(0, m.texture.id());
@@ -394,6 +412,12 @@ struct Renderer::Impl {
       // The y-mirrored window (projection.h) turns outward counter-clockwise faces clockwise;
       // a mirroring pose flips them back.
       glFrontFace(linear.determinant() > 0 ? GL_CW : GL_CCW);
+      if (inst.double_sided) {
+        glDisable(GL_CULL_FACE);
+      } else {
+        glEnable(GL_CULL_FACE);
+        glCullFace(GL_BACK);
+      }
       glBindVertexArray(m.vao.id());
       glDrawElements(GL_TRIANGLES, m.num_indices, GL_UNSIGNED_INT, nullptr);
     }

@@ -71,6 +71,9 @@ struct Instance {
   uint16_t label = 1;  // 0 is background; use >= 1
   Material material;
   bool visible = true;
+  // false: back faces are culled, which is faster (no hidden-side shading) and correct only
+  // for closed meshes with consistent outward winding (counter-clockwise seen from outside).
+  bool double_sided = true;
 };
 
 struct Scene {

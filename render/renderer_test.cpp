@@ -432,6 +432,42 @@ TEST(Renderer, NormalsFaceTheCameraFromBothSidesAndUnderMirroring) {
   f.renderer->remove_mesh(id);
 }
 
+TEST(Renderer, BackFaceCullingKeepsClosedMeshesAndDropsHiddenSides) {
+  auto& f = fixture();
+  Scene culled = f.analytic.scene;
+  culled.instances.resize(2);  // sphere and box: closed, outward wound
+  Scene both_sides = culled;
+  for (auto& inst : culled.instances) inst.double_sided = false;
+  for (const auto& vc : analytic_views()) {
+    const View view{vc.intrinsics, vc.cam_from_world, std::nullopt};
+    const RenderedView a = f.renderer->render(culled, view, all_outputs());
+    const RenderedView b = f.renderer->render(both_sides, view, all_outputs());
+    EXPECT_EQ(a.mask, b.mask);
+    // Away from silhouettes (where sub-pixel snapping may pick the adjacent back face) the
+    // culled render is identical.
+    const ReferenceImage ref = testing::raycast(std::vector<PosedMesh>(f.analytic.posed.begin(), f.analytic.posed.begin() + 2),
+                                                vc.intrinsics, vc.cam_from_world);
+    int differ = 0;
+    for (size_t i = 0; i < a.depth.size(); ++i) {
+      if (ref.pixels[i].ambiguous) continue;
+      differ += a.depth[i] != b.depth[i] || a.normals[3 * i] != b.normals[3 * i] ? 1 : 0;
+    }
+    EXPECT_EQ(differ, 0);
+  }
+  // A single-sided plane seen from behind disappears; under a mirroring pose it stays visible.
+  FacingPlane plane;
+  const MeshId id = f.renderer->add_mesh(plane.mesh);
+  const View view{kCameraA, Eigen::Matrix4d::Identity(), std::nullopt};
+  Scene scene;
+  scene.instances = {Instance{id, plane.world_from_mesh, 1, {}, true, false}};
+  EXPECT_EQ(f.renderer->render(scene, view).label_at(160, 120), 1);
+  scene.instances[0].world_from_mesh.col(0) *= -1.0;
+  EXPECT_EQ(f.renderer->render(scene, view).label_at(160, 120), 1);
+  scene.instances[0].world_from_mesh = pose(Eigen::Matrix3d::Identity(), {0, 0, 1});
+  EXPECT_EQ(f.renderer->render(scene, view).label_at(160, 120), 0);
+  f.renderer->remove_mesh(id);
+}
+
 TEST(Renderer, BatchEqualsSingleRendersInOrder) {
   auto& f = fixture();
   std::vector<View> views;

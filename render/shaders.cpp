@@ -5,8 +5,15 @@
 namespace host3r::render::shaders {
 namespace {
 
-std::string header(int bits) {
+std::string header(int bits, const MeshKey* key = nullptr) {
   std::string s = "#version 450 core\n";
+  if (key != nullptr && (bits & 1)) {
+    if (key->texture) s += "#define USE_TEXTURE\n";
+    if (key->vertex_color) s += "#define USE_VERTEX_COLOR\n";
+    if (key->procedural != 0) s += fmt::format("#define PROCEDURAL {}\n", key->procedural);
+    if (key->specular) s += "#define USE_SPECULAR\n";
+    s += fmt::format("#define NUM_LIGHTS {}\n", key->num_lights);
+  }
   if (bits & 1) s += "#define OUT_RGB\n";
   if (bits & 2) s += "#define OUT_DEPTH\n";
   if (bits & 4) s += "#define OUT_MASK\n";
@@ -67,19 +74,24 @@ uniform uint u_label;
 #ifdef OUT_RGB
 uniform mat3 u_world_from_cam;
 uniform vec3 u_sh[9];
-uniform int u_num_lights;
-uniform vec4 u_light_vector[8];  // camera frame; w = 0 direction to light, w = 1 position
-uniform vec3 u_light_color[8];
+#if NUM_LIGHTS > 0
+uniform vec4 u_light_vector[NUM_LIGHTS];  // camera frame; w = 0 direction to light, w = 1 position
+uniform vec3 u_light_color[NUM_LIGHTS];
+#endif
 uniform vec3 u_base_color;
-uniform int u_use_texture;
-uniform int u_use_vertex_color;
+#ifdef USE_SPECULAR
 uniform float u_specular;
 uniform float u_shininess;
-uniform int u_procedural;  // 0 none, 1 checker, 2 noise
+#endif
+#ifdef PROCEDURAL
 uniform vec3 u_albedo2;
 uniform float u_procedural_scale;
+#endif
+#ifdef USE_TEXTURE
 layout(binding = 0) uniform sampler2D u_texture;
+#endif
 
+#if defined(PROCEDURAL) && PROCEDURAL == 2
 float hash3(vec3 p) {
   p = fract(p * 0.3183099 + vec3(0.1, 0.2, 0.3));
   p *= 17.0;
@@ -94,6 +106,7 @@ float value_noise(vec3 x) {
              mix(mix(hash3(i + vec3(0, 0, 1)), hash3(i + vec3(1, 0, 1)), f.x),
                  mix(hash3(i + vec3(0, 1, 1)), hash3(i + vec3(1, 1, 1)), f.x), f.y), f.z);
 }
+#endif
 vec3 eval_sh(vec3 n) {
   return u_sh[0] * 0.282095
        + u_sh[1] * (0.488603 * n.y) + u_sh[2] * (0.488603 * n.z) + u_sh[3] * (0.488603 * n.x)
@@ -113,34 +126,43 @@ void main() {
 #endif
 #ifdef OUT_RGB
   vec3 albedo = u_base_color;
-  if (u_use_texture != 0) albedo *= texture(u_texture, v_uv).rgb;
-  if (u_use_vertex_color != 0) albedo *= v_color;
-  if (u_procedural == 1) {
-    vec3 c = floor(v_pos_mesh / u_procedural_scale);
-    if (mod(c.x + c.y + c.z, 2.0) >= 1.0) albedo = u_albedo2;
-  } else if (u_procedural == 2) {
-    albedo = mix(albedo, u_albedo2, value_noise(v_pos_mesh / u_procedural_scale));
-  }
+#ifdef USE_TEXTURE
+  albedo *= texture(u_texture, v_uv).rgb;
+#endif
+#ifdef USE_VERTEX_COLOR
+  albedo *= v_color;
+#endif
+#if defined(PROCEDURAL) && PROCEDURAL == 1
+  vec3 cell = floor(v_pos_mesh / u_procedural_scale);
+  albedo = mod(cell.x + cell.y + cell.z, 2.0) >= 1.0 ? u_albedo2 : albedo;
+#elif defined(PROCEDURAL) && PROCEDURAL == 2
+  albedo = mix(albedo, u_albedo2, value_noise(v_pos_mesh / u_procedural_scale));
+#endif
   vec3 diffuse = max(eval_sh(u_world_from_cam * n), vec3(0.0));
+  vec3 color = vec3(0.0);
+#if NUM_LIGHTS > 0
   vec3 specular = vec3(0.0);
   vec3 view = -normalize(v_pos_cam);
-  for (int i = 0; i < u_num_lights; ++i) {
+  for (int i = 0; i < NUM_LIGHTS; ++i) {
     vec3 l = u_light_vector[i].xyz;
     vec3 c = u_light_color[i];
-    if (u_light_vector[i].w > 0.5) {
-      l -= v_pos_cam;
-      float d2 = max(dot(l, l), 1e-12);
-      c /= d2;
-      l *= inversesqrt(d2);
-    }
-    float ndl = dot(n, l);
-    if (ndl > 0.0) {
-      diffuse += c * ndl;
-      vec3 h = normalize(l + view);
-      specular += c * pow(max(dot(n, h), 0.0), u_shininess);
-    }
+    // Branch-free point/directional select: w = 1 for point lights.
+    vec3 to_light = l - u_light_vector[i].w * v_pos_cam;
+    float d2 = max(dot(to_light, to_light), 1e-12);
+    l = to_light * inversesqrt(d2);
+    c /= mix(1.0, d2, u_light_vector[i].w);
+    float ndl = max(dot(n, l), 0.0);
+    diffuse += c * ndl;
+#ifdef USE_SPECULAR
+    vec3 h = normalize(l + view);
+    specular += c * (ndl > 0.0 ? pow(max(dot(n, h), 0.0), u_shininess) : 0.0);
+#endif
   }
-  o_rgb = vec4(linear_to_srgb(albedo * diffuse + u_specular * specular), 1.0);
+#ifdef USE_SPECULAR
+  color += u_specular * specular;
+#endif
+#endif
+  o_rgb = vec4(linear_to_srgb(albedo * diffuse + color), 1.0);
 #endif
 #ifdef OUT_DEPTH
   o_depth = v_pos_cam.z;
@@ -188,8 +210,14 @@ void main() {
 
 }  // namespace
 
-std::string mesh_vertex(int bits) { return header(bits) + kMeshVertex; }
-std::string mesh_fragment(int bits) { return header(bits) + kOutputs + kMeshFragment; }
+int MeshKey::packed() const {
+  if (!(output_bits & 1)) return output_bits;
+  return output_bits | (texture ? 1 << 5 : 0) | (vertex_color ? 1 << 6 : 0) | (procedural << 7) | (num_lights << 9) |
+         (specular ? 1 << 13 : 0);
+}
+
+std::string mesh_vertex(const MeshKey& key) { return header(key.output_bits, &key) + kMeshVertex; }
+std::string mesh_fragment(const MeshKey& key) { return header(key.output_bits, &key) + kOutputs + kMeshFragment; }
 std::string background_vertex() { return kBackgroundVertex; }
 std::string background_fragment(int bits) { return header(bits) + kOutputs + kBackgroundFragment; }
 

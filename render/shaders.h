@@ -12,9 +12,21 @@ inline constexpr int kLocationNormals = 3;
 inline constexpr int kLocationPoints = 4;
 inline constexpr int kNumLocations = 5;
 
-// `output_bits` uses Outputs::bits() (1 rgb, 2 depth, 4 mask, 8 normals, 16 points).
-std::string mesh_vertex(int output_bits);
-std::string mesh_fragment(int output_bits);
+// Compile-time specialisation of the mesh program. llvmpipe runs every branch of a shader
+// under a lane mask, so features a material does not use are compiled out rather than
+// skipped with uniforms. Material fields only matter when the rgb output is on.
+struct MeshKey {
+  int output_bits = 0;  // Outputs::bits() (1 rgb, 2 depth, 4 mask, 8 normals, 16 points)
+  bool texture = false;
+  bool vertex_color = false;
+  int procedural = 0;   // Material::Procedural as int
+  int num_lights = 0;   // 0..8, loop unrolled
+  bool specular = false;
+  int packed() const;
+};
+
+std::string mesh_vertex(const MeshKey& key);
+std::string mesh_fragment(const MeshKey& key);
 // Full-screen triangle drawing the background image into rgb and clear values elsewhere.
 std::string background_vertex();
 std::string background_fragment(int output_bits);
