@@ -100,7 +100,7 @@ struct Slot {
   GlFence fence;
   bool pending = false;
   size_t view_index = 0;
-  RenderedView meta;  // size and near/far, images empty
+  RenderedView image;  // reused between views unless the sink moves the images out
   int bits = 0;
 };
 
@@ -487,9 +487,13 @@ struct Renderer::Impl {
     slot.pending = true;
   }
 
-  RenderedView finish_readback(Slot& slot) {
+  // Copies the slot's pixel buffers into slot.image (whose vectors keep their capacity).
+  RenderedView& finish_readback(Slot& slot) {
     slot.fence.wait();
-    RenderedView out = slot.meta;
+    RenderedView& out = slot.image;
+    for (auto* v : {&out.rgb, &out.mask}) v->clear();
+    for (auto* v : {&out.depth, &out.normals, &out.points}) v->clear();
+    out.mask16.clear();
     const size_t pixels = static_cast<size_t>(out.width) * static_cast<size_t>(out.height);
     for (int loc = 0; loc < shaders::kNumLocations; ++loc) {
       if (!(slot.bits & (1 << loc))) continue;
@@ -499,7 +503,7 @@ struct Renderer::Impl {
       const void* data = glMapNamedBufferRange(pbo, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT);
       HOST3R_CHECK_MSG(data != nullptr, "glMapNamedBufferRange of {} bytes failed", bytes);
       auto copy = [&](auto& vec, size_t count) {
-        vec.resize(count);
+        vec.resize(count);  // no reallocation when the capacity is kept from the last view
         std::memcpy(vec.data(), data, bytes);
       };
       switch (loc) {
@@ -531,20 +535,19 @@ struct Renderer::Impl {
     }
     for (size_t i = 0; i < views.size(); ++i) {
       Slot& slot = slots[i % slots.size()];
-      if (slot.pending) sink(slot.view_index, finish_readback(slot));
+      if (slot.pending) sink(slot.view_index, std::move(finish_readback(slot)));
       const auto [near, far] = render_to_target(scene, views[i], bits, filter);
-      slot.meta = RenderedView{};
-      slot.meta.width = views[i].intrinsics.width;
-      slot.meta.height = views[i].intrinsics.height;
-      slot.meta.near = near;
-      slot.meta.far = far;
+      slot.image.width = views[i].intrinsics.width;
+      slot.image.height = views[i].intrinsics.height;
+      slot.image.near = near;
+      slot.image.far = far;
       slot.view_index = i;
       start_readback(slot, bits);
     }
     // Drain in view order: the oldest pending slot is the one after the last used.
     for (size_t k = 0; k < slots.size(); ++k) {
       Slot& slot = slots[(views.size() + k) % slots.size()];
-      if (slot.pending) sink(slot.view_index, finish_readback(slot));
+      if (slot.pending) sink(slot.view_index, std::move(finish_readback(slot)));
     }
     check_gl("render");
   }
@@ -641,7 +644,9 @@ MeshId Renderer::add_mesh(const core::TriangleMesh& mesh) {
     glTextureStorage2D(m.texture.id(), levels, GL_SRGB8, tw, th);
     glTextureSubImage2D(m.texture.id(), 0, 0, 0, tw, th, GL_RGB, GL_UNSIGNED_BYTE, flipped.data());
     glGenerateTextureMipmap(m.texture.id());
-    glTextureParameteri(m.texture.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(m.texture.id(), GL_TEXTURE_MIN_FILTER,
+                        impl_->options.texture_filter == TextureFilter::kTrilinear ? GL_LINEAR_MIPMAP_LINEAR
+                                                                                   : GL_LINEAR_MIPMAP_NEAREST);
     glTextureParameteri(m.texture.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTextureParameteri(m.texture.id(), GL_TEXTURE_WRAP_S, GL_REPEAT);
     glTextureParameteri(m.texture.id(), GL_TEXTURE_WRAP_T, GL_REPEAT);

@@ -39,10 +39,15 @@
 namespace host3r::render {
 
 enum class LabelFormat { kU8, kU16 };
+// Minification filter of mesh textures: kMipmapBilinear (GL_LINEAR_MIPMAP_NEAREST) is ~10%
+// faster on llvmpipe than kTrilinear (GL_LINEAR_MIPMAP_LINEAR), at the cost of visible
+// mip-level seams on receding surfaces.
+enum class TextureFilter { kMipmapBilinear, kTrilinear };
 
 struct RendererOptions {
   ContextOptions context;
   LabelFormat label_format = LabelFormat::kU8;
+  TextureFilter texture_filter = TextureFilter::kMipmapBilinear;
   // Samples for the colour output (1 = no anti-aliasing). Depth/labels/normals/points always
   // come from a separate single-sample pass when > 1.
   int msaa_samples = 1;
@@ -138,7 +143,9 @@ class Renderer {
 
   RenderedView render(const Scene& scene, const View& view, const Outputs& outputs = {});
   // Renders every view of the scene; sink(i, image) receives them in order. Readback of view i
-  // overlaps with rendering of view i + 1 (pipeline_depth views in flight).
+  // overlaps with rendering of view i + 1 (pipeline_depth views in flight). The sink may move
+  // the image (or some of its vectors) out; whatever it leaves is reused for a later view, so
+  // a sink that only reads the images avoids all per-view allocation.
   void render_batch(const Scene& scene, std::span<const View> views, const Outputs& outputs,
                     const std::function<void(size_t, RenderedView&&)>& sink);
   std::vector<RenderedView> render_batch(const Scene& scene, std::span<const View> views,

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <ctime>
 #include <numbers>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,9 @@ struct Args {
   bool texture = true;
   bool lights = true;
   bool cull = true;
+  bool small = true;  // 224x224
+  bool large = true;  // 512x384
+  bool all_sets = false;
 };
 
 Args parse(int argc, char** argv) {
@@ -94,8 +98,11 @@ Args parse(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-texture")) a.texture = false;
     else if (!std::strcmp(argv[i], "--no-lights")) a.lights = false;
     else if (!std::strcmp(argv[i], "--double-sided")) a.cull = false;
+    else if (!std::strcmp(argv[i], "--only-224")) a.large = false;
+    else if (!std::strcmp(argv[i], "--only-512")) a.small = false;
+    else if (!std::strcmp(argv[i], "--all-outputs")) a.all_sets = true;
     else {
-      std::fprintf(stderr, "usage: bench_render [--views N] [--repeats R] [--msaa S] [--no-texture] [--no-lights] [--double-sided]\n");
+      std::fprintf(stderr, "usage: bench_render [--views N] [--repeats R] [--msaa S] [--no-texture] [--no-lights] [--double-sided] [--only-224|--only-512] [--all-outputs]\n");
       std::exit(2);
     }
   }
@@ -157,7 +164,11 @@ int main(int argc, char** argv) {
                       {"rgb", {true, false, false, false, false}},
                       {"depth", {false, true, false, false, false}},
                       {"mask", {false, false, true, false, false}}};
-  for (const Size size : {Size{224, 224}, Size{512, 384}}) {
+  std::vector<Size> sizes;
+  if (args.small) sizes.push_back({224, 224});
+  if (args.large) sizes.push_back({512, 384});
+  const size_t num_sets = args.all_sets ? std::size(sets) : 2;
+  for (const Size size : sizes) {
     std::vector<render::View> views;
     const double f = 0.9 * size.w;
     for (int i = 0; i < args.views; ++i) {
@@ -174,7 +185,7 @@ int main(int argc, char** argv) {
       views.push_back(render::View{render::Intrinsics{f, f * 1.02, 0.5 * size.w - 0.5, 0.5 * size.h - 0.5, size.w, size.h},
                                    cam_from_world, std::nullopt});
     }
-    for (const Set& set : sets) {
+    for (const Set& set : std::span(sets).first(num_sets)) {
       double covered = 0;
       renderer.render_batch(scene, std::span(views).first(2), set.outputs);  // warm-up: shader compile, buffers
       std::vector<double> rates, cpu_ms;
