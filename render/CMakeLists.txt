@@ -7,7 +7,7 @@ host3r_add_library(render
     renderer.cpp
     shaders.cpp
     shapes.cpp
-  DEPS host3r::core_util Eigen3::Eigen
+  DEPS host3r::core_util host3r::core_geometry Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::EPOXY PkgConfig::EGL)
 
 host3r_add_test(render_projection

@@ -1,37 +1,10 @@
 #include "render/projection.h"
 
 #include <algorithm>
-#include <cmath>
 
 #include "core/util/check.h"
 
 namespace host3r::render {
-
-Eigen::Matrix3d Intrinsics::K() const {
-  Eigen::Matrix3d k;
-  k << fx, 0, cx, 0, fy, cy, 0, 0, 1;
-  return k;
-}
-
-void Intrinsics::check() const {
-  const double values[] = {fx, fy, cx, cy};
-  const char* names[] = {"fx", "fy", "cx", "cy"};
-  for (int i = 0; i < 4; ++i) {
-    if (!std::isfinite(values[i])) core::throw_input_error("intrinsics: {} is {}, expected a finite number", names[i], values[i]);
-  }
-  if (!(fx > 0) || !(fy > 0)) core::throw_input_error("intrinsics: focal lengths fx={} fy={}, expected > 0", fx, fy);
-  if (width <= 0 || height <= 0) {
-    core::throw_input_error("intrinsics: image size {}x{}, expected positive width and height", width, height);
-  }
-}
-
-Eigen::Vector2d Intrinsics::project(const Eigen::Vector3d& x) const {
-  return {fx * x.x() / x.z() + cx, fy * x.y() / x.z() + cy};
-}
-
-Eigen::Vector3d Intrinsics::unproject(double u, double v, double z) const {
-  return {(u - cx) / fx * z, (v - cy) / fy * z, z};
-}
 
 Eigen::Matrix4d clip_from_camera(const Intrinsics& in, double near, double far) {
   HOST3R_CHECK_MSG(near > 0 && far > near, "near={} far={}", near, far);

@@ -1,5 +1,5 @@
 #pragma once
-// OpenCV pinhole intrinsics and the OpenGL clip transform that reproduces them exactly.
+// The OpenGL clip transform that reproduces OpenCV pinhole intrinsics exactly.
 //
 // Camera convention (shared/design/ARCHITECTURE.md): x right, y down, z forward; pixel (u, v)
 // has its centre at the integer coordinates (u, v); K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]];
@@ -16,26 +16,15 @@
 // near-uniform relative precision over the whole range (Reed 2015, "Depth precision visualized").
 #include <Eigen/Core>
 
+#include "core/geometry/camera.h"
+
 #include <utility>
 
 namespace host3r::render {
 
-struct Intrinsics {
-  double fx = 0;
-  double fy = 0;
-  double cx = 0;
-  double cy = 0;
-  int width = 0;
-  int height = 0;
-
-  Eigen::Matrix3d K() const;
-  // Throws core::InputError naming the bad field (non-positive focal or size, non-finite value).
-  void check() const;
-  // Projection of a camera-frame point (Z > 0) to pixel coordinates (u, v).
-  Eigen::Vector2d project(const Eigen::Vector3d& x_cam) const;
-  // The camera-frame point at depth z (metres along the optical axis) through pixel (u, v).
-  Eigen::Vector3d unproject(double u, double v, double z) const;
-};
+// Intrinsics are core::PinholeCamera (core/geometry/camera.h): fx, fy, cx, cy in pixels and
+// the image size.
+using Intrinsics = core::PinholeCamera;
 
 // Clip-from-camera matrix (column vector convention, clip = P * [X Y Z 1]^T) for reversed-Z,
 // zero-to-one depth: x_ndc = 2 (u + 0.5) / width - 1, y_ndc = 2 (v + 0.5) / height - 1,

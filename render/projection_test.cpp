@@ -19,7 +19,7 @@ Eigen::Vector3d window_from_camera(const Eigen::Matrix4d& clip_from_cam, const I
 }
 
 TEST(ClipFromCamera, PixelCentreMappingMatchesOpenCvProjection) {
-  const Intrinsics in{612.5, 540.25, 301.7, 170.2, 640, 360};
+  const Intrinsics in{640, 360, 612.5, 540.25, 301.7, 170.2};
   const double near = 0.05, far = 7.0;
   const Eigen::Matrix4d p = clip_from_camera(in, near, far);
   core::Rng rng(7, 0);
@@ -35,7 +35,7 @@ TEST(ClipFromCamera, PixelCentreMappingMatchesOpenCvProjection) {
 }
 
 TEST(ClipFromCamera, ReversedDepthRange) {
-  const Intrinsics in{100, 80, 50, 40, 100, 80};
+  const Intrinsics in{100, 80, 100, 80, 50, 40};
   const Eigen::Matrix4d p = clip_from_camera(in, 0.1, 10.0);
   EXPECT_NEAR(window_from_camera(p, in, {0, 0, 0.1}).z(), 1.0, 1e-12);
   EXPECT_NEAR(window_from_camera(p, in, {0, 0, 10.0}).z(), 0.0, 1e-12);
@@ -44,25 +44,14 @@ TEST(ClipFromCamera, ReversedDepthRange) {
 }
 
 TEST(ClipFromCamera, TopLeftAndBottomRightPixels) {
-  const Intrinsics in{200, 150, 63.5, 47.5, 128, 96};
+  const Intrinsics in{128, 96, 200, 150, 63.5, 47.5};
   const Eigen::Matrix4d p = clip_from_camera(in, 0.5, 2.0);
-  const Eigen::Vector3d top_left = in.unproject(0, 0, 1.0);
-  const Eigen::Vector3d bottom_right = in.unproject(127, 95, 1.0);
+  const Eigen::Vector3d top_left = in.unproject({0, 0}, 1.0);
+  const Eigen::Vector3d bottom_right = in.unproject({127, 95}, 1.0);
   EXPECT_NEAR(window_from_camera(p, in, top_left).x(), 0.5, 1e-12);
   EXPECT_NEAR(window_from_camera(p, in, top_left).y(), 0.5, 1e-12);
   EXPECT_NEAR(window_from_camera(p, in, bottom_right).x(), 127.5, 1e-12);
   EXPECT_NEAR(window_from_camera(p, in, bottom_right).y(), 95.5, 1e-12);
-}
-
-TEST(Intrinsics, ProjectUnprojectRoundTripAndChecks) {
-  const Intrinsics in{500, 450, 320.5, 200.25, 640, 400};
-  const Eigen::Vector3d x = in.unproject(12.25, 300.5, 2.5);
-  EXPECT_NEAR(x.z(), 2.5, 1e-15);
-  EXPECT_TRUE(in.project(x).isApprox(Eigen::Vector2d(12.25, 300.5), 1e-14));
-  EXPECT_NO_THROW(in.check());
-  EXPECT_THROW((Intrinsics{0, 450, 320, 200, 640, 400}.check()), core::InputError);
-  EXPECT_THROW((Intrinsics{500, 450, 320, 200, 0, 400}.check()), core::InputError);
-  EXPECT_THROW((Intrinsics{500, 450, std::nan(""), 200, 640, 400}.check()), core::InputError);
 }
 
 TEST(NearFar, EnclosesRangeAndClampsBehindCamera) {

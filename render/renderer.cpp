@@ -426,7 +426,7 @@ struct Renderer::Impl {
   // Renders one view into the target (all passes); returns near/far.
   std::pair<double, double> render_to_target(const Scene& scene, const View& view, int bits,
                                              const std::function<bool(const Instance&)>& filter) {
-    view.intrinsics.check();
+    view.intrinsics.check("view intrinsics");
     const int w = view.intrinsics.width, h = view.intrinsics.height;
     ensure_target(w, h, bits);
     auto [near, far] = near_far(scene, view);

@@ -91,7 +91,7 @@ struct Scene {
 };
 
 struct View {
-  Intrinsics intrinsics;
+  Intrinsics intrinsics;  // core::PinholeCamera
   Eigen::Matrix4d cam_from_world = Eigen::Matrix4d::Identity();
   // Optional explicit clip planes (metres); by default chosen from the scene's bounds.
   std::optional<std::pair<double, double>> near_far;

@@ -19,8 +19,8 @@ using testing::PosedMesh;
 using testing::ReferenceImage;
 
 // Non-square pixels and off-centre principal points, at two resolutions (one odd-sized).
-const Intrinsics kCameraA{300.0, 260.0, 171.3, 109.6, 320, 240};
-const Intrinsics kCameraB{410.0, 350.0, 100.2, 140.7, 257, 193};
+const Intrinsics kCameraA{320, 240, 300.0, 260.0, 171.3, 109.6};
+const Intrinsics kCameraB{257, 193, 410.0, 350.0, 100.2, 140.7};
 
 // OpenCV-convention cam_from_world looking from eye at target, world `up` pointing up in the image.
 Eigen::Matrix4d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, const Eigen::Vector3d& up) {
@@ -140,7 +140,7 @@ TEST(Renderer, DepthLabelsNormalsPointsMatchRayCastOnAnalyticScene) {
         const Eigen::Vector3d n = pixel3(img.normals, img.width, u, v);
         ASSERT_NEAR(n.norm(), 1.0, 2e-3);
         if (rp.label == 1) {
-          const Eigen::Vector3d hit = vc.intrinsics.unproject(u, v, rp.depth);
+          const Eigen::Vector3d hit = vc.intrinsics.unproject(Eigen::Vector2d(u, v), rp.depth);
           const double a = angle_deg(n, (hit - center_cam).normalized());
           worst_sphere_normal = std::max(worst_sphere_normal, a);
           ASSERT_LT(a, 1.0) << "pixel (" << u << ", " << v << ")";
@@ -151,7 +151,7 @@ TEST(Renderer, DepthLabelsNormalsPointsMatchRayCastOnAnalyticScene) {
         }
         // Pointmap straight from the shader = unprojected depth.
         const Eigen::Vector3d x = pixel3(img.points, img.width, u, v);
-        ASSERT_LT((x - vc.intrinsics.unproject(u, v, rp.depth)).norm(), 1e-4 * rp.depth);
+        ASSERT_LT((x - vc.intrinsics.unproject(Eigen::Vector2d(u, v), rp.depth)).norm(), 1e-4 * rp.depth);
       }
     }
     // All three surfaces are in view and most pixels are unambiguous.
@@ -178,7 +178,7 @@ TEST(Renderer, SphereCoverageMatchesAnalyticSilhouette) {
     int64_t analytic = 0, rendered = 0;
     for (int v = 0; v < img.height; ++v) {
       for (int u = 0; u < img.width; ++u) {
-        const Eigen::Vector3d d = vc.intrinsics.unproject(u, v, 1.0).normalized();
+        const Eigen::Vector3d d = vc.intrinsics.unproject(Eigen::Vector2d(u, v), 1.0).normalized();
         if (c.squaredNorm() - std::pow(c.dot(d), 2) <= r2) ++analytic;
         rendered += img.mask[size_t(v) * size_t(img.width) + size_t(u)] == 1 ? 1 : 0;
       }
@@ -329,7 +329,7 @@ TEST(Renderer, DiffuseSpecularAndEnvironmentShading) {
   scene.lighting.lights = {Light{Light::Kind::kPoint, Eigen::Vector3f::Zero(), {0.6f, 0.6f, 0.6f}}};
   img = f.renderer->render(scene, view);
   for (const auto& [u, v] : {std::pair{171, 110}, std::pair{60, 30}, std::pair{280, 200}}) {
-    const Eigen::Vector3d p = kCameraA.unproject(u, v, 1.0);
+    const Eigen::Vector3d p = kCameraA.unproject(Eigen::Vector2d(u, v), 1.0);
     const float d2 = float(p.squaredNorm()), ndl = float(1.0 / p.norm());
     const Eigen::Vector3f want = mat.base_color * (0.6f / d2 * ndl) + Eigen::Vector3f::Constant(0.3f * 0.6f / d2 * std::pow(ndl, 16.0f));
     expect_rgb_near(rgb_at(img, u, v), to_bytes(want), 1, "point + specular");
@@ -619,7 +619,7 @@ TEST(Renderer, BadInputsThrowNamingTheProblem) {
   scene.instances[0].label = 1;
   scene.instances[0].mesh = 1234;
   EXPECT_THROW(f.renderer->render(scene, view), core::InputError);
-  EXPECT_THROW(f.renderer->render(f.analytic.scene, View{Intrinsics{0, 1, 0, 0, 10, 10}, Eigen::Matrix4d::Identity(), std::nullopt}),
+  EXPECT_THROW(f.renderer->render(f.analytic.scene, View{Intrinsics{10, 10, 0, 1, 0, 0}, Eigen::Matrix4d::Identity(), std::nullopt}),
                core::InputError);
   EXPECT_THROW(f.renderer->render(f.analytic.scene, view, Outputs{false, false, false, false, false}), core::InputError);
 }

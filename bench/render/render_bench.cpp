@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
       cam_from_world.block<1, 3>(1, 0) = y.transpose();
       cam_from_world.block<1, 3>(2, 0) = z.transpose();
       cam_from_world.block<3, 1>(0, 3) = -(cam_from_world.topLeftCorner<3, 3>() * eye);
-      views.push_back(render::View{render::Intrinsics{f, f * 1.02, 0.5 * size.w - 0.5, 0.5 * size.h - 0.5, size.w, size.h},
+      views.push_back(render::View{render::Intrinsics{size.w, size.h, f, f * 1.02, 0.5 * size.w - 0.5, 0.5 * size.h - 0.5},
                                    cam_from_world, std::nullopt});
     }
     for (const Set& set : std::span(sets).first(num_sets)) {
