@@ -25,3 +25,11 @@ if(NOT TARGET host3r_hdf5)
   target_link_libraries(host3r_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
   target_compile_definitions(host3r_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 endif()
+
+# OpenBLAS (cblas + openblas_set_num_threads) for the nn module's GEMMs.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HOST3R_OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+if(NOT TARGET host3r_openblas)
+  add_library(host3r_openblas INTERFACE)
+  target_link_libraries(host3r_openblas INTERFACE PkgConfig::HOST3R_OPENBLAS)
+endif()

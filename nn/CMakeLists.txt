@@ -1,0 +1,42 @@
+host3r_add_library(nn
+  SOURCES
+    autograd/buffer_pool.cpp
+    autograd/dims.cpp
+    autograd/gemm.cpp
+    autograd/gradcheck.cpp
+    autograd/graph.cpp
+    autograd/kernels.cpp
+    autograd/op_kind.cpp
+    autograd/tensor.cpp
+    autograd/threads.cpp
+    autograd/ops/attention.cpp
+    autograd/ops/binary.cpp
+    autograd/ops/concat.cpp
+    autograd/ops/conv2d.cpp
+    autograd/ops/conv_transpose2d.cpp
+    autograd/ops/im2col.cpp
+    autograd/ops/layer_norm.cpp
+    autograd/ops/linear.cpp
+    autograd/ops/matmul.cpp
+    autograd/ops/pad.cpp
+    autograd/ops/reduce.cpp
+    autograd/ops/rope2d.cpp
+    autograd/ops/select.cpp
+    autograd/ops/softmax.cpp
+    autograd/ops/unary.cpp
+    autograd/ops/upsample.cpp
+    autograd/ops/views.cpp
+    optim/adamw.cpp
+  DEPS host3r::core_util
+  PRIVATE_DEPS host3r_openblas Threads::Threads)
+# Kernels use `omp simd` vectorisation hints only; threading is the library's own pool
+# (autograd/threads.h says why), so no OpenMP runtime is linked.
+target_compile_options(host3r_nn PRIVATE -O3 -fopenmp-simd)
+
+host3r_add_test(nn
+  SOURCES
+    autograd/tensor_test.cpp
+    autograd/ops_test.cpp
+    optim/adamw_test.cpp
+  DEPS host3r::nn
+  TIMEOUT 120)

@@ -1,0 +1,73 @@
+#pragma once
+// The autograd graph (flashlight style). An op computes its result, then calls record() with
+// its inputs and a backward closure that captures only what the backward pass needs (often
+// nothing but shapes; for exp its own output; for matmul its inputs). Each Node keeps edges to
+// the nodes of its inputs, not the inputs' data, so activations that no backward needs are
+// freed as soon as the forward pass drops them.
+//
+// backward() visits the nodes reachable from the root in reverse topological order (Kahn's
+// algorithm on consumer counts), sums the gradient arriving at each node, calls its closure,
+// then frees the node's gradient and closure (the graph is consumed, like PyTorch's
+// retain_graph=false). Leaves keep their accumulated gradient in their kLeaf node.
+//
+// No-grad mode (NoGradGuard, thread-local): ops record nothing, so inference keeps no graph.
+// Backward closures themselves run in no-grad mode.
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "nn/autograd/tensor.h"
+
+namespace host3r::nn {
+
+// Gradients flowing out of a node, one slot per recorded input.
+class InputGrads {
+ public:
+  explicit InputGrads(std::vector<bool> needed) : needed_(std::move(needed)), grads_(needed_.size()) {}
+  bool needed(size_t i) const { return needed_[i]; }
+  // Sets the gradient for input i; ignored when that input needs none.
+  void set(size_t i, Tensor g) {
+    if (needed_[i]) grads_[i] = std::move(g);
+  }
+  std::vector<Tensor>& grads() { return grads_; }
+
+ private:
+  std::vector<bool> needed_;
+  std::vector<Tensor> grads_;
+};
+
+using BackwardFn = std::function<void(const Tensor& grad_output, InputGrads& grads)>;
+
+struct Node {
+  OpKind op = OpKind::kLeaf;
+  std::vector<std::shared_ptr<Node>> inputs;  // nullptr where the input needs no gradient
+  BackwardFn backward;
+  Dims shape;   // shape of the tensor this node produces
+  Tensor grad;  // accumulated during backward (kept on leaves)
+};
+
+bool grad_enabled();
+
+class NoGradGuard {
+ public:
+  NoGradGuard();
+  ~NoGradGuard();
+  NoGradGuard(const NoGradGuard&) = delete;
+  NoGradGuard& operator=(const NoGradGuard&) = delete;
+
+ private:
+  bool previous_;
+};
+
+// True when grad mode is on and any input requires grad: an op should then prepare to record.
+bool needs_graph(std::initializer_list<const Tensor*> inputs);
+bool needs_graph(const std::vector<Tensor>& inputs);
+
+// Attaches `output` to the graph: makes a node of kind `op` with edges to the inputs' nodes.
+// No-op when needs_graph(inputs) is false.
+void record(Tensor& output, OpKind op, const std::vector<Tensor>& inputs, BackwardFn backward);
+
+// Runs the reverse pass from `root` with seed gradient `seed` (same shape as root).
+void run_backward(const Tensor& root, const Tensor& seed);
+
+}  // namespace host3r::nn
