@@ -26,6 +26,7 @@ host3r_add_library(nn
     autograd/ops/unary.cpp
     autograd/ops/upsample.cpp
     autograd/ops/views.cpp
+    autograd/testing/vit_block.cpp
     optim/adamw.cpp
   DEPS host3r::core_util
   PRIVATE_DEPS host3r_openblas Threads::Threads)
@@ -40,3 +41,8 @@ host3r_add_test(nn
     optim/adamw_test.cpp
   DEPS host3r::nn
   TIMEOUT 120)
+
+# The PyTorch cross-check tool lives under tests/tools (layout in shared/design/ARCHITECTURE.md).
+if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/tools/nn_crosscheck ${CMAKE_BINARY_DIR}/tests/tools/nn_crosscheck)
+endif()

@@ -67,6 +67,8 @@ Tensor slice(const Tensor& x, int dim, int64_t start, int64_t end);
 // Broadcast view to `shape` (stride 0 on stretched dims).
 Tensor expand(const Tensor& x, const Dims& shape);
 Tensor unsqueeze(const Tensor& x, int dim);
+// Index `index` of dimension dim, which is removed (view).
+Tensor select(const Tensor& x, int dim, int64_t index);
 Tensor squeeze(const Tensor& x, int dim);
 // Copy into row-major layout (identity when already contiguous).
 Tensor contiguous(const Tensor& x);

@@ -153,4 +153,12 @@ Tensor squeeze(const Tensor& x, int dim) {
   return restride(x, shape, strides);
 }
 
+Tensor select(const Tensor& x, int dim, int64_t index) {
+  const int d = kernels::wrap_axis("select", dim, x.ndim());
+  const int64_t i = index < 0 ? index + x.size(d) : index;
+  if (i < 0 || i >= x.size(d))
+    throw ShapeError(fmt::format("select: index {} out of range for dim {} of {}", index, dim, x.shape().str()));
+  return squeeze(slice(x, d, i, i + 1), d);
+}
+
 }  // namespace host3r::nn
