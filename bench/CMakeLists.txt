@@ -1,0 +1,6 @@
+# One folder per module's benchmarks.
+foreach(sub nn)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Side-by-side benchmark: host3r::nn vs PyTorch on the same stack of DUSt3R-like ViT blocks
+# (default: 4 blocks, width 384, 6 heads, 196 tokens per view, 2 views x batch 2 = 4 sequences),
+# same thread count, each with OPENBLAS_CORETYPE as the environment sets it and unset.
+# PyTorch runs at its best settings: OMP_WAIT_POLICY=passive plus glibc malloc tunables that
+# keep freed blocks for reuse instead of returning them to the kernel on every step.
+#   bench/nn/run_transformer_bench.sh [BUILD_DIR] [THREADS] [extra bench args...]
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+build="${1:-$here/../../build/default}"
+threads="${2:-$(nproc)}"
+shift $(( $# > 2 ? 2 : $# ))
+bin="$build/bench/nn/bench_nn_transformer"
+[ -x "$bin" ] || { echo "run_transformer_bench.sh: $bin not built (target bench_nn_transformer)" >&2; exit 2; }
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+coretype_env="${OPENBLAS_CORETYPE-}"
+torch_env=(OMP_WAIT_POLICY=passive MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=4294967296
+           MALLOC_TOP_PAD_=268435456 OMP_NUM_THREADS="$threads")
+for mode in set unset; do
+  if [ "$mode" = set ]; then
+    [ -n "$coretype_env" ] || continue
+    core=(OPENBLAS_CORETYPE="$coretype_env")
+  else
+    core=()
+  fi
+  env -u OPENBLAS_CORETYPE "${core[@]}" "$bin" --threads "$threads" "$@" > "$out/nn_$mode.json"
+  env -u OPENBLAS_CORETYPE "${core[@]}" "${torch_env[@]}" /usr/bin/python3 "$here/torch_transformer_bench.py" \
+    --threads "$threads" "$@" > "$out/torch_$mode.json"
+done
+/usr/bin/python3 - "$out" <<'PY'
+import glob, json, os, sys
+d = sys.argv[1]
+print(f"{'OPENBLAS_CORETYPE':<18}{'impl':<14}{'fwd s':>8}{'step s':>8}{'fwd/torch':>10}{'step/torch':>11}"
+      f"{'peak RSS MB':>12}{'RSS over setup MB':>18}{'GEMM share':>11}{'GEMM/peak':>10}{'peak GF/s':>10}")
+for mode in ("set", "unset"):
+    p = os.path.join(d, f"nn_{mode}.json")
+    if not os.path.exists(p):
+        continue
+    ours = json.load(open(p))
+    ref = json.load(open(os.path.join(d, f"torch_{mode}.json")))
+    for r in (ours, ref):
+        is_ours = r is ours
+        print(f"{r['openblas_coretype']:<18}{r['impl'][:13]:<14}{r['forward_s']:>8.3f}{r['train_step_s']:>8.3f}"
+              f"{r['forward_s'] / ref['forward_s']:>10.2f}{r['train_step_s'] / ref['train_step_s']:>11.2f}"
+              f"{r['peak_rss_mb']:>12.0f}{r['peak_over_setup_mb']:>18.0f}"
+              + (f"{r['gemm_share_of_step']:>11.2f}{r['gemm_fraction_of_peak']:>10.2f}{r['sgemm_peak_gflops']:>10.0f}"
+                 if is_ours else ""))
+    print(json.dumps({"host3r_nn": ours, "torch": ref}))
+PY
