@@ -45,6 +45,38 @@ void accumulate(Node& node, Tensor g) {
   }
 }
 
+// Adds g into elements [start, start + g.size(dim)) of dimension dim of node.grad.
+void accumulate_region(Node& node, const Tensor& g, int dim, int64_t start) {
+  Dims region = node.shape;
+  region[dim] = g.size(dim);
+  HOST3R_CHECK_MSG(g.shape() == region && start + region[dim] <= node.shape[dim],
+                   "backward of a {} input: region gradient {} at {} of dim {} for a tensor {}", op_name(node.op),
+                   g.shape().str(), start, dim, node.shape.str());
+  Tensor& acc = node.grad;
+  if (!acc.defined()) {
+    acc = Tensor::zeros(node.shape);
+  } else if (!(acc.impl_ptr().use_count() == 1 && acc.storage().use_count() == 1 && acc.is_contiguous())) {
+    acc = contiguous(add(acc, 0.0f));
+  }
+  const Tensor dst = make_view(acc.storage(), region, acc.strides(), acc.offset() + start * acc.stride(dim));
+  const Dims* strides[2] = {&dst.strides(), &g.strides()};
+  const kernels::StridedLoop loop = kernels::make_loop(region, strides, 2);
+  float* pd = dst.data();
+  const float* pg = g.data();
+  if (loop.ndim == 0) {
+    if (dst.numel() == 1) pd[0] += pg[0];
+    return;
+  }
+  kernels::for_each_row(loop, [&](int64_t od, int64_t og, int64_t, int64_t n, int64_t sd, int64_t sg, int64_t) {
+    if (sd == 1 && sg == 1) {
+#pragma omp simd
+      for (int64_t i = 0; i < n; ++i) pd[od + i] += pg[og + i];
+    } else {
+      for (int64_t i = 0; i < n; ++i) pd[od + i * sd] += pg[og + i * sg];
+    }
+  });
+}
+
 }  // namespace
 
 bool grad_enabled() { return t_grad_enabled; }
@@ -113,8 +145,15 @@ void run_backward(const Tensor& root, const Tensor& seed) {
       for (size_t i = 0; i < n->inputs.size(); ++i) needed[i] = n->inputs[i] != nullptr;
       InputGrads grads(std::move(needed));
       n->backward(n->grad, grads);
-      for (size_t i = 0; i < n->inputs.size(); ++i)
-        if (n->inputs[i] && grads.grads()[i].defined()) accumulate(*n->inputs[i], std::move(grads.grads()[i]));
+      for (size_t i = 0; i < n->inputs.size(); ++i) {
+        if (!n->inputs[i] || !grads.grads()[i].defined()) continue;
+        const InputGrads::Region r = grads.region(i);
+        if (r.active) {
+          accumulate_region(*n->inputs[i], grads.grads()[i], r.dim, r.start);
+        } else {
+          accumulate(*n->inputs[i], std::move(grads.grads()[i]));
+        }
+      }
     }
     n->grad = Tensor();
     n->backward = nullptr;

@@ -29,11 +29,27 @@ class InputGrads {
   void set(size_t i, Tensor g) {
     if (needed_[i]) grads_[i] = std::move(g);
   }
+  // Sets a gradient that is zero outside elements [start, start + g.size(dim)) of dimension
+  // dim of input i (the backward of a slice). The engine adds g into that region of the
+  // input's accumulated gradient instead of materialising a zero-padded tensor per slice.
+  void set_region(size_t i, Tensor g, int dim, int64_t start) {
+    if (!needed_[i]) return;
+    grads_[i] = std::move(g);
+    regions_.resize(grads_.size());
+    regions_[i] = Region{true, dim, start};
+  }
   std::vector<Tensor>& grads() { return grads_; }
+  struct Region {
+    bool active = false;
+    int dim = 0;
+    int64_t start = 0;
+  };
+  Region region(size_t i) const { return i < regions_.size() ? regions_[i] : Region{}; }
 
  private:
   std::vector<bool> needed_;
   std::vector<Tensor> grads_;
+  std::vector<Region> regions_;
 };
 
 using BackwardFn = std::function<void(const Tensor& grad_output, InputGrads& grads)>;

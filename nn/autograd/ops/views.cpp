@@ -96,13 +96,7 @@ Tensor slice(const Tensor& x, int dim, int64_t start, int64_t end) {
   Dims shape = x.shape();
   shape[d] = e - s;
   Tensor out = make_view(x.storage(), shape, x.strides(), x.offset() + s * x.stride(d));
-  record(out, OpKind::kSlice, {x}, [xs = x.shape(), d, s, e](const Tensor& g, InputGrads& grads) {
-    Tensor gx = Tensor::zeros(xs);
-    Dims shape_g = xs;
-    shape_g[d] = e - s;
-    make_view(gx.storage(), shape_g, gx.strides(), s * gx.stride(d)).copy_from_(g);
-    grads.set(0, std::move(gx));
-  });
+  record(out, OpKind::kSlice, {x}, [d, s](const Tensor& g, InputGrads& grads) { grads.set_region(0, g, d, s); });
   return out;
 }
 
