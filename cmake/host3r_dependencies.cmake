@@ -31,3 +31,10 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+
+# OpenBLAS (cblas + openblas_set_num_threads) for the nn module's GEMMs.
+pkg_check_modules(HOST3R_OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+if(NOT TARGET host3r_openblas)
+  add_library(host3r_openblas INTERFACE)
+  target_link_libraries(host3r_openblas INTERFACE PkgConfig::HOST3R_OPENBLAS)
+endif()
