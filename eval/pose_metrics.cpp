@@ -1,0 +1,270 @@
+#include "eval/pose_metrics.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <set>
+
+#include "core/util/check.h"
+
+namespace host3r::eval {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+double median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+  const double hi = v[mid];
+  if (v.size() % 2 == 1) return hi;
+  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
+  return 0.5 * (lo + hi);
+}
+
+Eigen::Vector3d position_of(const Eigen::Matrix4d& world_from_cam, PositionSource source) {
+  if (source == PositionSource::kCameraCentre) return world_from_cam.topRightCorner<3, 1>();
+  const Eigen::Matrix3d r = world_from_cam.topLeftCorner<3, 3>();
+  return -r.transpose() * world_from_cam.topRightCorner<3, 1>();
+}
+
+Similarity3 first_frame_alignment(const Eigen::Matrix3d& r_gt0, const Eigen::Matrix3d& r_est0,
+                                  const std::vector<Eigen::Vector3d>& c_gt,
+                                  const std::vector<Eigen::Vector3d>& c_est, double fixed_scale) {
+  Similarity3 a;
+  a.rotation = r_gt0 * r_est0.transpose();
+  if (fixed_scale > 0) {
+    a.scale = fixed_scale;
+  } else {
+    double num = 0, den = 0;
+    for (size_t i = 1; i < c_gt.size(); ++i) {
+      const Eigen::Vector3d de = a.rotation * (c_est[i] - c_est[0]);
+      num += (c_gt[i] - c_gt[0]).dot(de);
+      den += de.squaredNorm();
+    }
+    a.scale = den > 0 && num > 0 ? num / den : 1.0;
+  }
+  a.translation = c_gt[0] - a.scale * (a.rotation * c_est[0]);
+  return a;
+}
+
+}  // namespace
+
+std::vector<PoseThreshold> showme_pose_thresholds() {
+  return {{5, 0.05}, {10, 0.10}, {15, 0.15}, {20, 0.20}, {25, 0.25}, {30, 0.30}};
+}
+
+void PoseEvalOptions::check() const {
+  if (thresholds.empty()) core::throw_input_error("pose evaluation: no thresholds given");
+  for (const auto& t : thresholds) {
+    if (!(t.deg > 0) || !(t.m > 0)) {
+      core::throw_input_error("pose evaluation: threshold ({} deg, {} m) must be positive", t.deg, t.m);
+    }
+  }
+  if (curve_max_deg < 0 || curve_max_deg > 180) {
+    core::throw_input_error("pose evaluation: curve_max_deg is {}, expected 0..180", curve_max_deg);
+  }
+}
+
+SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::vector<FramePose>& est,
+                                  const PoseEvalOptions& options, std::string name) {
+  options.check();
+  SequencePoseResult out;
+  out.name = std::move(name);
+  std::map<int64_t, const FramePose*> gt_by_id;
+  for (const auto& p : gt) {
+    if (!gt_by_id.emplace(p.id, &p).second) {
+      core::throw_input_error("{}: GT frame id {} appears twice", out.name, p.id);
+    }
+  }
+  std::map<int64_t, const FramePose*> est_by_id;
+  for (const auto& p : est) {
+    if (!est_by_id.emplace(p.id, &p).second) {
+      core::throw_input_error("{}: estimated frame id {} appears twice", out.name, p.id);
+    }
+    if (!gt_by_id.count(p.id)) ++out.num_est_without_gt;
+  }
+  out.num_gt_frames = static_cast<int64_t>(gt_by_id.size());
+  if (out.num_gt_frames == 0) core::throw_input_error("{}: the GT has no frames", out.name);
+
+  std::vector<Eigen::Matrix3d> r_gt, r_est;
+  std::vector<Eigen::Vector3d> c_gt, c_est;
+  for (const auto& [id, g] : gt_by_id) {
+    const auto it = est_by_id.find(id);
+    if (it == est_by_id.end()) {
+      out.missing_ids.push_back(id);
+      continue;
+    }
+    out.recovered_ids.push_back(id);
+    r_gt.push_back(g->world_from_cam.topLeftCorner<3, 3>());
+    r_est.push_back(it->second->world_from_cam.topLeftCorner<3, 3>());
+    c_gt.push_back(position_of(g->world_from_cam, options.positions));
+    c_est.push_back(position_of(it->second->world_from_cam, options.positions));
+  }
+  const size_t m = out.recovered_ids.size();
+  out.num_recovered = static_cast<int64_t>(m);
+  const double n = static_cast<double>(out.num_gt_frames);
+  out.detection_rate_percent = 100.0 * static_cast<double>(m) / n;
+
+  if (options.alignment == PoseAlignment::kFirstFrame) {
+    out.deviations.push_back(
+        "alignment: first-frame variant (rotation and position from the first common frame, scale " +
+        (options.first_frame_scale > 0 ? fmt::format("fixed to {}", options.first_frame_scale)
+                                       : std::string("by least squares on positions relative to it")) +
+        "); the protocol aligns all camera positions with a similarity (Umeyama with scale)");
+  }
+  if (options.positions == PositionSource::kCamFromObjTranslation) {
+    out.deviations.push_back(
+        "positions: translation of cam_from_obj (as the public script eval_colmap_rel_pose_latest.py); "
+        "evaluation.md uses camera positions, the translation of world_from_cam");
+  }
+  if (out.num_est_without_gt > 0) {
+    out.deviations.push_back(fmt::format(
+        "{} estimated frame(s) have no GT pose and were ignored (the public script only reads estimates of "
+        "GT frames)",
+        out.num_est_without_gt));
+  }
+  const auto defaults = showme_pose_thresholds();
+  const bool default_thresholds =
+      options.thresholds.size() == defaults.size() &&
+      std::equal(defaults.begin(), defaults.end(), options.thresholds.begin(),
+                 [](const PoseThreshold& a, const PoseThreshold& b) { return a.deg == b.deg && a.m == b.m; });
+  if (!default_thresholds) out.deviations.push_back("thresholds: not the protocol's six (deg, m) pairs");
+  out.notes.push_back(
+      "RRE uses Rrel = R_i^-1 R_j of world_from_cam; the public script uses R_j R_i^-1 of cam_from_obj, "
+      "which has the same geodesic angle");
+  out.notes.push_back("RTE is computed on the aligned estimated positions, as in the public script");
+
+  out.rre_histogram.assign(180, 0);
+  out.rte_histogram.assign(101, 0);
+  for (const auto& t : options.thresholds) out.thresholds.push_back({t, 0, 0, 0, 0});
+  if (m == 0) {
+    out.rre_mean_deg = out.rre_median_deg = out.rte_mean_m = out.rte_median_m = kNaN;
+    out.abs_trans_mean_m = out.abs_trans_median_m = kNaN;
+    for (int d = 1; d <= options.curve_max_deg; ++d) out.threshold_curve.emplace_back(d, 0.0);
+    return out;
+  }
+
+  out.est_to_gt = options.alignment == PoseAlignment::kSimilarity
+                      ? umeyama(c_est, c_gt, true)
+                      : first_frame_alignment(r_gt[0], r_est[0], c_gt, c_est, options.first_frame_scale);
+  std::vector<Eigen::Vector3d> delta(m);  // c_gt_i - A(c_est_i); RTE_ij = |delta_i - delta_j|
+  out.gt_positions = c_gt;
+  for (size_t i = 0; i < m; ++i) {
+    out.est_positions_aligned.push_back(out.est_to_gt.apply(c_est[i]));
+    delta[i] = c_gt[i] - out.est_positions_aligned[i];
+    out.frame_abs_trans_m.push_back(delta[i].norm());
+  }
+
+  const int curve_n = options.curve_max_deg;
+  std::vector<int64_t> curve_counts(static_cast<size_t>(curve_n), 0);
+  std::vector<int64_t> both(options.thresholds.size(), 0), rot_only(both.size(), 0), trans_only(both.size(), 0);
+  std::vector<double> rre_all(m * m), rte_all(m * m);
+  out.frame_rre_mean_deg.assign(m, 0.0);
+  out.frame_rte_mean_m.assign(m, 0.0);
+  for (size_t i = 0; i < m; ++i) {
+    for (size_t j = 0; j < m; ++j) {
+      const Eigen::Matrix3d rel_gt = r_gt[i].transpose() * r_gt[j];
+      const Eigen::Matrix3d rel_est = r_est[i].transpose() * r_est[j];
+      const double rre = i == j ? 0.0 : rotation_angle_between(rel_gt, rel_est) * kRadToDeg;
+      const double rte = i == j ? 0.0 : (delta[i] - delta[j]).norm();
+      rre_all[i * m + j] = rre;
+      rte_all[i * m + j] = rte;
+      out.frame_rre_mean_deg[i] += rre;
+      out.frame_rte_mean_m[i] += rte;
+      for (size_t k = 0; k < options.thresholds.size(); ++k) {
+        const bool r_ok = rre < options.thresholds[k].deg;
+        const bool t_ok = rte < options.thresholds[k].m;
+        rot_only[k] += r_ok;
+        trans_only[k] += t_ok;
+        both[k] += r_ok && t_ok;
+      }
+      for (int d = 1; d <= curve_n; ++d) {
+        if (rre < d && rte < d * 0.01) ++curve_counts[static_cast<size_t>(d - 1)];
+      }
+      ++out.rre_histogram[std::min<size_t>(179, static_cast<size_t>(rre))];
+      ++out.rte_histogram[std::min<size_t>(100, static_cast<size_t>(rte * 100.0))];
+    }
+    out.frame_rre_mean_deg[i] /= static_cast<double>(m);
+    out.frame_rte_mean_m[i] /= static_cast<double>(m);
+  }
+  const double pairs = static_cast<double>(m) * static_cast<double>(m);
+  const double n2 = n * n;
+  out.rre_mean_deg = std::accumulate(rre_all.begin(), rre_all.end(), 0.0) / pairs;
+  out.rte_mean_m = std::accumulate(rte_all.begin(), rte_all.end(), 0.0) / pairs;
+  out.rre_median_deg = median(std::move(rre_all));
+  out.rte_median_m = median(std::move(rte_all));
+  out.abs_trans_mean_m =
+      std::accumulate(out.frame_abs_trans_m.begin(), out.frame_abs_trans_m.end(), 0.0) / static_cast<double>(m);
+  out.abs_trans_median_m = median(out.frame_abs_trans_m);
+  for (size_t k = 0; k < options.thresholds.size(); ++k) {
+    out.thresholds[k].pairs = both[k];
+    out.thresholds[k].score_percent = 100.0 * static_cast<double>(both[k]) / n2;
+    out.thresholds[k].rre_percent = 100.0 * static_cast<double>(rot_only[k]) / n2;
+    out.thresholds[k].rte_percent = 100.0 * static_cast<double>(trans_only[k]) / n2;
+  }
+  for (int d = 1; d <= curve_n; ++d) {
+    out.threshold_curve.emplace_back(d, 100.0 * static_cast<double>(curve_counts[static_cast<size_t>(d - 1)]) / n2);
+  }
+  return out;
+}
+
+AggregatePoseResult aggregate_poses(const std::vector<SequencePoseResult>& sequences) {
+  AggregatePoseResult agg;
+  agg.num_sequences = static_cast<int64_t>(sequences.size());
+  if (sequences.empty()) return agg;
+  std::set<std::string> deviations;
+  const size_t nt = sequences[0].thresholds.size();
+  const size_t nc = sequences[0].threshold_curve.size();
+  agg.thresholds = sequences[0].thresholds;
+  for (auto& t : agg.thresholds) t.score_percent = t.rre_percent = t.rte_percent = 0, t.pairs = 0;
+  agg.threshold_curve.assign(nc, {0.0, 0.0});
+  for (size_t c = 0; c < nc; ++c) agg.threshold_curve[c].first = sequences[0].threshold_curve[c].first;
+  for (const auto& s : sequences) {
+    HOST3R_CHECK_MSG(s.thresholds.size() == nt && s.threshold_curve.size() == nc,
+                     "sequences evaluated with different thresholds");
+    agg.detection_rate_percent += s.detection_rate_percent;
+    for (size_t k = 0; k < nt; ++k) {
+      agg.thresholds[k].score_percent += s.thresholds[k].score_percent;
+      agg.thresholds[k].rre_percent += s.thresholds[k].rre_percent;
+      agg.thresholds[k].rte_percent += s.thresholds[k].rte_percent;
+      agg.thresholds[k].pairs += s.thresholds[k].pairs;
+    }
+    for (size_t c = 0; c < nc; ++c) agg.threshold_curve[c].second += s.threshold_curve[c].second;
+    if (s.num_recovered > 0) {
+      ++agg.num_sequences_with_poses;
+      agg.rre_mean_deg += s.rre_mean_deg;
+      agg.rte_mean_m += s.rte_mean_m;
+      agg.abs_trans_mean_m += s.abs_trans_mean_m;
+    }
+    for (const auto& d : s.deviations) deviations.insert(d.starts_with("positions") || d.starts_with("alignment") || d.starts_with("thresholds") ? d : s.name + ": " + d);
+  }
+  const double ns = static_cast<double>(agg.num_sequences);
+  agg.detection_rate_percent /= ns;
+  for (auto& t : agg.thresholds) t.score_percent /= ns, t.rre_percent /= ns, t.rte_percent /= ns;
+  for (auto& c : agg.threshold_curve) c.second /= ns;
+  if (agg.num_sequences_with_poses > 0) {
+    const double nv = static_cast<double>(agg.num_sequences_with_poses);
+    agg.rre_mean_deg /= nv;
+    agg.rte_mean_m /= nv;
+    agg.abs_trans_mean_m /= nv;
+  } else {
+    agg.rre_mean_deg = agg.rte_mean_m = agg.abs_trans_mean_m = kNaN;
+  }
+  if (agg.num_sequences_with_poses < agg.num_sequences) {
+    deviations.insert(fmt::format(
+        "{} sequence(s) recovered no frame: left out of the error means (rotation, translation), counted as 0 "
+        "in detection rate and threshold scores; evaluation.md does not say how to treat them",
+        agg.num_sequences - agg.num_sequences_with_poses));
+  }
+  agg.deviations.assign(deviations.begin(), deviations.end());
+  return agg;
+}
+
+}  // namespace host3r::eval
