@@ -1,5 +1,6 @@
 #include "eval/pose_file.h"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>

@@ -1,0 +1,69 @@
+#pragma once
+// HO3D v2/v3 layout and conventions (../shared/spec/evaluation.md, "Dataset layouts"):
+//   <root>/{train,evaluation}/<SEQ>/rgb/%04d.png|jpg, depth/%04d.png, meta/%04d.pkl; 640x480
+//   depth (m) = (R + 256 G) * 0.00012498664727900177, R and G the depth PNG's red and green
+//   meta: camMat, objRot (axis-angle), objTrans, objName (YCB model
+//   models/<name>/textured_simple.obj), handPose (48), handBeta, handTrans, handJoints3D;
+//   annotations in OpenGL camera convention: X_cv = diag(1, -1, -1) X_gl.
+// The object pose (cam_gl_from_obj = [R(objRot) | objTrans]) gives the GT rigid hand-object
+// trajectory.
+//
+// UNFINISHED: reading meta/%04d.pkl needs the pickle reader that core/io is to provide (the
+// one the .pth import uses); until it lands, Ho3dMeta must be filled by the caller and no
+// command reads HO3D.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "eval/pose_file.h"
+
+namespace host3r::eval {
+
+inline constexpr double kHo3dDepthScale = 0.00012498664727900177;  // metres per unit of R + 256 G
+inline constexpr int kHo3dWidth = 640;
+inline constexpr int kHo3dHeight = 480;
+
+struct Ho3dFrame {
+  int64_t id = 0;
+  std::filesystem::path rgb, depth, meta;  // depth/meta may not exist (evaluation split)
+};
+
+// Frames of <root>/<split>/<seq>, by the rgb/%04d.{png,jpg} files, increasing id. Throws
+// InputError when the folder or its rgb/ is missing, or split is not train/evaluation.
+std::vector<Ho3dFrame> list_ho3d_frames(const std::filesystem::path& root, const std::string& split,
+                                        const std::string& sequence);
+
+// Sequence names of <root>/<split>, sorted.
+std::vector<std::string> list_ho3d_sequences(const std::filesystem::path& root, const std::string& split);
+
+// Decodes an HO3D depth PNG already read as 8-bit interleaved pixels (channels 3 or 4, order
+// R, G, B[, A]): depth[i] = (R + 256 G) * kHo3dDepthScale metres, row-major HxW.
+std::vector<float> decode_ho3d_depth(std::span<const uint8_t> pixels, int width, int height, int channels);
+
+// diag(1, -1, -1, 1) * m: a transform into an OpenGL camera frame re-expressed in the OpenCV
+// camera frame (applied on the camera side). Its own inverse.
+Eigen::Matrix4d opengl_to_opencv(const Eigen::Matrix4d& cam_gl_from_x);
+
+struct Ho3dMeta {
+  Eigen::Matrix3d cam_mat = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d obj_rot = Eigen::Vector3d::Zero();    // axis-angle, radians, OpenGL camera frame
+  Eigen::Vector3d obj_trans = Eigen::Vector3d::Zero();  // metres, OpenGL camera frame
+  std::string obj_name;                                 // YCB model name
+  std::vector<double> hand_pose;                        // 48
+  std::vector<double> hand_beta;                        // 10
+  Eigen::Vector3d hand_trans = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> hand_joints3d;           // 21, OpenGL camera frame
+};
+
+// The OpenCV cam_from_obj of a frame: diag(1,-1,-1) [Rodrigues(objRot) | objTrans].
+Eigen::Matrix4d ho3d_cam_from_obj(const Ho3dMeta& meta);
+// The GT pose of a frame in the evaluator's form (world = object frame).
+FramePose ho3d_gt_pose(int64_t frame, const Ho3dMeta& meta);
+// <models_root>/<objName>/textured_simple.obj
+std::filesystem::path ho3d_object_mesh_path(const std::filesystem::path& models_root, const std::string& obj_name);
+
+}  // namespace host3r::eval
