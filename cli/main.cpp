@@ -18,6 +18,7 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
+    Command{"eval", "Evaluate poses against ground truth (SHOWMe protocol): 'eval poses'", cmd_eval},
 };
 
 void print_help(std::FILE* out) {

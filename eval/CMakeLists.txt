@@ -6,11 +6,14 @@ host3r_add_library(eval
     mesh_sampling.cpp
     nearest_neighbors.cpp
     oriented_box.cpp
+    pose_eval_run.cpp
     pose_file.cpp
     pose_metrics.cpp
     recon_metrics.cpp
+    report.cpp
     showme.cpp
     similarity.cpp
+    svg_plot.cpp
   DEPS host3r::core_util Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS nanoflann::nanoflann OpenMP::OpenMP_CXX)
 
@@ -19,4 +22,13 @@ host3r_add_test(eval
     pose_metrics_test.cpp
     readers_test.cpp
     recon_metrics_test.cpp
+    report_test.cpp
   DEPS host3r::eval)
+
+# Cross-check of `host3r eval poses` against an independent numpy implementation of the protocol.
+if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
+  add_test(NAME eval_pose_crosscheck
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/showme_pose_crosscheck.py
+                   $<TARGET_FILE:host3r> ${CMAKE_CURRENT_BINARY_DIR}/pose_crosscheck)
+  set_tests_properties(eval_pose_crosscheck PROPERTIES LABELS "crosscheck" TIMEOUT 120)
+endif()

@@ -90,6 +90,12 @@ void ReconEvalOptions::check() const {
   }
 }
 
+std::string public_script_key_note() {
+  return "the public script stores the precision (% of predicted points within 5 mm of GT) under the key "
+         "'completion_rec' (it stores no completion distance) and the normal completion under 'normal_acc'; here "
+         "each value has its own name";
+}
+
 ReconResult missing_reconstruction(std::string name) {
   ReconResult r;
   r.name = std::move(name);
@@ -193,9 +199,7 @@ ReconResult evaluate_reconstruction(const core::TriangleMesh& pred_mesh, const c
     out.deviations.push_back(fmt::format("ICP max correspondence distance {} m (protocol: 0.1 m)",
                                          options.icp_options.max_correspondence_distance));
   }
-  out.notes.push_back(
-      "the public script stores the precision (% of predicted points within 5 mm of GT) under the key "
-      "'completion_rec' and the normal completion under 'normal_acc'; here each value has its own name");
+  out.notes.push_back(public_script_key_note());
   out.notes.push_back(
       "samples are drawn with host3r's Philox generator, so the numbers match the script's in distribution, "
       "not bit for bit");

@@ -78,6 +78,9 @@ struct ReconResult {
 ReconResult evaluate_reconstruction(const core::TriangleMesh& pred, const core::TriangleMesh& gt,
                                     const ReconEvalOptions& options = {}, std::string name = {});
 
+// The note on the public script's key names, as it appears in reports.
+std::string public_script_key_note();
+
 // A sequence for which the method produced no mesh (counts against the reconstruction rate).
 ReconResult missing_reconstruction(std::string name);
 
