@@ -2,10 +2,11 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 
 add_executable(host3r
   main.cpp
-  cmd_info.cpp)
+  cmd_info.cpp
+  ${PROJECT_SOURCE_DIR}/datagen/cmd_datagen.cpp)
 target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS})
-target_link_libraries(host3r PRIVATE host3r::core_util CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
+target_link_libraries(host3r PRIVATE host3r::core_util host3r::datagen CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
   add_test(NAME cli_help COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r>

@@ -2,4 +2,5 @@
 // Declarations of every subcommand's entry point. Each lives beside its library (cmd_*.cpp).
 namespace host3r::cli {
 int cmd_info(int argc, char** argv);
+int cmd_datagen(int argc, char** argv);
 }  // namespace host3r::cli

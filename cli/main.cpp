@@ -18,6 +18,7 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
+    Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
 };
 
 void print_help(std::FILE* out) {
