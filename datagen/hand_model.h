@@ -109,7 +109,7 @@ class HandModel {
   const std::array<int, kNumFingers>& tip_vertices() const { return data_.tip_vertices; }
   const Eigen::MatrixXd& weights() const { return data_.weights; }
   const HandModelData& data() const { return data_; }
-  bool is_mano() const { return data_.shapedirs.size() > 0; }
+  bool is_mano() const { return data_.j_regressor.size() > 0; }
 
   // Shape: MANO -> S betas. Open hand -> 6 numbers, 0 = neutral: shape[0] = log of the
   // overall scale (about the wrist), shape[1 + f] = log of finger f's length factor
