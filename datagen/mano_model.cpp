@@ -6,23 +6,23 @@
 
 #include "core/util/check.h"
 #include "core/util/log.h"
-#include "datagen/npz_lite.h"
+#include "core/io/npy.h"
 
 namespace host3r::datagen {
 
 namespace {
 
-using npz_lite::Array;
+struct Loaded {
+  std::vector<int64_t> shape;
+  std::vector<double> values;
+};
 
-const Array& require(const std::map<std::string, Array>& arrays, const std::string& key,
-                     const std::vector<int64_t>& shape, const std::string& file) {
-  const auto it = arrays.find(key);
-  if (it == arrays.end()) {
-    std::vector<std::string> names;
-    for (const auto& [k, v] : arrays) names.push_back(k);
-    core::throw_input_error("{}: missing array '{}' (has: {})", file, key, fmt::join(names, ", "));
-  }
-  const Array& a = it->second;
+// Reads `key` as doubles and checks its shape (-1 = any extent) and finiteness.
+Loaded require(const core::NpzFile& npz, const std::string& key, const std::vector<int64_t>& shape) {
+  const std::string file = npz.path().string();
+  if (!npz.contains(key))
+    core::throw_input_error("{}: missing array '{}' (has: {})", file, key, fmt::join(npz.names(), ", "));
+  const core::NpyArray a = npz.read(key);
   bool ok = a.shape.size() == shape.size();
   for (size_t d = 0; ok && d < shape.size(); ++d) ok = shape[d] < 0 || a.shape[d] == shape[d];
   if (!ok) {
@@ -31,25 +31,27 @@ const Array& require(const std::map<std::string, Array>& arrays, const std::stri
     core::throw_input_error("{}: array '{}' has shape [{}], expected [{}]", file, key, fmt::join(a.shape, ","),
                             fmt::join(want, ","));
   }
-  for (size_t i = 0; i < a.values.size(); ++i)
-    if (!std::isfinite(a.values[i])) core::throw_input_error("{}: array '{}' has a non-finite value at {}", file, key, i);
-  return a;
+  Loaded out{a.shape, a.to_f64()};
+  for (size_t i = 0; i < out.values.size(); ++i)
+    if (!std::isfinite(out.values[i]))
+      core::throw_input_error("{}: array '{}' has a non-finite value at {}", file, key, i);
+  return out;
 }
 
 }  // namespace
 
 HandModel load_mano_npz(const std::filesystem::path& path, const ManoOptions& options) {
   const std::string file = path.string();
-  const auto arrays = npz_lite::read_npz(path);
-  const Array& vt = require(arrays, "v_template", {-1, 3}, file);
+  const core::NpzFile npz = core::NpzFile::open(path);
+  const Loaded vt = require(npz, "v_template", {-1, 3});
   const int64_t n = vt.shape[0];
-  const std::string faces_key = arrays.count("faces") ? "faces" : "f";
-  const Array& faces = require(arrays, faces_key, {-1, 3}, file);
-  const Array& shapedirs = require(arrays, "shapedirs", {n, 3, -1}, file);
-  const Array& posedirs = require(arrays, "posedirs", {n, 3, 9 * (kNumHandJoints - 1)}, file);
-  const Array& jreg = require(arrays, "J_regressor", {kNumHandJoints, n}, file);
-  const Array& weights = require(arrays, "weights", {n, kNumHandJoints}, file);
-  const Array& kintree = require(arrays, "kintree_table", {2, kNumHandJoints}, file);
+  const std::string faces_key = npz.contains("faces") ? "faces" : "f";
+  const Loaded faces = require(npz, faces_key, {-1, 3});
+  const Loaded shapedirs = require(npz, "shapedirs", {n, 3, -1});
+  const Loaded posedirs = require(npz, "posedirs", {n, 3, 9 * (kNumHandJoints - 1)});
+  const Loaded jreg = require(npz, "J_regressor", {kNumHandJoints, n});
+  const Loaded weights = require(npz, "weights", {n, kNumHandJoints});
+  const Loaded kintree = require(npz, "kintree_table", {2, kNumHandJoints});
 
   HandModelData d;
   d.name = path.stem().string();
@@ -94,9 +96,9 @@ HandModel load_mano_npz(const std::filesystem::path& path, const ManoOptions& op
                               options.tip_vertices[t], n - 1);
     d.tip_vertices[t] = options.tip_vertices[t];
   }
-  if (arrays.count("hands_components") || arrays.count("hands_mean")) {
-    const Array& comps = require(arrays, "hands_components", {-1, 45}, file);
-    const Array& mean = require(arrays, "hands_mean", {45}, file);
+  if (npz.contains("hands_components") || npz.contains("hands_mean")) {
+    const Loaded comps = require(npz, "hands_components", {-1, 45});
+    const Loaded mean = require(npz, "hands_mean", {45});
     d.hands_components = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         comps.values.data(), comps.shape[0], 45);
     d.hands_mean = Eigen::Map<const Eigen::VectorXd>(mean.values.data(), 45);

@@ -1,7 +1,6 @@
 #include "datagen/mano_model.h"
 
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <cstdlib>
 #include <map>
@@ -9,68 +8,22 @@
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/rng.h"
-#include "datagen/npz_lite.h"
+#include "core/io/npy.h"
 
 namespace host3r::datagen {
 namespace {
 
 namespace fs = std::filesystem;
 
-// A tiny stored-entry .npz writer (float64 C-order arrays), independent of the reader.
 struct NpyEntry {
   std::vector<int64_t> shape;
   std::vector<double> values;
 };
 
-void put_le(std::vector<uint8_t>& out, uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<uint8_t>(v >> (8 * i)));
-}
-
-std::vector<uint8_t> npy_bytes(const NpyEntry& e) {
-  std::string shape = "(";
-  for (size_t i = 0; i < e.shape.size(); ++i) shape += std::to_string(e.shape[i]) + (e.shape.size() == 1 ? "," : i + 1 < e.shape.size() ? ", " : "");
-  shape += ")";
-  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': " + shape + ", }";
-  while ((10 + header.size() + 1) % 64 != 0) header += ' ';
-  header += '\n';
-  std::vector<uint8_t> out = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0};
-  put_le(out, header.size(), 2);
-  out.insert(out.end(), header.begin(), header.end());
-  for (double v : e.values) {
-    uint64_t u;
-    std::memcpy(&u, &v, 8);
-    put_le(out, u, 8);
-  }
-  return out;
-}
-
-void write_npz(const fs::path& path, const std::map<std::string, NpyEntry>& arrays) {
-  std::vector<uint8_t> zip, central;
-  int count = 0;
-  for (const auto& [key, entry] : arrays) {
-    const std::string name = key + ".npy";
-    const std::vector<uint8_t> data = npy_bytes(entry);
-    const uint32_t crc = static_cast<uint32_t>(crc32(0, data.data(), static_cast<uInt>(data.size())));
-    const size_t offset = zip.size();
-    put_le(zip, 0x04034b50, 4);
-    put_le(zip, 20, 2); put_le(zip, 0, 2); put_le(zip, 0, 2); put_le(zip, 0, 4);
-    put_le(zip, crc, 4); put_le(zip, data.size(), 4); put_le(zip, data.size(), 4);
-    put_le(zip, name.size(), 2); put_le(zip, 0, 2);
-    zip.insert(zip.end(), name.begin(), name.end());
-    zip.insert(zip.end(), data.begin(), data.end());
-    put_le(central, 0x02014b50, 4);
-    put_le(central, 20, 2); put_le(central, 20, 2); put_le(central, 0, 2); put_le(central, 0, 2); put_le(central, 0, 4);
-    put_le(central, crc, 4); put_le(central, data.size(), 4); put_le(central, data.size(), 4);
-    put_le(central, name.size(), 2); put_le(central, 0, 2); put_le(central, 0, 2); put_le(central, 0, 2);
-    put_le(central, 0, 2); put_le(central, 0, 4); put_le(central, offset, 4);
-    central.insert(central.end(), name.begin(), name.end());
-    ++count;
-  }
-  const size_t cd_offset = zip.size();
-  zip.insert(zip.end(), central.begin(), central.end());
-  put_le(zip, 0x06054b50, 4); put_le(zip, 0, 2); put_le(zip, 0, 2);
-  put_le(zip, count, 2); put_le(zip, count, 2); put_le(zip, central.size(), 4); put_le(zip, cd_offset, 4); put_le(zip, 0, 2);
-  core::write_file_atomic(path, zip);
+void write_npz(const fs::path& path, const std::map<std::string, NpyEntry>& arrays, bool compress = false) {
+  core::NpzWriter writer;
+  for (const auto& [key, e] : arrays) writer.add<double>(key, e.shape, std::span<const double>(e.values));
+  writer.write(path, compress);
 }
 
 constexpr int kN = 778, kS = 10;
@@ -180,7 +133,7 @@ std::vector<Eigen::Vector3d> reference_lbs(const std::map<std::string, NpyEntry>
 TEST(ManoModel, SyntheticNpzReproducesHandComputedLbs) {
   const auto arrays = synthetic_mano(3);
   const fs::path path = temp_file("synthetic.npz");
-  write_npz(path, arrays);
+  write_npz(path, arrays, /*compress=*/true);
   const HandModel model = load_mano_npz(path);
   fs::remove(path);
   ASSERT_TRUE(model.is_mano());
@@ -245,37 +198,6 @@ TEST(ManoModel, BadFilesNameTheArrayAndShapes) {
   core::write_file_atomic(path, std::string("not a zip file at all, but long enough"));
   EXPECT_THROW(load_mano_npz(path), core::InputError);
   fs::remove(path);
-}
-
-fs::path testdata(const std::string& name) {
-  const char* src = std::getenv("HOST3R_SOURCE_DIR");
-  return fs::path(src != nullptr ? src : ".") / "datagen" / "testdata" / name;
-}
-
-TEST(NpzLite, ReadsNumpyWrittenArchives) {
-  // Written by numpy 1.24 np.savez_compressed / np.savez (deflate and stored entries).
-  const auto a = npz_lite::read_npz(testdata("npz_lite_fixture.npz"));
-  ASSERT_EQ(a.size(), 4u);
-  EXPECT_EQ(a.at("a").shape, (std::vector<int64_t>{3, 4}));
-  for (int i = 0; i < 12; ++i) EXPECT_EQ(a.at("a").values[i], i / 8.0);
-  EXPECT_EQ(a.at("b").shape, (std::vector<int64_t>{2, 3}));  // Fortran order in the file
-  EXPECT_EQ(a.at("b").values, (std::vector<double>{1, -2, 7, 3, 4, -9}));
-  EXPECT_TRUE(a.at("c").shape.empty());
-  EXPECT_EQ(a.at("c").values, std::vector<double>{2.5});
-  EXPECT_EQ(a.at("d").values, (std::vector<double>{1, 0, 1}));
-  const auto s = npz_lite::read_npz(testdata("npz_lite_stored.npz"));
-  EXPECT_EQ(s.at("e").values, (std::vector<double>{0, 1, 2, 3, 4}));
-  EXPECT_EQ(s.at("a").values[11], 11 / 8.0);
-}
-
-TEST(NpzLite, RejectsCorruptPayloads) {
-  std::vector<uint8_t> npy = npy_bytes({{2}, {1.0, 2.0}});
-  EXPECT_EQ(npz_lite::parse_npy(npy, "x").values, (std::vector<double>{1.0, 2.0}));
-  npy.resize(npy.size() - 3);
-  EXPECT_THROW(npz_lite::parse_npy(npy, "x"), core::InputError);
-  std::vector<uint8_t> bad = npy_bytes({{2}, {1.0, 2.0}});
-  bad[1] = 'X';
-  EXPECT_THROW(npz_lite::parse_npy(bad, "x"), core::InputError);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <map>
 #include <unordered_map>
 
+#include "core/io/mesh_io.h"
 #include "core/util/check.h"
 
 namespace host3r::datagen {
@@ -73,35 +74,8 @@ ClosedMeshReport analyze_closed_mesh(const core::TriangleMesh& mesh) {
   return r;
 }
 
-void validate_mesh(const core::TriangleMesh& mesh) {
-  const std::string& name = mesh.name.empty() ? std::string("<unnamed mesh>") : mesh.name;
-  const size_t n = mesh.vertices.size();
-  if (mesh.faces.empty()) core::throw_input_error("{}: mesh has no faces ({} vertices)", name, n);
-  for (size_t i = 0; i < n; ++i)
-    if (!mesh.vertices[i].allFinite())
-      core::throw_input_error("{}: vertex {} is not finite ({}, {}, {})", name, i, mesh.vertices[i].x(),
-                              mesh.vertices[i].y(), mesh.vertices[i].z());
-  for (size_t f = 0; f < mesh.faces.size(); ++f)
-    for (int c = 0; c < 3; ++c)
-      if (mesh.faces[f][c] < 0 || static_cast<size_t>(mesh.faces[f][c]) >= n)
-        core::throw_input_error("{}: face {} uses vertex {}, expected 0..{}", name, f, mesh.faces[f][c],
-                                static_cast<long>(n) - 1);
-  auto check_len = [&](size_t len, const char* what) {
-    if (len != 0 && len != n) core::throw_input_error("{}: {} {} entries, expected 0 or {}", name, what, len, n);
-  };
-  check_len(mesh.normals.size(), "normals has");
-  check_len(mesh.uvs.size(), "uvs has");
-  check_len(mesh.colors.size(), "colors has");
-  if (!mesh.texture.empty() && mesh.texture.rgb.size() != static_cast<size_t>(mesh.texture.width) * mesh.texture.height * 3)
-    core::throw_input_error("{}: texture is {}x{} but has {} bytes", name, mesh.texture.width, mesh.texture.height,
-                            mesh.texture.rgb.size());
-  const core::Aabb3f box = core::bounds(mesh);
-  const float extent = box.extent().maxCoeff();
-  if (!(extent > 1e-9f)) core::throw_input_error("{}: mesh has zero extent (all vertices at one point)", name);
-}
-
 void normalize_to_diagonal(core::TriangleMesh& mesh, double diagonal) {
-  validate_mesh(mesh);
+  core::validate_mesh(mesh, mesh.name.empty() ? std::string("<unnamed mesh>") : mesh.name);
   HOST3R_CHECK(diagonal > 0);
   const core::Aabb3f box = core::bounds(mesh);
   const Eigen::Vector3f c = box.center();

@@ -34,13 +34,9 @@ struct ClosedMeshReport {
 // Checks after welding coincident vertices.
 ClosedMeshReport analyze_closed_mesh(const core::TriangleMesh& mesh);
 
-// For meshes from outside (user files): throws InputError naming mesh.name when the mesh has
-// no faces, a face index out of range, a non-finite vertex, zero extent, or per-vertex arrays
-// of the wrong length.
-void validate_mesh(const core::TriangleMesh& mesh);
-
 // Centres the bounding box at the origin and scales so that its diagonal is `diagonal` m.
-// Validates first (validate_mesh).
+// Validates first (core::validate_mesh: InputError naming mesh.name for no faces, bad
+// indices, non-finite vertices, zero extent, wrongly sized arrays).
 void normalize_to_diagonal(core::TriangleMesh& mesh, double diagonal);
 
 }  // namespace host3r::datagen

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/io/mesh_io.h"
 #include "core/util/check.h"
 #include "datagen/mesh_checks.h"
 
@@ -17,7 +18,7 @@ TEST(Objects, EveryCategoryIsClosedOrientedAndSized) {
       core::Rng rng(seed, c);
       const core::TriangleMesh mesh = make_object(category, rng);
       SCOPED_TRACE(fmt::format("{} seed {}", category_name(category), seed));
-      ASSERT_NO_THROW(validate_mesh(mesh));
+      ASSERT_NO_THROW(core::validate_mesh(mesh, mesh.name));
       const ClosedMeshReport r = analyze_closed_mesh(mesh);
       EXPECT_TRUE(r.closed()) << "boundary " << r.boundary_edges << " nonmanifold " << r.nonmanifold_edges
                               << " misoriented " << r.misoriented_edges << " degenerate " << r.degenerate_faces;
@@ -108,7 +109,8 @@ TEST(MeshChecks, TetrahedronIsClosedWithKnownVolume) {
 
 void expect_input_error(const core::TriangleMesh& m, const std::string& fragment) {
   try {
-    validate_mesh(m);
+    core::TriangleMesh copy = m;
+    normalize_to_diagonal(copy, 0.1);
     FAIL() << "expected InputError containing " << fragment;
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("tet.obj"), std::string::npos) << e.what();
@@ -119,7 +121,7 @@ void expect_input_error(const core::TriangleMesh& m, const std::string& fragment
 TEST(MeshChecks, DegenerateUserMeshesAreInputErrors) {
   auto m = tetrahedron();
   m.faces.clear();
-  expect_input_error(m, "no faces");
+  expect_input_error(m, "no triangles");
   m = tetrahedron();
   m.vertices[2].y() = std::nanf("");
   expect_input_error(m, "not finite");
@@ -128,7 +130,7 @@ TEST(MeshChecks, DegenerateUserMeshesAreInputErrors) {
   expect_input_error(m, "zero extent");
   m = tetrahedron();
   m.faces[1][2] = 9;
-  expect_input_error(m, "uses vertex 9");
+  expect_input_error(m, "outside [0, 4)");
   m = tetrahedron();
   m.uvs.resize(2);
   expect_input_error(m, "uvs");
