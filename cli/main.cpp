@@ -20,6 +20,7 @@ constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
     Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
     Command{"eval", "Evaluate poses against ground truth (SHOWMe protocol): 'eval poses'", cmd_eval},
+    Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
 };
 
 void print_help(std::FILE* out) {
