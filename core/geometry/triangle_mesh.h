@@ -3,6 +3,7 @@
 // reconstruction stage. Plain data: per-vertex arrays are either empty or have one entry per
 // vertex. Units metres. Faces are counter-clockwise seen from outside (outward normals).
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <cstdint>
 #include <limits>
