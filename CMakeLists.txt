@@ -12,6 +12,13 @@ option(HOST3R_BUILD_BENCH "Build the benchmarks" ON)
 option(HOST3R_UNIT_TESTS_ONLY "Build only the libraries and unit tests (sanitizer preset)" OFF)
 option(HOST3R_NATIVE "Compile for this machine's CPU (-march=native)" ON)
 
+# ccache (in scripts/deps) makes rebuilds of unchanged sources cheap, also across clean clones.
+find_program(HOST3R_CCACHE ccache)
+if(HOST3R_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HOST3R_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${HOST3R_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(host3r_helpers)
 include(host3r_dependencies)
