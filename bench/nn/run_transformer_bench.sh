@@ -4,6 +4,8 @@
 # same thread count, each with OPENBLAS_CORETYPE as the environment sets it and unset.
 # PyTorch runs at its best settings: OMP_WAIT_POLICY=passive plus glibc malloc tunables that
 # keep freed blocks for reuse instead of returning them to the kernel on every step.
+# The machine is shared, so the two run alternately ROUNDS times (HOST3R_BENCH_ROUNDS, default 3)
+# and every figure is the median over rounds of each run's median.
 #   bench/nn/run_transformer_bench.sh [BUILD_DIR] [THREADS] [extra bench args...]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -24,9 +26,11 @@ for mode in set unset; do
   else
     core=()
   fi
-  env -u OPENBLAS_CORETYPE "${core[@]}" "$bin" --threads "$threads" "$@" > "$out/nn_$mode.json"
-  env -u OPENBLAS_CORETYPE "${core[@]}" "${torch_env[@]}" /usr/bin/python3 "$here/torch_transformer_bench.py" \
-    --threads "$threads" "$@" > "$out/torch_$mode.json"
+  for round in $(seq "${HOST3R_BENCH_ROUNDS:-3}"); do
+    env -u OPENBLAS_CORETYPE "${core[@]}" "$bin" --threads "$threads" "$@" >> "$out/nn_$mode.json"
+    env -u OPENBLAS_CORETYPE "${core[@]}" "${torch_env[@]}" /usr/bin/python3 "$here/torch_transformer_bench.py" \
+      --threads "$threads" "$@" >> "$out/torch_$mode.json"
+  done
 done
 /usr/bin/python3 - "$out" <<'PY'
 import glob, json, os, sys
@@ -37,8 +41,18 @@ for mode in ("set", "unset"):
     p = os.path.join(d, f"nn_{mode}.json")
     if not os.path.exists(p):
         continue
-    ours = json.load(open(p))
-    ref = json.load(open(os.path.join(d, f"torch_{mode}.json")))
+    def merged(path):
+        runs = [json.loads(line) for line in open(path) if line.strip()]
+        out = dict(runs[0])
+        for k, v in runs[0].items():
+            if isinstance(v, float):
+                out[k] = sorted(r[k] for r in runs)[len(runs) // 2]
+        out["rounds"] = len(runs)
+        out["train_step_s_all"] = [r["train_step_s"] for r in runs]
+        out["forward_s_all"] = [r["forward_s"] for r in runs]
+        return out
+    ours = merged(p)
+    ref = merged(os.path.join(d, f"torch_{mode}.json"))
     for r in (ours, ref):
         is_ours = r is ours
         print(f"{r['openblas_coretype']:<18}{r['impl'][:13]:<14}{r['forward_s']:>8.3f}{r['train_step_s']:>8.3f}"

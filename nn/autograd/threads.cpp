@@ -65,25 +65,41 @@ class Pool {
     std::lock_guard lock(run_mutex_);
     task_ = task;
     ctx_ = ctx;
-    parts_ = parts;
-    pending_.store(static_cast<uint32_t>(threads_ - 1), std::memory_order_relaxed);
-    generation_.fetch_add(1, std::memory_order_seq_cst);
+    done_.store(0, std::memory_order_relaxed);
+    const uint32_t gen = generation_.load(std::memory_order_relaxed) + 1;
+    claim_.store(static_cast<uint64_t>(gen) << 32 | static_cast<uint64_t>(parts) << 16, std::memory_order_release);
+    generation_.store(gen, std::memory_order_seq_cst);
     futex_wake_all(generation_);
     t_in_parallel = true;
-    task(ctx, 0);
+    work(gen);
     t_in_parallel = false;
-    for (int spin = 0; pending_.load(std::memory_order_acquire) != 0; ++spin) {
-      if (spin < kSpin) {
-        cpu_relax();
-      } else {
-        const uint32_t p = pending_.load(std::memory_order_acquire);
-        if (p != 0) futex_wait(pending_, p);
-      }
+    for (int spin = 0;; ++spin) {
+      const uint32_t d = done_.load(std::memory_order_acquire);
+      if (d == static_cast<uint32_t>(parts)) break;
+      if (spin < kSpin) cpu_relax();
+      else futex_wait(done_, d);
     }
   }
 
  private:
-  void worker(int index, uint32_t seen) {
+  // Claims and runs parts of job `gen` until none is left. Parts go to whichever thread asks
+  // first (a descheduled worker cannot stall the job unless it holds a part); the part
+  // boundaries, and so the results, do not depend on which thread runs a part.
+  void work(uint32_t gen) {
+    uint64_t c = claim_.load(std::memory_order_acquire);
+    for (;;) {
+      if (static_cast<uint32_t>(c >> 32) != gen) return;
+      const uint32_t parts = static_cast<uint32_t>(c >> 16) & 0xffff;
+      const uint32_t next = static_cast<uint32_t>(c) & 0xffff;
+      if (next >= parts) return;
+      if (!claim_.compare_exchange_weak(c, c + 1, std::memory_order_acq_rel, std::memory_order_acquire)) continue;
+      task_(ctx_, static_cast<int>(next));
+      if (done_.fetch_add(1, std::memory_order_acq_rel) + 1 == parts) futex_wake_all(done_);
+      c = claim_.load(std::memory_order_acquire);
+    }
+  }
+
+  void worker(int, uint32_t seen) {
     t_in_parallel = true;
     for (;;) {
       for (int spin = 0; generation_.load(std::memory_order_acquire) == seen; ++spin) {
@@ -92,8 +108,7 @@ class Pool {
       }
       seen = generation_.load(std::memory_order_acquire);
       if (stop_) return;
-      if (index < parts_) task_(ctx_, index);
-      if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) futex_wake_all(pending_);
+      work(seen);
     }
   }
 
@@ -109,12 +124,12 @@ class Pool {
   std::mutex run_mutex_;
   std::vector<std::thread> workers_;
   int threads_ = 1;
-  std::atomic<uint32_t> generation_{0};  // futex words
-  std::atomic<uint32_t> pending_{0};
+  std::atomic<uint32_t> generation_{0};  // futex word: bumped for every job
+  std::atomic<uint32_t> done_{0};        // futex word: parts finished in the current job
+  std::atomic<uint64_t> claim_{0};       // generation << 32 | parts << 16 | next part
   void (*task_)(void*, int) = nullptr;
   void* ctx_ = nullptr;
-  int parts_ = 0;
-  bool stop_ = false;
+  std::atomic<bool> stop_{false};
 };
 
 Pool& pool() {

@@ -6,7 +6,10 @@
 // futex (std::atomic::wait), so idle workers cost nothing on a shared machine; this is the
 // measured reason for not using OpenMP's runtime, whose default active wait (and OpenBLAS's
 // own spinning pool beside it) made small-op workloads 20-90x slower on this loaded 2-core box.
-// Work is split statically by index, so results are bit-identical for a fixed thread count.
+// Work is cut into fixed parts (one per thread); idle threads claim parts from a shared counter,
+// so a worker that the OS has descheduled does not stall a job it has not started. Part
+// boundaries depend only on the sizes and the thread count, so results are bit-identical for a
+// fixed thread count whichever thread runs which part.
 //
 // The budget defaults to HOST3R_NUM_THREADS, else OMP_NUM_THREADS, else the core count.
 #include <cstdint>
