@@ -17,7 +17,8 @@ BufferPool::~BufferPool() { release_cached(); }
 size_t BufferPool::size_class(size_t bytes) {
   if (bytes <= 256) return 256;
   const size_t top = std::bit_floor(bytes);
-  const size_t step = top >= 8 ? top / 8 : 1;
+  // Steps of 1/8 of the power of two, at least 64 bytes (aligned_alloc needs multiples of 64).
+  const size_t step = top / 8 < 64 ? 64 : top / 8;
   return (bytes + step - 1) / step * step;
 }
 
