@@ -25,3 +25,7 @@ if(NOT TARGET host3r_hdf5)
   target_link_libraries(host3r_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
   target_compile_definitions(host3r_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 endif()
+
+# infer/: PnP RANSAC (OpenCV calib3d) and the Shonan certificate's eigenvalue (Spectra).
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
+find_package(Spectra 1.0 REQUIRED NO_MODULE)

@@ -31,11 +31,15 @@ struct Rigid3d {
     return {rotation * b_from_a.rotation, rotation * b_from_a.translation + translation};
   }
 
-  // Applies the transform to a point (not a direction).
-  Eigen::Vector3d operator*(const Eigen::Vector3d& p) const { return rotation * p + translation; }
-  // Applies the transform to each column.
-  Eigen::Matrix3Xd operator*(const Eigen::Matrix3Xd& points) const {
-    return rotation.lazyProduct(points).colwise() + translation;
+  // Applies the transform to a point (a 3-vector expression, not a direction) -> Vector3d, or
+  // to each column of a 3 x N expression -> Matrix3Xd.
+  template <typename Derived>
+  auto operator*(const Eigen::MatrixBase<Derived>& p) const {
+    static_assert(Derived::RowsAtCompileTime == 3, "Rigid3d applies to 3-row points");
+    if constexpr (Derived::ColsAtCompileTime == 1)
+      return Eigen::Vector3d(rotation * p + translation);
+    else
+      return Eigen::Matrix3Xd(rotation.lazyProduct(p).colwise() + translation);
   }
 
   // The origin of the source frame expressed in the target frame is `translation`; this is the

@@ -32,11 +32,14 @@ struct Sim3d {
             scale * (rotation * b_from_a.translation) + translation};
   }
 
-  Eigen::Vector3d operator*(const Eigen::Vector3d& p) const {
-    return scale * (rotation * p) + translation;
-  }
-  Eigen::Matrix3Xd operator*(const Eigen::Matrix3Xd& points) const {
-    return (scale * rotation).lazyProduct(points).colwise() + translation;
+  // Applies to a point (3-vector expression) -> Vector3d, or to each column of 3 x N -> Matrix3Xd.
+  template <typename Derived>
+  auto operator*(const Eigen::MatrixBase<Derived>& p) const {
+    static_assert(Derived::RowsAtCompileTime == 3, "Sim3d applies to 3-row points");
+    if constexpr (Derived::ColsAtCompileTime == 1)
+      return Eigen::Vector3d(scale * (rotation * p) + translation);
+    else
+      return Eigen::Matrix3Xd((scale * rotation).lazyProduct(p).colwise() + translation);
   }
 
   // Applies this similarity to a camera pose cam_from_a and returns cam_from_b, the pose of the

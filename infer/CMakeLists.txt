@@ -1,0 +1,33 @@
+host3r_add_library(infer
+  SOURCES
+    focal.cpp
+    global_poses.cpp
+    pair_graph.cpp
+    pnp.cpp
+    robust_kernel.cpp
+    rotation_averaging.cpp
+    synthetic_scene.cpp
+    translation_averaging.cpp
+  DEPS host3r::core_geometry Eigen3::Eigen
+  PRIVATE_DEPS opencv_core opencv_calib3d Spectra::Spectra)
+
+host3r_add_test(infer
+  SOURCES
+    focal_test.cpp
+    global_poses_test.cpp
+    pair_graph_test.cpp
+    pnp_test.cpp
+    rotation_averaging_test.cpp
+    translation_averaging_test.cpp
+  DEPS host3r::infer
+  TIMEOUT 120)
+
+# GCC 12 reports false (maybe-)uninitialized warnings inside Eigen's AVX-512 kernels
+# (_mm512_undefined_pd, GCC bug 105593, fixed in GCC 13) for dynamic-size products and
+# reductions, which this folder uses throughout.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(host3r_infer PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+  if(TARGET test_infer)
+    target_compile_options(test_infer PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+  endif()
+endif()

@@ -1,0 +1,160 @@
+#include "infer/global_poses.h"
+
+#include "core/geometry/so3.h"
+#include "core/geometry/umeyama.h"
+#include "core/util/rng.h"
+#include "infer/pnp.h"
+#include "infer/synthetic_scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <numbers>
+
+namespace host3r::infer {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Errors after aligning the estimated camera centres to the ground truth with a similarity
+// (Umeyama), as the SHOWMe protocol does: max rotation error (deg) and max centre error.
+struct PoseErrors {
+  double rotation_deg = 0.0;
+  double position = 0.0;
+};
+
+PoseErrors aligned_errors(const std::vector<std::optional<core::Rigid3d>>& est,
+                          const std::vector<core::Rigid3d>& gt) {
+  const int n = static_cast<int>(gt.size());
+  Eigen::Matrix3Xd src(3, n), dst(3, n);
+  for (int i = 0; i < n; ++i) {
+    src.col(i) = est[i]->target_origin_in_source();
+    dst.col(i) = gt[i].target_origin_in_source();
+  }
+  const core::AlignmentResult a = core::umeyama(src, dst);
+  EXPECT_TRUE(a.ok());
+  PoseErrors e;
+  for (int i = 0; i < n; ++i) {
+    const core::Rigid3d aligned = a.dst_from_src.transform_pose(*est[i]);
+    e.rotation_deg = std::max(e.rotation_deg, core::rotation_distance(aligned, gt[i]) / kDeg);
+    e.position = std::max(e.position, (a.dst_from_src * src.col(i) - dst.col(i)).norm());
+  }
+  return e;
+}
+
+double scene_size(const std::vector<core::Rigid3d>& cams) {
+  double s = 0.0;
+  for (const auto& a : cams)
+    for (const auto& b : cams) s = std::max(s, (a.target_origin_in_source() - b.target_origin_in_source()).norm());
+  return s;
+}
+
+TEST(GlobalPoses, ExactPointmapsGiveExactPoses) {
+  // The whole geometric chain without a network: exact sphere pointmaps of view j in view i's
+  // frame -> PnP RANSAC -> pair graph -> Shonan -> translation averaging.
+  core::Rng rng(1);
+  OrbitSceneOptions scene;
+  scene.num_frames = 8;
+  const std::vector<core::Rigid3d> cams = make_orbit_cameras(scene, rng);
+  const core::PinholeCamera camera{64, 48, 60.0, 60.0, 32.0, 24.0};
+  std::vector<PairEdge> edges;
+  for (const auto& [i, j] : select_pairs(scene.num_frames, PairSelection::kComplete)) {
+    const core::Pointmap pm_j = sphere_pointmap(camera, cams[j], Eigen::Vector3d::Zero(), 0.15);
+    const core::Pointmap in_i = core::pointmap_in_other_view(pm_j, cams[j], cams[i]);
+    std::vector<float> conf(camera.width * camera.height, 1.0f);
+    const std::vector<uint8_t> valid = core::pointmap_valid_mask(pm_j);
+    for (size_t k = 0; k < conf.size(); ++k) conf[k] = valid[k] ? 5.0f : 1.0f;
+    const PnpResult r = relative_pose_from_pointmap(in_i, conf, camera);
+    ASSERT_TRUE(r.ok) << i << " " << j << ": " << r.failure;
+    const core::Rigid3d gt = cams[i] * cams[j].inverse();
+    EXPECT_LT(core::rotation_distance(r.cam1_from_cam2, gt), 1e-6);
+    EXPECT_LT(core::translation_distance(r.cam1_from_cam2, gt), 1e-6);
+    PairEdge e;
+    e.i = i;
+    e.j = j;
+    e.cam_i_from_cam_j = r.cam1_from_cam2;
+    e.num_inliers = r.num_inliers;
+    e.num_correspondences = r.num_correspondences;
+    e.inlier_ratio = r.inlier_ratio;
+    e.weight = r.num_inliers;
+    edges.push_back(e);
+  }
+  const EdgeFilterResult kept = filter_edges(edges, {});
+  EXPECT_TRUE(kept.dropped.empty());
+  const GlobalPoseResult g = estimate_global_poses(scene.num_frames, kept.kept);
+  ASSERT_TRUE(g.ok);
+  EXPECT_TRUE(g.failed_frames.empty());
+  EXPECT_TRUE(g.rotation.shonan.certified);
+  // World = frame 0's camera: compare directly (metric translations, no alignment needed).
+  for (int i = 0; i < scene.num_frames; ++i) {
+    const core::Rigid3d gt = cams[i] * cams[0].inverse();
+    EXPECT_LT(core::rotation_distance(*g.cam_from_world[i], gt), 1e-6) << i;
+    EXPECT_LT(core::translation_distance(*g.cam_from_world[i], gt), 1e-6) << i;
+  }
+}
+
+TEST(GlobalPoses, WithNoiseAndOutliers) {
+  // 40 frames, window graph of 8 (252 edges), 1 deg / 2% noise, 30% corrupted edges, robust
+  // rotation and translation averaging. Acceptance tolerance: rotations within 2 deg and
+  // positions within 2% of the scene size after similarity alignment.
+  core::Rng rng(2);
+  OrbitSceneOptions scene;
+  scene.num_frames = 40;
+  const std::vector<core::Rigid3d> cams = make_orbit_cameras(scene, rng);
+  EdgeCorruption c;
+  c.rotation_sigma_deg = 1.0;
+  c.translation_sigma = 0.02;
+  c.outlier_fraction = 0.3;
+  std::vector<char> outlier;
+  const std::vector<PairEdge> edges =
+      make_relative_edges(cams, select_pairs(scene.num_frames, PairSelection::kWindow, 8), c, rng, &outlier);
+  GlobalPoseOptions o;
+  o.rotation.robust = RobustKernel::kGemanMcClure;
+  o.translation.robust = RobustKernel::kGemanMcClure;
+  const GlobalPoseResult g = estimate_global_poses(scene.num_frames, edges, o);
+  ASSERT_TRUE(g.ok);
+  const PoseErrors e = aligned_errors(g.cam_from_world, cams);
+  EXPECT_LT(e.rotation_deg, 2.0);
+  EXPECT_LT(e.position, 0.02 * scene_size(cams));
+  EXPECT_TRUE(g.rotation.shonan.certified);
+}
+
+TEST(GlobalPoses, IsolatedFramesAreReported) {
+  core::Rng rng(3);
+  OrbitSceneOptions scene;
+  scene.num_frames = 6;
+  const std::vector<core::Rigid3d> cams = make_orbit_cameras(scene, rng);
+  std::vector<PairEdge> edges = make_relative_edges(cams, select_pairs(6, PairSelection::kComplete), {}, rng);
+  std::erase_if(edges, [](const PairEdge& e) { return e.i == 2 || e.j == 2; });
+  const GlobalPoseResult g = estimate_global_poses(6, edges);
+  ASSERT_TRUE(g.ok);
+  EXPECT_EQ(g.failed_frames, (std::vector<int>{2}));
+  EXPECT_FALSE(g.cam_from_world[2].has_value());
+  EXPECT_TRUE(g.cam_from_world[5].has_value());
+  // World = frame 0.
+  EXPECT_LT(core::rotation_distance(*g.cam_from_world[0], core::Rigid3d()), 1e-12);
+  EXPECT_LT(core::translation_distance(*g.cam_from_world[5], cams[5] * cams[0].inverse()), 1e-9);
+}
+
+TEST(GlobalPoses, DeterministicSeed) {
+  auto run = [] {
+    core::Rng rng(4);
+    OrbitSceneOptions scene;
+    scene.num_frames = 15;
+    const auto cams = make_orbit_cameras(scene, rng);
+    EdgeCorruption c{2.0, 0.02, 0.2};
+    const auto edges = make_relative_edges(cams, select_pairs(15, PairSelection::kComplete), c, rng);
+    GlobalPoseOptions o;
+    o.rotation.robust = RobustKernel::kGemanMcClure;
+    o.translation.robust = RobustKernel::kHuber;
+    return estimate_global_poses(15, edges, o);
+  };
+  const GlobalPoseResult a = run(), b = run();
+  for (int i = 0; i < 15; ++i) {
+    const Eigen::Matrix4d ma = a.cam_from_world[i]->matrix(), mb = b.cam_from_world[i]->matrix();
+    EXPECT_EQ(0, std::memcmp(ma.data(), mb.data(), sizeof(double) * 16));
+  }
+}
+
+}  // namespace
+}  // namespace host3r::infer
