@@ -178,6 +178,8 @@ ShonanLevel optimize_level(Mat& y, const SpMat& l, const ShonanOptions& o) {
       rr = rr_new;
     }
     const double model_decrease = -(inner(g, eta) + 0.5 * inner(eta, h_eta));
+    // The model promises less than rounding can resolve: converged to machine precision.
+    if (model_decrease <= 1e-15 * std::max(1.0, f)) break;
     const Mat y_new = retract(y, eta);
     const Mat yl_new = y_new * l;
     const double f_new = inner(y_new, yl_new);

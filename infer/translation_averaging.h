@@ -12,6 +12,8 @@
 //    s_ij = d . (c_j - c_i) / |t_ij|. The graph must be parallel-rigid (a complete or window
 //    graph of non-collinear cameras is). The reference edge must be trustworthy (the default,
 //    the heaviest edge, is the one with the most support); IRLS never reweights it.
+//    Tested exact and with noise; with corrupted edges the projected residuals let a wrong
+//    direction pull the solution, so per-edge scale + outliers is not claimed robust.
 // Robust option: IRLS with a Huber or Geman-McClure kernel whose scale is
 // robust_scale x the median edge length |c_j - c_i| of the current solution, annealed from
 // robust_start x down to robust_scale x.

@@ -46,6 +46,13 @@ Problem make_problem(int n, const std::vector<std::pair<int, int>>& pairs, doubl
   return p;
 }
 
+// Makes edge k the (exact, heaviest) reference of the per-edge scale mode.
+void make_reference(Problem& p, int k) {
+  const core::Rigid3d ref = p.world_from_cam[p.edges[k].i].inverse() * p.world_from_cam[p.edges[k].j];
+  p.edges[k].translation = ref.translation;
+  p.edges[k].weight = 2.0;
+}
+
 double max_center_error(const TranslationAveragingResult& r, const Problem& p) {
   double m = 0.0;
   for (size_t i = 0; i < p.world_from_cam.size(); ++i)
@@ -68,9 +75,7 @@ TEST(TranslationAveraging, PerEdgeScaleWithoutNoise) {
   // global scale: positions and scales are recovered exactly.
   const int n = 12;
   Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 0.0, 0.0, 2, true);
-  const core::Rigid3d ref = p.world_from_cam[p.edges[5].i].inverse() * p.world_from_cam[p.edges[5].j];
-  p.edges[5].translation = ref.translation;
-  p.edges[5].weight = 2.0;
+  make_reference(p, 5);
   TranslationAveragingOptions o;
   o.scale = TranslationScale::kPerEdge;
   const TranslationAveragingResult r = average_translations(n, p.rotations, p.edges, o);
@@ -115,9 +120,7 @@ TEST(TranslationAveraging, PerEdgeScaleWithNoise) {
   // not claimed: the projected residuals let a corrupted direction pull the solution in.
   const int n = 20;
   Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 0.01, 0.0, 4, true);
-  const core::Rigid3d ref = p.world_from_cam[p.edges[0].i].inverse() * p.world_from_cam[p.edges[0].j];
-  p.edges[0].translation = ref.translation;
-  p.edges[0].weight = 2.0;
+  make_reference(p, 0);
   double size = 0.0;
   for (const auto& a : p.world_from_cam)
     for (const auto& b : p.world_from_cam) size = std::max(size, (a.translation - b.translation).norm());
