@@ -39,3 +39,6 @@ if(NOT TARGET host3r_openblas)
   add_library(host3r_openblas INTERFACE)
   target_link_libraries(host3r_openblas INTERFACE PkgConfig::HOST3R_OPENBLAS)
 endif()
+# infer/: PnP RANSAC (OpenCV calib3d) and the Shonan certificate's eigenvalue (Spectra).
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
+find_package(Spectra 1.0 REQUIRED NO_MODULE)
