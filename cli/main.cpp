@@ -18,7 +18,8 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
-    Command{"eval", "Evaluate poses against ground truth (SHOWMe protocol): 'eval poses'", cmd_eval},
+    Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
+    Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
 };
 
 void print_help(std::FILE* out) {

@@ -5,25 +5,92 @@
 
 #include "cli/commands.h"
 #include "core/util/check.h"
+#include "core/util/fs.h"
 #include "core/util/log.h"
 #include "eval/pose_eval_run.h"
+#include "eval/recon_eval_run.h"
 #include "eval/report.h"
+#include "eval/showme.h"
 
 namespace host3r::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+struct PoseFlags {
+  std::string alignment = "similarity", positions = "camera-centre";
+  double first_frame_scale = 0.0;
+  void add(CLI::App* app) {
+    app->add_option("--alignment", alignment, "similarity (the protocol) | first-frame (a named deviation)")
+        ->check(CLI::IsMember({"similarity", "first-frame"}));
+    app->add_option("--first-frame-scale", first_frame_scale, "first-frame alignment: fixed scale (<= 0: fitted)");
+    app->add_option("--positions", positions,
+                    "camera-centre (the protocol) | script (cam_from_obj translations, as the public script; a "
+                    "named deviation)")
+        ->check(CLI::IsMember({"camera-centre", "script"}));
+  }
+  eval::PoseEvalOptions options() const {
+    eval::PoseEvalOptions o;
+    o.alignment = alignment == "similarity" ? eval::PoseAlignment::kSimilarity : eval::PoseAlignment::kFirstFrame;
+    o.positions = positions == "camera-centre" ? eval::PositionSource::kCameraCentre
+                                               : eval::PositionSource::kCamFromObjTranslation;
+    o.first_frame_scale = first_frame_scale;
+    return o;
+  }
+};
+
+struct ReconFlags {
+  bool icp = false, no_normals = false;
+  int64_t samples = 100000;
+  uint64_t seed = 0;
+  void add(CLI::App* app) {
+    app->add_flag("--icp", icp, "refine the alignment by point-to-point ICP (max correspondence 0.1 m)");
+    app->add_option("--samples", samples, "surface samples per mesh (protocol: 100000)");
+    app->add_option("--seed", seed, "sampling seed");
+    app->add_flag("--no-normals", no_normals, "skip normal consistency");
+  }
+  eval::ReconEvalOptions options() const {
+    eval::ReconEvalOptions o;
+    o.icp = icp;
+    o.num_samples = samples;
+    o.seed = seed;
+    o.normal_consistency = !no_normals;
+    return o;
+  }
+};
+
+std::vector<eval::ReconSequenceInput> showme_recon_inputs(const fs::path& root, const fs::path& pred_dir) {
+  core::require_exists(pred_dir, "prediction folder");
+  std::vector<eval::ReconSequenceInput> inputs;
+  for (const auto& name : eval::list_showme_sequences(root)) {
+    const eval::ShowmeSequence seq{name, root / name};
+    inputs.push_back({name, seq.ho_mesh_path(), true, eval::find_sequence_mesh(pred_dir, name)});
+  }
+  if (inputs.empty()) core::throw_input_error("{}: no SHOWMe sequence folders inside", root.string());
+  return inputs;
+}
+
+void finish(const eval::EvalReport& report, const std::string& out) {
+  eval::write_report(report, out);
+  fmt::print("{}", eval::report_markdown(report));
+  fmt::print("\nwrote {}/results.json, report.md, report.html\n", out);
+}
+
+}  // namespace
 
 int cmd_eval(int argc, char** argv) {
   CLI::App app{"Evaluate against ground truth with the SHOWMe protocol (shared/spec/evaluation.md)", argv[0]};
   app.require_subcommand(1);
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off");
+  std::string out, method = "host3r", showme_root;
 
   CLI::App* poses = app.add_subcommand("poses", "Rigid pose metrics: RRE/RTE over all frame pairs, detection rate, "
                                                 "threshold scores over N^2; writes results.json, report.md, report.html");
   std::vector<std::string> gt, est, names;
-  std::string showme_root, est_dir, out, method = "host3r", alignment = "similarity", positions = "camera-centre";
-  double first_frame_scale = 0.0;
+  std::string est_dir;
+  PoseFlags pose_flags;
   poses->add_option("--gt", gt,
                     "GT per sequence: a poses JSON file or a SHOWMe sequence folder (icp_res/%010d/f_trans.txt); "
                     "repeat for several sequences");
@@ -33,13 +100,37 @@ int cmd_eval(int argc, char** argv) {
   poses->add_option("--est-dir", est_dir, "... against <est-dir>/<seq>.json or <est-dir>/<seq>/poses.json");
   poses->add_option("--out", out, "output folder")->required();
   poses->add_option("--method", method, "label of the results in the tables");
-  poses->add_option("--alignment", alignment, "similarity (the protocol) | first-frame (a named deviation)")
-      ->check(CLI::IsMember({"similarity", "first-frame"}));
-  poses->add_option("--first-frame-scale", first_frame_scale, "first-frame alignment: fixed scale (<= 0: fitted)");
-  poses->add_option("--positions", positions,
-                    "camera-centre (the protocol) | script (cam_from_obj translations, as the public script; a named "
-                    "deviation)")
-      ->check(CLI::IsMember({"camera-centre", "script"}));
+  pose_flags.add(poses);
+
+  CLI::App* recon = app.add_subcommand("recon", "Reconstruction metrics: accuracy, completion, ratios and F-score at "
+                                                "5 mm, normal consistency, reconstruction rate");
+  std::vector<std::string> gt_meshes, pred_meshes;
+  std::string pred_dir, pose_results;
+  ReconFlags recon_flags;
+  recon->add_option("--gt-mesh", gt_meshes, "GT mesh per sequence (metres); repeat for several sequences");
+  recon->add_option("--pred-mesh", pred_meshes, "predicted mesh per sequence, in the order of --gt-mesh ('-' = none)");
+  recon->add_option("--name", names, "sequence names, in the order of --gt-mesh (default: predicted file stem)");
+  recon->add_option("--showme-root", showme_root,
+                    "evaluate every sequence of a SHOWMe root (gt_mesh/ho/homesh.obj, mm meshes rescaled) ...");
+  recon->add_option("--pred-dir", pred_dir, "... against <pred-dir>/<seq>.{ply,obj,glb,off,stl} or <seq>/mesh.{ply,obj}");
+  recon->add_option("--pose-results", pose_results,
+                    "results.json of 'host3r eval poses': its per-sequence est_to_gt similarity brings each "
+                    "prediction into the GT frame (default: predictions are in the GT frame already)");
+  recon->add_option("--out", out, "output folder")->required();
+  recon->add_option("--method", method, "label of the results in the tables");
+  recon_flags.add(recon);
+
+  CLI::App* run = app.add_subcommand("run", "Poses and reconstruction of every sequence of a SHOWMe root in one report; "
+                                            "meshes are aligned with each sequence's pose similarity");
+  run->add_option("--showme-root", showme_root, "SHOWMe root")->required();
+  run->add_option("--est-dir", est_dir, "<est-dir>/<seq>.json (or <seq>/poses.json) poses and "
+                                        "<est-dir>/<seq>.{ply,obj,...} (or <seq>/mesh.{ply,obj}) meshes")
+      ->required();
+  run->add_option("--out", out, "output folder")->required();
+  run->add_option("--method", method, "label of the results in the tables");
+  pose_flags.add(run);
+  recon_flags.add(run);
+
   CLI11_PARSE(app, argc, argv);
   core::set_log_level(core::parse_log_level(log_level));
 
@@ -63,15 +154,45 @@ int cmd_eval(int argc, char** argv) {
         inputs.push_back(std::move(in));
       }
     }
-    eval::PoseEvalOptions options;
-    options.alignment = alignment == "similarity" ? eval::PoseAlignment::kSimilarity : eval::PoseAlignment::kFirstFrame;
-    options.positions =
-        positions == "camera-centre" ? eval::PositionSource::kCameraCentre : eval::PositionSource::kCamFromObjTranslation;
-    options.first_frame_scale = first_frame_scale;
-    const auto report = eval::run_pose_evaluation(inputs, options, method);
-    eval::write_report(report, out);
-    fmt::print("{}", eval::report_markdown(report));
-    fmt::print("\nwrote {}/results.json, report.md, report.html\n", out);
+    finish(eval::run_pose_evaluation(inputs, pose_flags.options(), method), out);
+  } else if (recon->parsed()) {
+    std::vector<eval::ReconSequenceInput> inputs;
+    if (!showme_root.empty()) {
+      if (!gt_meshes.empty() || !pred_meshes.empty()) core::throw_input_error("--showme-root excludes --gt-mesh/--pred-mesh");
+      if (pred_dir.empty()) core::throw_input_error("--showme-root needs --pred-dir");
+      inputs = showme_recon_inputs(showme_root, pred_dir);
+    } else {
+      if (gt_meshes.empty()) core::throw_input_error("give --gt-mesh (with --pred-mesh) or --showme-root (with --pred-dir)");
+      if (pred_meshes.size() != gt_meshes.size()) {
+        core::throw_input_error("{} --gt-mesh but {} --pred-mesh: give one prediction (or '-') per GT",
+                                gt_meshes.size(), pred_meshes.size());
+      }
+      if (!names.empty() && names.size() != gt_meshes.size()) {
+        core::throw_input_error("{} --gt-mesh but {} --name: give one name per GT or none", gt_meshes.size(),
+                                names.size());
+      }
+      for (size_t i = 0; i < gt_meshes.size(); ++i) {
+        eval::ReconSequenceInput in{names.empty() ? fs::path(gt_meshes[i]).stem().string() : names[i], gt_meshes[i],
+                                    false, std::nullopt};
+        if (pred_meshes[i] != "-") in.pred_mesh = fs::path(pred_meshes[i]);
+        inputs.push_back(std::move(in));
+      }
+    }
+    const auto sims = pose_results.empty() ? std::map<std::string, core::Sim3d>()
+                                           : eval::read_pose_similarities(pose_results);
+    eval::EvalReport report;
+    report.method = method;
+    eval::run_recon_evaluation(inputs, recon_flags.options(), sims, report);
+    finish(report, out);
+  } else if (run->parsed()) {
+    eval::EvalReport report = eval::run_pose_evaluation(eval::showme_root_inputs(showme_root, est_dir),
+                                                        pose_flags.options(), method);
+    std::map<std::string, core::Sim3d> sims;
+    for (const auto& s : report.poses) {
+      if (s.num_recovered > 0) sims[s.name] = s.est_to_gt;
+    }
+    eval::run_recon_evaluation(showme_recon_inputs(showme_root, est_dir), recon_flags.options(), sims, report);
+    finish(report, out);
   }
   return 0;
 }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/geometry/umeyama.h"
 #include "eval/nearest_neighbors.h"
 
 namespace host3r::eval {
@@ -43,8 +44,13 @@ IcpResult icp_point_to_point(const std::vector<Eigen::Vector3d>& source, const s
   result.inlier_rmse = m.rmse;
   for (int it = 0; it < options.max_iterations; ++it) {
     if (m.src.empty()) break;
-    const Similarity3 update = umeyama(m.src, m.dst, false);
-    for (auto& p : moved) p = update.apply(p);
+    const auto n = static_cast<Eigen::Index>(m.src.size());
+    const core::AlignmentResult fit = core::umeyama(Eigen::Map<const Eigen::Matrix3Xd>(m.src[0].data(), 3, n),
+                                                    Eigen::Map<const Eigen::Matrix3Xd>(m.dst[0].data(), 3, n),
+                                                    {.with_scale = false});
+    if (!fit.ok()) break;  // fewer than 3 or collinear correspondences: no rigid update is determined
+    const core::Sim3d& update = fit.dst_from_src;
+    for (auto& p : moved) p = update * p;
     result.target_from_source = update.matrix() * result.target_from_source;
     result.iterations = it + 1;
     const Matches next = match(moved, tree, options.max_correspondence_distance);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <set>
 
+#include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 
@@ -42,9 +43,8 @@ Eigen::Matrix4d checked_rigid_transform(const Eigen::Matrix4d& m, const std::str
         "within 1e-3)",
         what, ortho, det);
   }
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix4d out = m;
-  out.topLeftCorner<3, 3>() = svd.matrixU() * svd.matrixV().transpose();
+  out.topLeftCorner<3, 3>() = core::so3::project_to_rotation(r);
   return out;
 }
 

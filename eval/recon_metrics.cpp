@@ -120,7 +120,7 @@ ReconResult evaluate_reconstruction(const core::TriangleMesh& pred_mesh, const c
   out.pred_faces = static_cast<int64_t>(pred.faces.size());
 
   if (options.pred_to_gt) {
-    for (auto& v : pred.vertices) v = options.pred_to_gt->apply(v);
+    for (auto& v : pred.vertices) v = *options.pred_to_gt * v;
   } else {
     out.notes.push_back("no pred_to_gt similarity given: the prediction is assumed to be in the GT frame already");
   }

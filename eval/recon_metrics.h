@@ -31,12 +31,12 @@
 #include "core/geometry/triangle_mesh.h"
 #include "eval/icp.h"
 #include "eval/oriented_box.h"
-#include "eval/similarity.h"
+#include "core/geometry/sim3.h"
 
 namespace host3r::eval {
 
 struct ReconEvalOptions {
-  std::optional<Similarity3> pred_to_gt;  // applied first (e.g. SequencePoseResult::est_to_gt)
+  std::optional<core::Sim3d> pred_to_gt;  // applied first (e.g. SequencePoseResult::est_to_gt)
   bool icp = false;                        // the public script's default (align=False)
   IcpOptions icp_options;
   double crop_scale = 1.05;
