@@ -6,7 +6,9 @@ add_executable(host3r
   ${PROJECT_SOURCE_DIR}/core/io/cmd_inspect.cpp
   ${PROJECT_SOURCE_DIR}/eval/cmd_eval.cpp)
 target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS})
+# Same arch flags as the libraries: Eigen fixed-size members change layout/alignment with
+# -march=native (AVX-512: 64-byte alignment), so mixing flags breaks structs passed across TUs.
+target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
 target_link_libraries(host3r PRIVATE host3r::core_util host3r::core_io host3r::eval CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)

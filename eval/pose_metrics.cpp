@@ -50,17 +50,29 @@ core::Sim3d similarity_alignment(const std::vector<Eigen::Vector3d>& c_est, cons
   if (fit.ok()) return fit.dst_from_src;
   notes.push_back(fmt::format("similarity alignment not unique ({}): the minimal rotation onto the GT line was used",
                               fit.message));
-  const Eigen::Vector3d mu_src = src.rowwise().mean(), mu_dst = dst.rowwise().mean();
-  const Eigen::Matrix3Xd a = src.colwise() - mu_src, b = dst.colwise() - mu_dst;
+  // Plain loops over fixed-size types (dynamic-size Eigen reductions trip GCC 12's
+  // maybe-uninitialized false positive under AVX-512).
+  Eigen::Vector3d mu_src = Eigen::Vector3d::Zero(), mu_dst = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < c_est.size(); ++i) mu_src += c_est[i], mu_dst += c_gt[i];
+  mu_src /= static_cast<double>(n);
+  mu_dst /= static_cast<double>(n);
+  Eigen::Matrix3d cov_src = Eigen::Matrix3d::Zero(), cov_dst = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < c_est.size(); ++i) {
+    cov_src += (c_est[i] - mu_src) * (c_est[i] - mu_src).transpose();
+    cov_dst += (c_gt[i] - mu_dst) * (c_gt[i] - mu_dst).transpose();
+  }
   core::Sim3d out;
-  if (a.squaredNorm() > 0 && b.squaredNorm() > 0) {
-    Eigen::JacobiSVD<Eigen::Matrix3d> sa(a * a.transpose(), Eigen::ComputeFullU), sb(b * b.transpose(), Eigen::ComputeFullU);
+  if (cov_src.trace() > 0 && cov_dst.trace() > 0) {
+    Eigen::JacobiSVD<Eigen::Matrix3d> sa(cov_src, Eigen::ComputeFullU), sb(cov_dst, Eigen::ComputeFullU);
     const Eigen::Vector3d da = sa.matrixU().col(0);
     Eigen::Vector3d db = sb.matrixU().col(0);
-    if ((b.transpose() * db).dot(a.transpose() * da) < 0) db = -db;  // keep the order along the line
+    double order = 0;
+    for (size_t i = 0; i < c_est.size(); ++i) order += (c_gt[i] - mu_dst).dot(db) * (c_est[i] - mu_src).dot(da);
+    if (order < 0) db = -db;  // keep the order along the line
     out.rotation = Eigen::Quaterniond::FromTwoVectors(da, db).toRotationMatrix();
-    out.scale = (b.cwiseProduct(out.rotation * a)).sum() / a.squaredNorm();
-    if (!(out.scale > 0)) out.scale = 1.0;
+    double num = 0;
+    for (size_t i = 0; i < c_est.size(); ++i) num += (c_gt[i] - mu_dst).dot(out.rotation * (c_est[i] - mu_src));
+    out.scale = num > 0 ? num / cov_src.trace() : 1.0;
   }
   out.translation = mu_dst - out.scale * (out.rotation * mu_src);
   return out;
