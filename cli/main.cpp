@@ -19,7 +19,7 @@ namespace {
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
     Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
-    Command{"eval", "Evaluate poses against ground truth (SHOWMe protocol): 'eval poses'", cmd_eval},
+    Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
     Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
 };
 

@@ -9,16 +9,17 @@ host3r_add_library(eval
     pose_eval_run.cpp
     pose_file.cpp
     pose_metrics.cpp
+    recon_eval_run.cpp
     recon_metrics.cpp
     report.cpp
     showme.cpp
-    similarity.cpp
     svg_plot.cpp
-  DEPS host3r::core_util Eigen3::Eigen nlohmann_json::nlohmann_json
+  DEPS host3r::core_util host3r::core_geometry host3r::core_io Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS nanoflann::nanoflann OpenMP::OpenMP_CXX)
 
 host3r_add_test(eval
   SOURCES
+    eval_run_test.cpp
     pose_metrics_test.cpp
     readers_test.cpp
     recon_metrics_test.cpp

@@ -10,7 +10,7 @@
 
 #include <vector>
 
-#include "eval/similarity.h"
+#include "core/geometry/sim3.h"
 
 namespace host3r::eval {
 

@@ -1,5 +1,7 @@
 #include "eval/pose_metrics.h"
 
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,6 +11,8 @@
 #include <numeric>
 #include <set>
 
+#include "core/geometry/so3.h"
+#include "core/geometry/umeyama.h"
 #include "core/util/check.h"
 
 namespace host3r::eval {
@@ -34,10 +38,50 @@ Eigen::Vector3d position_of(const Eigen::Matrix4d& world_from_cam, PositionSourc
   return -r.transpose() * world_from_cam.topRightCorner<3, 1>();
 }
 
-Similarity3 first_frame_alignment(const Eigen::Matrix3d& r_gt0, const Eigen::Matrix3d& r_est0,
+// The protocol's similarity: Umeyama with scale. When it is not determined (M < 3 or collinear
+// positions) every rotation about the line is a minimiser; take the minimal rotation taking the
+// estimate's line onto GT's, with the least-squares scale (what an SVD solver returns up to
+// that free rotation).
+core::Sim3d similarity_alignment(const std::vector<Eigen::Vector3d>& c_est, const std::vector<Eigen::Vector3d>& c_gt,
+                                 std::vector<std::string>& notes) {
+  const auto n = static_cast<Eigen::Index>(c_est.size());
+  const Eigen::Map<const Eigen::Matrix3Xd> src(c_est[0].data(), 3, n), dst(c_gt[0].data(), 3, n);
+  const core::AlignmentResult fit = core::umeyama(src, dst);
+  if (fit.ok()) return fit.dst_from_src;
+  notes.push_back(fmt::format("similarity alignment not unique ({}): the minimal rotation onto the GT line was used",
+                              fit.message));
+  // Plain loops over fixed-size types (dynamic-size Eigen reductions trip GCC 12's
+  // maybe-uninitialized false positive under AVX-512).
+  Eigen::Vector3d mu_src = Eigen::Vector3d::Zero(), mu_dst = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < c_est.size(); ++i) mu_src += c_est[i], mu_dst += c_gt[i];
+  mu_src /= static_cast<double>(n);
+  mu_dst /= static_cast<double>(n);
+  Eigen::Matrix3d cov_src = Eigen::Matrix3d::Zero(), cov_dst = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < c_est.size(); ++i) {
+    cov_src += (c_est[i] - mu_src) * (c_est[i] - mu_src).transpose();
+    cov_dst += (c_gt[i] - mu_dst) * (c_gt[i] - mu_dst).transpose();
+  }
+  core::Sim3d out;
+  if (cov_src.trace() > 0 && cov_dst.trace() > 0) {
+    Eigen::JacobiSVD<Eigen::Matrix3d> sa(cov_src, Eigen::ComputeFullU), sb(cov_dst, Eigen::ComputeFullU);
+    const Eigen::Vector3d da = sa.matrixU().col(0);
+    Eigen::Vector3d db = sb.matrixU().col(0);
+    double order = 0;
+    for (size_t i = 0; i < c_est.size(); ++i) order += (c_gt[i] - mu_dst).dot(db) * (c_est[i] - mu_src).dot(da);
+    if (order < 0) db = -db;  // keep the order along the line
+    out.rotation = Eigen::Quaterniond::FromTwoVectors(da, db).toRotationMatrix();
+    double num = 0;
+    for (size_t i = 0; i < c_est.size(); ++i) num += (c_gt[i] - mu_dst).dot(out.rotation * (c_est[i] - mu_src));
+    out.scale = num > 0 ? num / cov_src.trace() : 1.0;
+  }
+  out.translation = mu_dst - out.scale * (out.rotation * mu_src);
+  return out;
+}
+
+core::Sim3d first_frame_alignment(const Eigen::Matrix3d& r_gt0, const Eigen::Matrix3d& r_est0,
                                   const std::vector<Eigen::Vector3d>& c_gt,
                                   const std::vector<Eigen::Vector3d>& c_est, double fixed_scale) {
-  Similarity3 a;
+  core::Sim3d a;
   a.rotation = r_gt0 * r_est0.transpose();
   if (fixed_scale > 0) {
     a.scale = fixed_scale;
@@ -152,12 +196,12 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
   }
 
   out.est_to_gt = options.alignment == PoseAlignment::kSimilarity
-                      ? umeyama(c_est, c_gt, true)
+                      ? similarity_alignment(c_est, c_gt, out.notes)
                       : first_frame_alignment(r_gt[0], r_est[0], c_gt, c_est, options.first_frame_scale);
   std::vector<Eigen::Vector3d> delta(m);  // c_gt_i - A(c_est_i); RTE_ij = |delta_i - delta_j|
   out.gt_positions = c_gt;
   for (size_t i = 0; i < m; ++i) {
-    out.est_positions_aligned.push_back(out.est_to_gt.apply(c_est[i]));
+    out.est_positions_aligned.push_back(out.est_to_gt * c_est[i]);
     delta[i] = c_gt[i] - out.est_positions_aligned[i];
     out.frame_abs_trans_m.push_back(delta[i].norm());
   }
@@ -172,7 +216,7 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
     for (size_t j = 0; j < m; ++j) {
       const Eigen::Matrix3d rel_gt = r_gt[i].transpose() * r_gt[j];
       const Eigen::Matrix3d rel_est = r_est[i].transpose() * r_est[j];
-      const double rre = i == j ? 0.0 : rotation_angle_between(rel_gt, rel_est) * kRadToDeg;
+      const double rre = i == j ? 0.0 : core::so3::geodesic_distance(rel_gt, rel_est) * kRadToDeg;
       const double rte = i == j ? 0.0 : (delta[i] - delta[j]).norm();
       rre_all[i * m + j] = rre;
       rte_all[i * m + j] = rte;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 
+#include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "core/util/rng.h"
 #include "eval/convex_hull.h"
@@ -209,12 +210,12 @@ TEST(ReconMetrics, CropDropsGeometryOutsideTheEnlargedBox) {
 TEST(ReconMetrics, SimilarityBringsPredictionIntoGtFrame) {
   const auto gt = icosphere(0.05, 4);
   core::TriangleMesh pred = gt;
-  Similarity3 gt_from_pred;
+  core::Sim3d gt_from_pred;
   gt_from_pred.scale = 0.25;
   gt_from_pred.rotation = Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
   gt_from_pred.translation = {0.1, -0.2, 0.3};
-  const Similarity3 pred_from_gt = gt_from_pred.inverse();
-  for (auto& v : pred.vertices) v = pred_from_gt.apply(v.cast<double>()).cast<float>();
+  const core::Sim3d pred_from_gt = gt_from_pred.inverse();
+  for (auto& v : pred.vertices) v = (pred_from_gt * Eigen::Vector3d(v.cast<double>())).cast<float>();
   ReconEvalOptions o = fast_options();
   o.pred_to_gt = gt_from_pred;
   const auto r = evaluate_reconstruction(pred, gt, o);
@@ -235,7 +236,7 @@ TEST(Icp, RecoversSmallRigidOffset) {
   const auto res = icp_point_to_point(source, target, o);
   const Eigen::Matrix3d r_est = res.target_from_source.topLeftCorner<3, 3>();
   const Eigen::Vector3d t_est = res.target_from_source.topRightCorner<3, 1>();
-  EXPECT_LT(rotation_angle_between(r_est, r.transpose()) * 180.0 / M_PI, 0.05);
+  EXPECT_LT(core::so3::geodesic_distance(r_est, r.transpose()) * 180.0 / M_PI, 0.05);
   EXPECT_LT((t_est + r.transpose() * t).norm(), 2e-4);
   EXPECT_GT(res.fitness, 0.999);
   EXPECT_LT(res.inlier_rmse, 2e-4);
