@@ -1,5 +1,6 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <optional>
 
@@ -77,6 +78,9 @@ int cmd_datagen(int argc, char** argv) {
                stats.grasps, stats.valid, 100.0 * stats.valid / stats.grasps,
                100.0 * stats.valid_first_attempt / stats.grasps, stats.attempts, stats.grasps_per_second(),
                stats.grasp_seconds, stats.object_seconds);
+    const auto& a = stats.attempt_stats;
+    fmt::print("attempts: {} valid, {} missed the object, {} penetrating > bound; by fingers in contact 0..5: {}\n",
+               a.valid, a.missed, a.penetrating, fmt::join(a.fingers, " "));
     std::array<int, datagen::kNumObjectCategories> total{}, valid{};
     for (const auto& r : records) {
       ++total[static_cast<int>(r.category)];

@@ -55,7 +55,9 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
   for (int f = 0; f < 4; ++f) syn.flexion[f] = rng.uniform(0.0, 0.15);
   syn.flexion[static_cast<int>(Finger::kThumb)] = rng.uniform(0.0, 0.2);
   syn.spread = rng.uniform(-0.2, 0.6);
-  syn.thumb_opposition = rng.uniform(0.55, 1.0);
+  // The thumb approaches beside the index (little opposition) so that it does not touch
+  // first and hold the palm off; closing swings it into opposition.
+  syn.thumb_opposition = rng.uniform(0.0, 0.25);
   HandPose pose = hand.pose_from_synergy(syn);
 
   const Vector3d lo = sdf.lower(), hi = sdf.upper(), center = 0.5 * (lo + hi), ext = hi - lo;
@@ -106,10 +108,12 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
     travelled += step;
   }
   if (!touched) return g;
+  g.reached = true;
 
   // Close the fingers.
   const int nv = static_cast<int>(hand.num_vertices());
   for (int f = 0; f < kNumFingers; ++f) {
+    out = hand.forward(pose);
     FingerProbe probe;
     for (int v = 0; v < nv; ++v) {
       double w = 0;
@@ -122,17 +126,30 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
       probe.distance.push_back(sdf.query(p, kProbeRange).distance);
     }
     const bool thumb = f == static_cast<int>(Finger::kThumb);
-    const std::array<double, 3> velocity = thumb ? std::array<double, 3>{0.35, 0.8, 1.0}
+    const std::array<double, 3> velocity = thumb ? std::array<double, 3>{1.0, 0.45, 0.6}
                                                  : std::array<double, 3>{1.0, 1.0, 0.75};
+    // Joint s moves as base_s + q_s dir_s (rest-frame axis-angle): flexion for the fingers;
+    // the thumb's first joint swings into opposition (about the hand's long axis) while flexing.
+    std::array<Vector3d, 3> base, dir;
+    for (int s = 0; s < 3; ++s) {
+      const int k = finger_joint(f, s);
+      base[s] = pose.segment<3>(3 * k);
+      dir[s] = hand.joint_frame(k).col(0);
+    }
+    if (thumb) {
+      const Vector3d opp_axis = hand.thumb_side().cross(hand.palm_normal()).normalized();
+      dir[0] = (1.1 * opp_axis + 0.45 * hand.joint_frame(finger_joint(f, 0)).col(0)).normalized();
+    }
     std::array<double, 3> q{};
     std::array<bool, 3> active{true, true, true};
-    for (int s = 0; s < 3; ++s) q[s] = hand.joint_angles(pose, finger_joint(f, s)).x();
     auto set_finger = [&](HandPose& p, const std::array<double, 3>& angles) {
-      for (int s = 0; s < 3; ++s) {
-        Eigen::Vector3d qa = hand.joint_angles(p, finger_joint(f, s));
-        qa.x() = angles[s];
-        hand.set_joint_angles(p, finger_joint(f, s), qa);
-      }
+      for (int s = 0; s < 3; ++s) p.segment<3>(3 * finger_joint(f, s)) = base[s] + angles[s] * dir[s];
+    };
+    auto joint_ok = [&](int s, double angle) {
+      const int k = finger_joint(f, s);
+      const Vector3d qa = hand.joint_frame(k).transpose() * (base[s] + angle * dir[s]);
+      const JointLimit& lim = hand.joint_limit(k);
+      return (qa.array() >= lim.min.array() - 1e-12).all() && (qa.array() <= lim.max.array() + 1e-12).all();
     };
     // Depth of the deepest finger vertex at `angles` (or +inf when a vertex may have crossed a
     // thin wall), with the segment of that vertex. Fills `out` and the candidate probe state.
@@ -169,10 +186,13 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
       bool moved = false;
       for (int s = 0; s < 3; ++s) {
         if (!active[s]) continue;
-        const double limit = hand.joint_limit(finger_joint(f, s)).max.x();
-        trial[s] = std::min(q[s] + o.flex_step * velocity[s], limit);
-        if (trial[s] <= q[s]) active[s] = false;
-        else moved = true;
+        trial[s] = q[s] + o.flex_step * velocity[s];
+        if (!joint_ok(s, trial[s])) {
+          trial[s] = q[s];
+          active[s] = false;
+        } else {
+          moved = true;
+        }
       }
       if (!moved) break;
       int link = -1;
@@ -252,7 +272,7 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
 }
 
 Grasp synthesize_grasp(const HandModel& hand, const MeshSdf& object, uint64_t seed, uint64_t index,
-                       const GraspOptions& options) {
+                       const GraspOptions& options, GraspAttemptStats* stats) {
   HOST3R_CHECK(options.max_attempts >= 1);
   const core::Rng base(seed, index);
   Grasp best;
@@ -262,6 +282,13 @@ Grasp synthesize_grasp(const HandModel& hand, const MeshSdf& object, uint64_t se
     core::Rng rng = base.substream(static_cast<uint64_t>(k));
     Grasp g = grasp_attempt(hand, object, rng, options);
     ++used;
+    if (stats) {
+      ++stats->attempts;
+      stats->missed += !g.reached;
+      stats->penetrating += g.reached && g.max_penetration > options.max_penetration;
+      if (g.reached) ++stats->fingers[g.fingers_in_contact];
+      stats->valid += g.valid;
+    }
     if (!have || (g.valid && !best.valid) || (g.valid == best.valid && g.score > best.score)) {
       best = g;
       have = true;

@@ -58,13 +58,23 @@ struct Grasp {
   double normal_spread = 0.0;
   int attempts = 0;   // attempts used
   bool valid = false;
+  bool reached = false;  // the approach touched the object
 };
 
 // One attempt with the given generator (steps 1-5 above).
 Grasp grasp_attempt(const HandModel& hand, const MeshSdf& object, core::Rng& rng, const GraspOptions& options = {});
 
+// Outcome counts over attempts (for tuning and reports).
+struct GraspAttemptStats {
+  int attempts = 0;
+  int missed = 0;        // the approach never reached the object
+  int penetrating = 0;   // max penetration above the bound
+  std::array<int, kNumFingers + 1> fingers{};  // attempts by number of fingers in contact
+  int valid = 0;
+};
+
 Grasp synthesize_grasp(const HandModel& hand, const MeshSdf& object, uint64_t seed, uint64_t index,
-                       const GraspOptions& options = {});
+                       const GraspOptions& options = {}, GraspAttemptStats* stats = nullptr);
 
 // Hand vertices of a grasp in the object frame.
 std::vector<Eigen::Vector3d> grasp_vertices(const HandModel& hand, const Grasp& grasp);

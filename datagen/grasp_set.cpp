@@ -27,7 +27,7 @@ std::vector<GraspRecord> sample_grasp_set(const HandModel& hand, const GraspSetO
     GraspRecord r;
     r.index = index;
     r.category = static_cast<ObjectCategory>(index % kNumObjectCategories);
-    r.grasp = synthesize_grasp(hand, sdf, options.seed, index, options.grasp);
+    r.grasp = synthesize_grasp(hand, sdf, options.seed, index, options.grasp, &s.attempt_stats);
     s.grasp_seconds += grasp_timer.seconds();
     ++s.grasps;
     s.valid += r.grasp.valid;
@@ -64,6 +64,10 @@ std::string grasp_set_json(const std::string& hand_name, const GraspSetOptions& 
                 {"success_rate", s.grasps > 0 ? double(s.valid) / s.grasps : 0.0},
                 {"first_attempt_success_rate", s.grasps > 0 ? double(s.valid_first_attempt) / s.grasps : 0.0},
                 {"attempts", s.attempts},
+                {"attempts_valid", s.attempt_stats.valid},
+                {"attempts_missed", s.attempt_stats.missed},
+                {"attempts_penetrating", s.attempt_stats.penetrating},
+                {"attempts_by_fingers_in_contact", s.attempt_stats.fingers},
                 {"grasp_seconds", s.grasp_seconds},
                 {"object_seconds", s.object_seconds},
                 {"grasps_per_second", s.grasps_per_second()}};

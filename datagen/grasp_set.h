@@ -29,6 +29,7 @@ struct GraspSetStats {
   int valid = 0;                  // max penetration <= bound and >= min_fingers in contact
   int valid_first_attempt = 0;    // valid with one attempt: the single-attempt success rate
   int attempts = 0;
+  GraspAttemptStats attempt_stats;
   double grasp_seconds = 0.0;     // synthesis only (objects and distance structures excluded)
   double object_seconds = 0.0;    // object generation + MeshSdf build
   double grasps_per_second() const { return grasp_seconds > 0 ? grasps / grasp_seconds : 0.0; }

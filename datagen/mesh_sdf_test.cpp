@@ -46,7 +46,7 @@ double winding(const Vector3d& p, const WeldedMesh& m) {
 
 TEST(MeshSdf, MatchesBruteForceDistanceAndWindingSign) {
   for (const auto category : {ObjectCategory::kMug, ObjectCategory::kKnife, ObjectCategory::kBall,
-                              ObjectCategory::kBowl}) {
+                              ObjectCategory::kBowl, ObjectCategory::kBottle}) {
     core::Rng rng(9, static_cast<uint64_t>(category));
     ObjectOptions opts;
     opts.radial_segments = 24;
@@ -59,7 +59,9 @@ TEST(MeshSdf, MatchesBruteForceDistanceAndWindingSign) {
     int checked = 0;
     for (int i = 0; i < 120; ++i) {
       Vector3d p;
-      for (int c = 0; c < 3; ++c) p[c] = rng.uniform(box.min[c] - 0.02, box.max[c] + 0.02);
+      // Half near the surface, half up to 10 cm away (far points reach vertex and edge features).
+      const double margin = i % 2 == 0 ? 0.02 : 0.1;
+      for (int c = 0; c < 3; ++c) p[c] = rng.uniform(box.min[c] - margin, box.max[c] + margin);
       double best = 1e9;
       for (const auto& f : w.faces)
         best = std::min(best, (p - closest_reference(p, w.vertices[f[0]].cast<double>(), w.vertices[f[1]].cast<double>(),
