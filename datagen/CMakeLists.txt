@@ -8,7 +8,9 @@ host3r_add_library(datagen
     mesh_sdf.cpp
     grasp.cpp
     grasp_set.cpp
-  DEPS host3r::core_util host3r::core_io Eigen3::Eigen
+    grasp_preview.cpp
+    user_objects.cpp
+  DEPS host3r::core_util host3r::core_io host3r::render Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(host3r_datagen PRIVATE HOST3R_DATAGEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -19,6 +21,7 @@ host3r_add_test(datagen
     mano_model_test.cpp
     objects_test.cpp
     mesh_sdf_test.cpp
+    user_objects_test.cpp
   DEPS host3r::datagen
   TIMEOUT 120)
 
@@ -28,3 +31,10 @@ host3r_add_test(datagen_grasp
   DEPS host3r::datagen
   LABELS slow
   TIMEOUT 300)
+
+# Renders a contact sheet off-screen (needs EGL: label "render", like render's own tests).
+host3r_add_test(datagen_preview
+  SOURCES grasp_preview_test.cpp
+  DEPS host3r::datagen
+  LABELS render
+  TIMEOUT 120)

@@ -8,6 +8,8 @@
 #include "core/io/mesh_io.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
+#include "core/io/image.h"
+#include "datagen/grasp_preview.h"
 #include "datagen/grasp_set.h"
 #include "datagen/mano_model.h"
 #include "datagen/open_hand.h"
@@ -48,6 +50,18 @@ int cmd_datagen(int argc, char** argv) {
   sample->add_option("--mano", mano_path, "Use a MANO .npz instead of the open hand");
   sample->add_option("--out", grasp_out, "Write the grasps and stats as JSON");
   sample->add_option("--export", export_dir, "Write object_<i>.obj and hand_<i>.ply (object frame) per grasp");
+
+  auto* preview = app.add_subcommand("preview-grasp", "Render grasps on procedural objects to a contact sheet PNG");
+  datagen::GraspSetOptions preview_set;
+  preview_set.count = 10;
+  std::string preview_out, preview_hand = datagen::default_open_hand_path().string();
+  int tile = datagen::PreviewOptions{}.tile;
+  preview->add_option("--count", preview_set.count, "Grasps (rows; object i has category i mod 10)")->capture_default_str();
+  preview->add_option("--seed", preview_set.seed, "Seed (same items as sample-grasps)")->capture_default_str();
+  preview->add_option("--first-index", preview_set.first_index, "Index of the first item")->capture_default_str();
+  preview->add_option("--hand", preview_hand, "Open hand asset")->capture_default_str();
+  preview->add_option("--tile", tile, "Pixels per view")->capture_default_str();
+  preview->add_option("--out", preview_out, "Output PNG")->required();
 
   CLI11_PARSE(app, argc, argv);
 
@@ -106,6 +120,21 @@ int cmd_datagen(int argc, char** argv) {
       }
       fmt::print("wrote {} object/hand mesh pairs to {}\n", records.size(), export_dir);
     }
+  } else if (preview->parsed()) {
+    if (preview_set.count < 1 || tile < 16)
+      core::throw_input_error("--count must be >= 1 and --tile >= 16, got {} and {}", preview_set.count, tile);
+    const datagen::HandModel hand = datagen::load_open_hand(preview_hand);
+    const auto records = datagen::sample_grasp_set(hand, preview_set);
+    std::vector<core::TriangleMesh> objects;
+    for (const auto& r : records) objects.push_back(datagen::grasp_set_object(preview_set, r.index));
+    std::vector<datagen::PreviewItem> items;
+    for (size_t i = 0; i < records.size(); ++i) items.push_back({&objects[i], records[i].grasp});
+    render::Renderer renderer;
+    const core::ImageU8 sheet = datagen::grasp_contact_sheet(renderer, hand, items, {.tile = tile});
+    core::write_image(preview_out, sheet);
+    int valid = 0;
+    for (const auto& r : records) valid += r.grasp.valid;
+    fmt::print("wrote {}: {} grasps ({} valid) x 3 views\n", preview_out, records.size(), valid);
   }
   return 0;
 }
