@@ -28,3 +28,30 @@ host3r_add_test(datagen_grasp
   DEPS host3r::datagen
   LABELS slow
   TIMEOUT 300)
+
+# --- Multi-View ObMan generator (scenes, shards, sequences): a separate library because it
+# --- needs the renderer and eval's poses file, which the hand/object/grasp code does not.
+host3r_add_library(datagen_mv
+  SOURCES
+    mv_obman.cpp
+    mv_shard.cpp
+    mv_generate.cpp
+    mv_sequence.cpp
+  DEPS host3r::datagen host3r::render host3r::core_io host3r::core_geometry host3r::eval Eigen3::Eigen
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+
+host3r_add_test(datagen_mv_config
+  SOURCES mv_obman_config_test.cpp
+  DEPS host3r::datagen_mv)
+
+host3r_add_test(datagen_mv
+  SOURCES mv_obman_test.cpp
+  DEPS host3r::datagen_mv
+  LABELS render
+  TIMEOUT 300)
+if(TARGET test_datagen_mv_config)
+  target_compile_definitions(test_datagen_mv_config PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+if(TARGET test_datagen_mv)
+  target_compile_definitions(test_datagen_mv PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

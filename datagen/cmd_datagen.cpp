@@ -4,10 +4,14 @@
 #include <optional>
 
 #include "cli/commands.h"
+#include "core/io/config.h"
 #include "core/io/mesh_io.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "datagen/grasp_set.h"
+#include "datagen/mv_generate.h"  // Multi-View ObMan (generate / inspect / sequence)
+#include "datagen/mv_sequence.h"
+#include "render/renderer.h"
 #include "datagen/mano_model.h"
 #include "datagen/open_hand.h"
 
@@ -47,6 +51,36 @@ int cmd_datagen(int argc, char** argv) {
   sample->add_option("--mano", mano_path, "Use a MANO .npz instead of the open hand");
   sample->add_option("--out", grasp_out, "Write the grasps and stats as JSON");
   sample->add_option("--export", export_dir, "Write object_<i>.obj and hand_<i>.ply (object frame) per grasp");
+
+  // --- Multi-View ObMan: generate / inspect / sequence (datagen/mv_*.h) ---
+  auto* generate = app.add_subcommand("generate", "Generate Multi-View ObMan HDF5 shards (resumable, shardable)");
+  std::string gen_config, gen_shard = "0/1";
+  std::vector<std::string> gen_set;
+  int64_t gen_scenes = -1;
+  datagen::MvRunOptions gen_run;
+  std::string gen_out;
+  generate->add_option("--config", gen_config, "YAML options (configs/datagen/mv_obman.yaml)")->required();
+  generate->add_option("--out", gen_out, "Output folder")->required();
+  generate->add_option("--scenes", gen_scenes, "Override the number of scenes");
+  generate->add_option("--shard", gen_shard, "Part i/n of the shards (SLURM array / MPI rank)")->capture_default_str();
+  generate->add_option("--workers", gen_run.workers, "Render threads")->capture_default_str();
+  generate->add_option("--set", gen_set, "Option overrides key.path=value");
+  generate->add_flag("--export-exr", gen_run.export_exr, "Also write per-view EXR (depth, XYZ, mask) and PNG RGB");
+
+  auto* inspect = app.add_subcommand("inspect", "Counts, histograms and a contact sheet of a generated folder");
+  std::string inspect_dir;
+  int inspect_tiles = 32, inspect_tile_width = 160;
+  inspect->add_option("dir", inspect_dir, "Generator output folder")->required();
+  inspect->add_option("--tiles", inspect_tiles, "Views in the contact sheet")->capture_default_str();
+  inspect->add_option("--tile-width", inspect_tile_width, "Tile width in pixels")->capture_default_str();
+
+  auto* sequence = app.add_subcommand("sequence", "Render a turntable sequence of one grasp with GT poses and mesh");
+  std::string seq_config, seq_out;
+  std::vector<std::string> seq_set;
+  sequence->add_option("--config", seq_config, "YAML options (the 'sequence' section and the scene sampling)")->required();
+  sequence->add_option("--out", seq_out, "Output folder")->required();
+  sequence->add_option("--set", seq_set, "Option overrides key.path=value (e.g. sequence.frames=120)");
+  // --- end Multi-View ObMan ---
 
   CLI11_PARSE(app, argc, argv);
 
@@ -102,6 +136,30 @@ int cmd_datagen(int argc, char** argv) {
       }
       fmt::print("wrote {} object/hand mesh pairs to {}\n", records.size(), export_dir);
     }
+  } else if (generate->parsed()) {
+    auto options = core::load_config<datagen::MvObmanOptions>(gen_config);
+    core::apply_config_overrides(options, gen_set);
+    if (gen_scenes >= 0) options.scenes = gen_scenes;
+    options.check();
+    datagen::parse_shard_spec(gen_shard, gen_run.shard_index, gen_run.shard_count);
+    gen_run.out = gen_out;
+    const datagen::MvRunReport r = datagen::generate_mv_obman(options, gen_run);
+    fmt::print("{}: shards {} in the dataset, {} for this run: {} complete already, {} written ({} scenes, {} views, "
+               "{:.1f} MB, {} rejected scene draws) in {:.1f} s ({:.1f} views/s)\n",
+               gen_out, r.shards_total, r.shards_assigned, r.shards_skipped, r.shards_written, r.scenes_written,
+               r.views_written, r.bytes_written / 1e6, r.scene_redraws, r.seconds,
+               r.seconds > 0 ? r.views_written / r.seconds : 0.0);
+  } else if (inspect->parsed()) {
+    core::fs::path sheet;
+    fmt::print("{}", datagen::inspect_mv_obman(inspect_dir, inspect_tiles, inspect_tile_width, &sheet));
+    if (!sheet.empty()) fmt::print("contact sheet: {}\n", sheet.string());
+  } else if (sequence->parsed()) {
+    auto options = core::load_config<datagen::MvObmanOptions>(seq_config);
+    core::apply_config_overrides(options, seq_set);
+    const datagen::MvSceneGenerator generator(options);
+    render::Renderer renderer;
+    const datagen::MvSequenceReport r = datagen::write_mv_sequence(generator, renderer, seq_out);
+    fmt::print("wrote {}: {} frames of a {} grasp in {:.1f} s\n", seq_out, r.frames, r.category, r.seconds);
   }
   return 0;
 }

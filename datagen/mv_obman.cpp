@@ -1,0 +1,434 @@
+#include "datagen/mv_obman.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <numbers>
+
+#include "core/geometry/so3.h"
+#include "core/io/mesh_io.h"
+#include "core/util/check.h"
+#include "core/util/rng.h"
+#include "datagen/mano_model.h"
+#include "datagen/mesh_sdf.h"
+#include "datagen/objects.h"
+#include "datagen/open_hand.h"
+#include "render/renderer.h"
+#include "render/shapes.h"
+
+namespace host3r::datagen {
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+double draw(core::Rng& rng, const std::pair<double, double>& range) {
+  return range.first == range.second ? range.first : rng.uniform(range.first, range.second);
+}
+
+void check_range(const std::pair<double, double>& r, const char* key, double lo, double hi) {
+  if (!(std::isfinite(r.first) && std::isfinite(r.second) && r.first <= r.second && r.first >= lo && r.second <= hi)) {
+    core::throw_input_error("{} must be an ordered range within [{}, {}], got [{}, {}]", key, lo, hi, r.first,
+                            r.second);
+  }
+}
+
+bool is_mesh_file(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".obj" || ext == ".ply" || ext == ".off" || ext == ".stl" || ext == ".glb" || ext == ".gltf" ||
+         ext == ".fbx" || ext == ".dae";
+}
+
+Eigen::Matrix4d to4(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = r;
+  m.topRightCorner<3, 1>() = t;
+  return m;
+}
+
+Eigen::Vector3d apply(const Eigen::Matrix4d& m, const Eigen::Vector3d& p) {
+  return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
+}
+
+render::Lighting sample_lighting(core::Rng& rng, const MvAppearanceOptions& o) {
+  render::Lighting l;
+  const double ambient = draw(rng, o.ambient);
+  // A mild colour temperature per scene: warm or cool white.
+  const Eigen::Vector3f tint(float(1.0 + 0.08 * rng.uniform(-1, 1)), 1.0f, float(1.0 + 0.08 * rng.uniform(-1, 1)));
+  l.sh = render::sh_constant(tint * float(ambient));
+  for (int k = 1; k < 9; ++k) {
+    const float a = float(o.sh_variation * ambient * rng.uniform(-1, 1) / (k < 4 ? 1.0 : 2.0));
+    l.sh[k] = tint * a;
+  }
+  const int n = int(rng.uniform_int(o.directional_lights.first, o.directional_lights.second));
+  for (int i = 0; i < n; ++i) {
+    render::Light light;
+    Eigen::Vector3d d(rng.normal(), rng.normal(), rng.normal());
+    light.vector = d.normalized().cast<float>();
+    light.color = tint * float(draw(rng, o.light_intensity));
+    l.lights.push_back(light);
+  }
+  return l;
+}
+
+}  // namespace
+
+void MvCameraOptions::check() const {
+  if (views_per_scene < 1 || views_per_scene > 1024)
+    core::throw_input_error("views_per_scene must be in [1, 1024], got {}", views_per_scene);
+  check_range(distance_m, "distance_m", 1e-3, 1e3);
+  check_range(azimuth_deg, "azimuth_deg", -720, 720);
+  check_range(elevation_deg, "elevation_deg", -89, 89);
+  check_range(roll_deg, "roll_deg", -180, 180);
+  if (!(look_at_jitter_m >= 0 && look_at_jitter_m < 1))
+    core::throw_input_error("look_at_jitter_m must be in [0, 1), got {}", look_at_jitter_m);
+}
+
+void MvIntrinsicsOptions::check() const {
+  check_range(fov_deg, "fov_deg", 1, 170);
+  if (!(principal_point_jitter >= 0 && principal_point_jitter < 0.5))
+    core::throw_input_error("principal_point_jitter must be in [0, 0.5), got {}", principal_point_jitter);
+  if (resolutions.empty()) core::throw_input_error("resolutions must not be empty");
+  for (const auto& r : resolutions)
+    if (r[0] < 8 || r[1] < 8 || r[0] > 8192 || r[1] > 8192)
+      core::throw_input_error("resolutions: each side must be in [8, 8192], got [{}, {}]", r[0], r[1]);
+}
+
+void MvAppearanceOptions::check() const {
+  check_range(ambient, "ambient", 0, 10);
+  if (!(sh_variation >= 0 && sh_variation <= 2)) core::throw_input_error("sh_variation must be in [0, 2], got {}", sh_variation);
+  if (directional_lights.first < 0 || directional_lights.second < directional_lights.first ||
+      directional_lights.second > render::Lighting::kMaxLights)
+    core::throw_input_error("directional_lights must be an ordered range within [0, {}], got [{}, {}]",
+                            render::Lighting::kMaxLights, directional_lights.first, directional_lights.second);
+  check_range(light_intensity, "light_intensity", 0, 100);
+  if (!(object_tint >= 0 && object_tint <= 1)) core::throw_input_error("object_tint must be in [0, 1], got {}", object_tint);
+  if (!(procedural_probability >= 0 && procedural_probability <= 1))
+    core::throw_input_error("procedural_probability must be in [0, 1], got {}", procedural_probability);
+  check_range(skin_tone, "skin_tone", 0, 1);
+  check_range(specular, "specular", 0, 1);
+}
+
+void MvOccluderOptions::check() const {
+  if (!(forearm_probability >= 0 && forearm_probability <= 1))
+    core::throw_input_error("forearm_probability must be in [0, 1], got {}", forearm_probability);
+  check_range(forearm_length_m, "forearm_length_m", 0.01, 1);
+  check_range(forearm_radius_m, "forearm_radius_m", 0.005, 0.2);
+}
+
+void MvRejectionOptions::check() const {
+  if (min_hand_pixels < 0 || min_object_pixels < 0) core::throw_input_error("minimum pixel counts must be >= 0");
+  if (!(min_object_visibility >= 0 && min_object_visibility <= 1))
+    core::throw_input_error("min_object_visibility must be in [0, 1], got {}", min_object_visibility);
+  if (max_view_attempts < 1 || max_scene_attempts < 1) core::throw_input_error("attempt limits must be >= 1");
+}
+
+void MvObjectSourceOptions::check() const {
+  if (source.empty()) core::throw_input_error("source must be 'procedural' or a folder");
+  check_range(size_m, "size_m", 0.005, 2);
+  if (source == "procedural")
+    for (const auto& c : categories) parse_category(c);
+}
+
+void MvStorageOptions::check() const {
+  if (scenes_per_shard < 1) core::throw_input_error("scenes_per_shard must be >= 1, got {}", scenes_per_shard);
+  if (deflate_level < 0 || deflate_level > 9) core::throw_input_error("deflate_level must be in [0, 9], got {}", deflate_level);
+}
+
+void MvSequenceOptions::check() const {
+  if (frames < 1) core::throw_input_error("frames must be >= 1, got {}", frames);
+  if (!(distance_m > 0)) core::throw_input_error("distance_m must be > 0, got {}", distance_m);
+  if (!(fov_deg > 1 && fov_deg < 170)) core::throw_input_error("fov_deg must be in (1, 170), got {}", fov_deg);
+  if (resolution[0] < 8 || resolution[1] < 8) core::throw_input_error("resolution sides must be >= 8");
+}
+
+void MvObmanOptions::check() const {
+  if (scenes < 0) core::throw_input_error("scenes must be >= 0, got {}", scenes);
+  if (grasp_max_attempts < 1) core::throw_input_error("grasp_max_attempts must be >= 1, got {}", grasp_max_attempts);
+  objects.check();
+  cameras.check();
+  intrinsics.check();
+  appearance.check();
+  occluder.check();
+  rejection.check();
+  storage.check();
+  sequence.check();
+}
+
+Eigen::Matrix4d look_at_cam_from_world(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, double roll) {
+  const Eigen::Vector3d z = (target - eye).normalized();
+  Eigen::Vector3d up(0, 0, 1);
+  if (std::abs(z.dot(up)) > 0.999) up = Eigen::Vector3d(0, 1, 0);
+  const Eigen::Vector3d x0 = z.cross(up).normalized();
+  const Eigen::Vector3d y0 = z.cross(x0);
+  const double c = std::cos(roll), s = std::sin(roll);
+  const Eigen::Vector3d x = c * x0 + s * y0;
+  const Eigen::Vector3d y = -s * x0 + c * y0;
+  Eigen::Matrix3d world_from_cam;
+  world_from_cam << x, y, z;
+  const Eigen::Matrix3d r = world_from_cam.transpose();
+  return to4(r, -(r * eye));
+}
+
+MvSceneGenerator::MvSceneGenerator(const MvObmanOptions& options) : options_(options) {
+  options_.check();
+  const std::string& h = options_.hand;
+  if (h == "open") {
+    hand_ = std::make_unique<HandModel>(load_open_hand(default_open_hand_path()));
+  } else if (std::filesystem::path(h).extension() == ".npz") {
+    hand_ = std::make_unique<HandModel>(load_mano_npz(h));
+  } else {
+    hand_ = std::make_unique<HandModel>(load_open_hand(h));
+  }
+  const auto& src = options_.objects;
+  if (src.source == "procedural") {
+    if (src.categories.empty()) {
+      for (int c = 0; c < kNumObjectCategories; ++c) procedural_categories_.push_back(c);
+    } else {
+      for (const auto& c : src.categories) procedural_categories_.push_back(int(parse_category(c)));
+    }
+  } else {
+    const std::filesystem::path root(src.source);
+    if (!std::filesystem::is_directory(root))
+      core::throw_input_error("objects.source: '{}' is neither 'procedural' nor a folder", src.source);
+    for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
+      if (!e.is_regular_file() || !is_mesh_file(e.path())) continue;
+      const auto rel = std::filesystem::relative(e.path(), root);
+      const std::string cat = std::distance(rel.begin(), rel.end()) > 1 ? rel.begin()->string() : "";
+      if (!src.categories.empty() && std::find(src.categories.begin(), src.categories.end(), cat) == src.categories.end())
+        continue;
+      mesh_files_.push_back(e.path());
+    }
+    std::sort(mesh_files_.begin(), mesh_files_.end());
+    if (mesh_files_.empty())
+      core::throw_input_error("objects.source: no mesh files (obj/ply/off/stl/glb/gltf/fbx/dae) of the requested "
+                              "categories under '{}'", src.source);
+    for (const auto& p : mesh_files_) {
+      const auto rel = std::filesystem::relative(p, root);
+      mesh_categories_.push_back(std::distance(rel.begin(), rel.end()) > 1 ? rel.begin()->string() : "");
+    }
+  }
+}
+
+MvSceneGenerator::~MvSceneGenerator() = default;
+
+MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
+  const MvObmanOptions& o = options_;
+  core::Rng rng = core::Rng(o.seed, index).substream(uint64_t(attempt));
+  MvSceneSpec s;
+  s.seed = o.seed;
+  s.index = index;
+  s.attempt = attempt;
+
+  core::Rng object_rng = rng.substream(1);
+  if (mesh_files_.empty()) {
+    const int c = procedural_categories_[size_t(object_rng.uniform_int(0, int64_t(procedural_categories_.size()) - 1))];
+    ObjectOptions oo;
+    oo.min_size = o.objects.size_m.first;
+    oo.max_size = o.objects.size_m.second;
+    s.object = make_object(ObjectCategory(c), object_rng, oo);
+    s.category = std::string(category_name(ObjectCategory(c)));
+    s.object_name = s.object.name;
+  } else {
+    const size_t k = size_t(object_rng.uniform_int(0, int64_t(mesh_files_.size()) - 1));
+    s.object = core::load_mesh(mesh_files_[k]);
+    s.category = mesh_categories_[k];
+    s.object_name = mesh_files_[k].string();
+    const core::Aabb3f box = core::bounds(s.object);
+    const Eigen::Vector3f centre = 0.5f * (box.min + box.max);
+    const float side = box.extent().maxCoeff();
+    if (!(side > 0)) core::throw_input_error("{}: degenerate mesh (zero extent)", s.object_name);
+    const float scale = float(draw(object_rng, o.objects.size_m)) / side;
+    for (auto& v : s.object.vertices) v = (v - centre) * scale;
+    if (s.object.normals.size() != s.object.vertices.size()) core::compute_vertex_normals(s.object);
+  }
+
+  const MeshSdf sdf(s.object);
+  GraspOptions go;
+  go.max_attempts = o.grasp_max_attempts;
+  s.grasp = synthesize_grasp(*hand_, sdf, rng.substream(2).next_u64(), index, go);
+  s.hand_pose = s.grasp.pose;
+  s.hand_shape = Eigen::VectorXd::Zero(hand_->num_shape_params());
+  const HandOutput posed = hand_->forward(s.hand_pose, s.hand_shape);
+
+  core::Rng look = rng.substream(3);
+  s.skin_tone = draw(look, o.appearance.skin_tone);
+  SkinTone tone;
+  tone.tone = s.skin_tone;
+  tone.redness = look.uniform(0.1, 0.5);
+  s.hand = hand_mesh(*hand_, posed, hand_->skin_colors(tone, look.next_u64()));
+  s.hand.name = hand_->name();
+  s.hand_keypoints.assign(posed.keypoints.begin(), posed.keypoints.end());
+  s.lighting = sample_lighting(look, o.appearance);
+  for (int c = 0; c < 3; ++c)
+    s.object_material.base_color[c] = float(std::clamp(1.0 + o.appearance.object_tint * look.uniform(-1, 1), 0.0, 2.0));
+  s.object_material.specular = float(draw(look, o.appearance.specular));
+  s.object_material.shininess = float(look.uniform(8, 64));
+  if (look.bernoulli(o.appearance.procedural_probability)) {
+    s.object_material.procedural = look.bernoulli(0.5) ? render::Material::Procedural::kChecker
+                                                       : render::Material::Procedural::kNoise;
+    s.object_material.albedo2 = Eigen::Vector3f(float(look.uniform()), float(look.uniform()), float(look.uniform()));
+    s.object_material.procedural_scale = float(look.uniform(0.005, 0.03));
+  }
+  s.hand_material.specular = float(look.uniform(0.0, 0.1));
+
+  core::Rng pose_rng = rng.substream(4);
+  s.world_from_object = to4(core::random_rotation(pose_rng), Eigen::Vector3d::Zero());
+  s.world_from_hand = s.world_from_object * s.grasp.object_from_hand;
+  const auto& res = o.intrinsics.resolutions;
+  s.resolution = res[size_t(pose_rng.uniform_int(0, int64_t(res.size()) - 1))];
+
+  if (pose_rng.bernoulli(o.occluder.forearm_probability)) {
+    s.has_forearm = true;
+    const double length = draw(pose_rng, o.occluder.forearm_length_m);
+    const double radius = draw(pose_rng, o.occluder.forearm_radius_m);
+    s.forearm = render::make_capsule(float(radius), float(length), 24, 6);
+    s.forearm.colors.assign(s.forearm.vertices.size(), hand_->skin_colors(tone, 0).front());
+    // Along the wrist -> elbow direction, starting inside the stump of the hand mesh.
+    const Eigen::Vector3d dir = -hand_->finger_direction();
+    const Eigen::Vector3d start = posed.joints[0] + 0.01 * dir;
+    const Eigen::Vector3d centre = start + (0.5 * length + radius) * dir;
+    const Eigen::Matrix3d r = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), dir).toRotationMatrix();
+    s.world_from_forearm = s.world_from_hand * to4(r, centre);
+  }
+
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& v : s.object.vertices) sum += apply(s.world_from_object, v.cast<double>());
+  for (const auto& v : s.hand.vertices) sum += apply(s.world_from_hand, v.cast<double>());
+  s.centroid = sum / double(s.object.vertices.size() + s.hand.vertices.size());
+  return s;
+}
+
+MvView MvSceneGenerator::sample_view(const MvSceneSpec& spec, int view, int draw_index) const {
+  const MvCameraOptions& c = options_.cameras;
+  const MvIntrinsicsOptions& k = options_.intrinsics;
+  core::Rng rng = core::Rng(spec.seed, spec.index).substream(uint64_t(spec.attempt)).substream(1000 + uint64_t(view))
+                      .substream(uint64_t(draw_index));
+  MvView v;
+  v.attempts = draw_index + 1;
+  v.distance_m = draw(rng, c.distance_m);
+  v.azimuth_deg = draw(rng, c.azimuth_deg);
+  v.elevation_deg = draw(rng, c.elevation_deg);
+  v.roll_deg = draw(rng, c.roll_deg);
+  const double az = v.azimuth_deg * kDeg, el = v.elevation_deg * kDeg;
+  const Eigen::Vector3d eye =
+      spec.centroid + v.distance_m * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+  const Eigen::Vector3d jitter(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+  v.cam_from_world = look_at_cam_from_world(eye, spec.centroid + c.look_at_jitter_m * jitter, v.roll_deg * kDeg);
+  v.fov_deg = draw(rng, k.fov_deg);
+  const int w = spec.resolution[0], h = spec.resolution[1];
+  v.camera.width = w;
+  v.camera.height = h;
+  v.camera.fx = v.camera.fy = core::focal_from_fov(v.fov_deg * kDeg, w);
+  v.camera.cx = 0.5 * (w - 1) + k.principal_point_jitter * w * rng.uniform(-1, 1);
+  v.camera.cy = 0.5 * (h - 1) + k.principal_point_jitter * h * rng.uniform(-1, 1);
+  return v;
+}
+
+render::Scene MvSceneGenerator::make_render_scene(render::Renderer& renderer, const MvSceneSpec& spec, Uploaded& up) const {
+  render::Scene scene;
+  scene.lighting = spec.lighting;
+  auto add = [&](const core::TriangleMesh& mesh, const Eigen::Matrix4d& pose, uint16_t label, const render::Material& m) {
+    render::Instance inst;
+    inst.mesh = renderer.add_mesh(mesh);
+    up.meshes.push_back(inst.mesh);
+    inst.world_from_mesh = pose;
+    inst.label = label;
+    inst.material = m;
+    scene.instances.push_back(inst);
+  };
+  add(spec.hand, spec.world_from_hand, kLabelHand, spec.hand_material);
+  add(spec.object, spec.world_from_object, kLabelObject, spec.object_material);
+  if (spec.has_forearm) add(spec.forearm, spec.world_from_forearm, kLabelForearm, spec.hand_material);
+  return scene;
+}
+
+void MvSceneGenerator::release(render::Renderer& renderer, Uploaded& up) {
+  for (int id : up.meshes) renderer.remove_mesh(id);
+  up.meshes.clear();
+}
+
+MvScene MvSceneGenerator::generate(render::Renderer& renderer, uint64_t index) const {
+  const MvRejectionOptions& rj = options_.rejection;
+  std::string last_reason;
+  for (int attempt = 0; attempt < rj.max_scene_attempts; ++attempt) {
+    MvScene out;
+    out.spec = sample_spec(index, attempt);
+    if (rj.require_valid_grasp && !out.spec.grasp.valid) {
+      last_reason = fmt::format("attempt {}: no valid grasp on {}", attempt, out.spec.object_name);
+      continue;
+    }
+    Uploaded up;
+    const render::Scene scene = make_render_scene(renderer, out.spec, up);
+    bool ok = true;
+    std::vector<render::View> views;
+    for (int v = 0; v < options_.cameras.views_per_scene && ok; ++v) {
+      bool accepted = false;
+      for (int d = 0; d < rj.max_view_attempts && !accepted; ++d) {
+        MvView mv = sample_view(out.spec, v, d);
+        render::View rv{mv.camera, mv.cam_from_world, std::nullopt};
+        for (const auto& lv : renderer.visibility(scene, rv)) {
+          const double ratio = lv.alone_pixels > 0 ? double(lv.visible_pixels) / double(lv.alone_pixels) : 0.0;
+          if (lv.label == kLabelHand) {
+            mv.hand_pixels = lv.visible_pixels;
+            mv.hand_visibility = ratio;
+          } else if (lv.label == kLabelObject) {
+            mv.object_pixels = lv.visible_pixels;
+            mv.object_visibility = ratio;
+          }
+        }
+        accepted = mv.hand_pixels >= rj.min_hand_pixels && mv.object_pixels >= rj.min_object_pixels &&
+                   mv.object_visibility >= rj.min_object_visibility;
+        if (accepted) {
+          const Eigen::Vector3d eye = -mv.cam_from_world.topLeftCorner<3, 3>().transpose() * mv.cam_from_world.topRightCorner<3, 1>();
+          mv.distance_m = (eye - out.spec.centroid).norm();
+          out.views.push_back(std::move(mv));
+          views.push_back(rv);
+        }
+      }
+      if (!accepted) {
+        ok = false;
+        last_reason = fmt::format("attempt {}: view {} failed the rejection rules {} times (min_hand_pixels {}, "
+                                  "min_object_pixels {}, min_object_visibility {})",
+                                  attempt, v, rj.max_view_attempts, rj.min_hand_pixels, rj.min_object_pixels,
+                                  rj.min_object_visibility);
+      }
+    }
+    if (ok) {
+      render::Outputs outputs;
+      renderer.render_batch(scene, views, outputs, [&](size_t i, render::RenderedView&& r) {
+        out.views[i].rgb = std::move(r.rgb);
+        out.views[i].depth = std::move(r.depth);
+        out.views[i].mask = std::move(r.mask);
+      });
+    }
+    release(renderer, up);
+    if (ok) return out;
+  }
+  core::throw_input_error("scene {} (seed {}): no attempt of {} passed: {}", index, options_.seed, rj.max_scene_attempts,
+                          last_reason);
+}
+
+core::TriangleMesh hand_object_mesh(const MvSceneSpec& spec) {
+  core::TriangleMesh m = spec.object;
+  m.texture = {};
+  m.uvs.clear();
+  const Eigen::Vector3f grey(0.7f, 0.7f, 0.7f);
+  m.colors.assign(m.vertices.size(), grey);
+  const int offset = int(m.vertices.size());
+  const Eigen::Matrix4d object_from_hand = spec.grasp.object_from_hand;
+  for (size_t i = 0; i < spec.hand.vertices.size(); ++i) {
+    m.vertices.push_back(apply(object_from_hand, spec.hand.vertices[i].cast<double>()).cast<float>());
+    m.colors.push_back(i < spec.hand.colors.size() ? spec.hand.colors[i] : grey);
+  }
+  for (const auto& f : spec.hand.faces) m.faces.push_back(f + Eigen::Vector3i::Constant(offset));
+  m.normals.clear();
+  core::compute_vertex_normals(m);
+  m.name = "hand_object";
+  return m;
+}
+
+}  // namespace host3r::datagen
