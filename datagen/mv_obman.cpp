@@ -276,7 +276,7 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
   s.hand_material.specular = float(look.uniform(0.0, 0.1));
 
   core::Rng pose_rng = rng.substream(4);
-  s.world_from_object = to4(core::random_rotation(pose_rng), Eigen::Vector3d::Zero());
+  s.world_from_object = to4(core::so3::random_rotation(pose_rng), Eigen::Vector3d::Zero());
   s.world_from_hand = s.world_from_object * s.grasp.object_from_hand;
   const auto& res = o.intrinsics.resolutions;
   s.resolution = res[size_t(pose_rng.uniform_int(0, int64_t(res.size()) - 1))];
