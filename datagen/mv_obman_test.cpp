@@ -11,6 +11,7 @@
 #include <map>
 
 #include "core/io/config.h"
+#include "core/io/exr.h"
 #include "core/io/mesh_io.h"
 #include "core/util/fs.h"
 #include "datagen/mesh_sdf.h"
