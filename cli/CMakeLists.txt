@@ -3,10 +3,12 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 add_executable(host3r
   main.cpp
   cmd_info.cpp
-  ${PROJECT_SOURCE_DIR}/core/io/cmd_inspect.cpp)
+  ${PROJECT_SOURCE_DIR}/core/io/cmd_inspect.cpp
+  ${PROJECT_SOURCE_DIR}/render/cmd_render.cpp)
 target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS})
-target_link_libraries(host3r PRIVATE host3r::core_util host3r::core_io CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
+# Same arch flags as the libraries: Eigen's fixed-size types change alignment with -march.
+target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
+target_link_libraries(host3r PRIVATE host3r::core_util host3r::core_io host3r::render CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
   add_test(NAME cli_help COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r>

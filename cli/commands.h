@@ -3,4 +3,5 @@
 namespace host3r::cli {
 int cmd_info(int argc, char** argv);
 int cmd_inspect(int argc, char** argv);
+int cmd_render(int argc, char** argv);
 }  // namespace host3r::cli

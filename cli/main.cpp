@@ -19,6 +19,7 @@ namespace {
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
     Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
+    Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
 };
 
 void print_help(std::FILE* out) {
