@@ -18,7 +18,9 @@ namespace {
 
 constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
-    Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
+    Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
+    Command{"eval", "Evaluate poses against ground truth (SHOWMe protocol): 'eval poses'", cmd_eval},
+    Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
     Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
 };
 
