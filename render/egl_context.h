@@ -6,6 +6,8 @@
 // core::InputError naming every platform tried and why it failed. The context owns its
 // EGLDisplay reference (displays are reference counted process-wide, because eglTerminate
 // would otherwise tear down a display that another context in the process still uses).
+// On a machine with both Mesa and a vendor driver (NVIDIA), the surfaceless platform yields
+// Mesa's software rasteriser: ask for {kDevice} (CLI: --egl-platform device) to get the GPU.
 #include <string>
 #include <string_view>
 #include <vector>
