@@ -21,6 +21,7 @@ constexpr std::array kCommands = {
     Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
     Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
     Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
+    Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
 };
 
 void print_help(std::FILE* out) {
