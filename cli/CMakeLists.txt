@@ -5,11 +5,12 @@ add_executable(host3r
   cmd_info.cpp
   ${PROJECT_SOURCE_DIR}/core/io/cmd_inspect.cpp
   ${PROJECT_SOURCE_DIR}/eval/cmd_eval.cpp
-  ${PROJECT_SOURCE_DIR}/datagen/cmd_datagen.cpp)
+  ${PROJECT_SOURCE_DIR}/datagen/cmd_datagen.cpp
+  ${PROJECT_SOURCE_DIR}/nn/model/cmd_convert.cpp)
 target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Same -march as the libraries: Eigen's fixed-size types must have one layout across the link.
 target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
-target_link_libraries(host3r PRIVATE host3r::core_util host3r::core_io host3r::datagen host3r::eval
+target_link_libraries(host3r PRIVATE host3r::core_util host3r::core_io host3r::datagen host3r::eval host3r::nn_model
                       CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)

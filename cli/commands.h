@@ -5,4 +5,5 @@ int cmd_info(int argc, char** argv);
 int cmd_inspect(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
 int cmd_datagen(int argc, char** argv);
+int cmd_convert(int argc, char** argv);
 }  // namespace host3r::cli

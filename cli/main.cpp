@@ -21,6 +21,7 @@ constexpr std::array kCommands = {
     Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
     Command{"eval", "Evaluate poses against ground truth (SHOWMe protocol): 'eval poses'", cmd_eval},
     Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
+    Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
 };
 
 void print_help(std::FILE* out) {

@@ -46,3 +46,4 @@ host3r_add_test(nn
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/tools/nn_crosscheck ${CMAKE_BINARY_DIR}/tests/tools/nn_crosscheck)
 endif()
+add_subdirectory(model)

@@ -1,0 +1,72 @@
+#pragma once
+// Configuration of the pairwise pointmap network (DUSt3R architecture; facts and numbers in
+// shared/spec/pointmap-network.md). Loaded from configs/model/*.yaml with core::load_config.
+// The official models are dust3r_vitl_512_dpt (ViT-Large encoder 1024 x 24, decoder 768 x 12,
+// DPT head) and dust3r_vitl_224_linear (same trunk, linear head).
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <utility>
+
+#include "core/util/check.h"
+
+namespace host3r::nn {
+
+enum class HeadKind { kLinear, kDpt };
+std::span<const std::pair<HeadKind, std::string_view>> config_enum_table(HeadKind);
+
+// How images are brought to the network's input size (spec "Pre-processing").
+enum class ResizeMode {
+  kLongSide,   // 512 models: long side to `image_size`, centre crop each side to a multiple of 16
+  kShortSide,  // 224 models: short side to `image_size`, centre square crop
+};
+std::span<const std::pair<ResizeMode, std::string_view>> config_enum_table(ResizeMode);
+
+struct PointmapNetConfig {
+  int64_t patch_size = 16;
+  int64_t enc_dim = 1024;
+  int64_t enc_depth = 24;
+  int64_t enc_heads = 16;
+  int64_t dec_dim = 768;
+  int64_t dec_depth = 12;
+  int64_t dec_heads = 12;
+  int64_t mlp_ratio = 4;
+  float rope_base = 100.0f;
+  HeadKind head = HeadKind::kDpt;
+  // DPT head widths (official: [96, 192, 384, 768], 256, 128).
+  std::array<int64_t, 4> dpt_layer_dims = {96, 192, 384, 768};
+  int64_t dpt_feature_dim = 256;
+  int64_t dpt_last_dim = 128;
+  // Input pipeline.
+  ResizeMode resize = ResizeMode::kLongSide;
+  int image_size = 512;
+
+  template <typename V>
+  void visit(V& v) {
+    v("patch_size", patch_size, "patch embedding kernel and stride, pixels");
+    v("enc_dim", enc_dim, "encoder width");
+    v("enc_depth", enc_depth, "encoder blocks");
+    v("enc_heads", enc_heads, "encoder attention heads");
+    v("dec_dim", dec_dim, "decoder width");
+    v("dec_depth", dec_depth, "decoder blocks per view");
+    v("dec_heads", dec_heads, "decoder attention heads");
+    v("mlp_ratio", mlp_ratio, "MLP hidden width / block width");
+    v("rope_base", rope_base, "RoPE2D base frequency");
+    v("head", head, "linear | dpt");
+    v("dpt_layer_dims", dpt_layer_dims, "DPT reassemble widths of hooks 0..3");
+    v("dpt_feature_dim", dpt_feature_dim, "DPT fusion width");
+    v("dpt_last_dim", dpt_last_dim, "DPT width before the output conv");
+    v("resize", resize, "long_side (512 models) | short_side (224 models)");
+    v("image_size", image_size, "target long side (long_side) or crop size (short_side), pixels");
+  }
+  void check() const;
+
+  // Token maps the DPT head reads: [0] = encoder output, [i] = output of decoder block i
+  // (DUSt3R: 0, dec_depth/2, 3*dec_depth/4, dec_depth).
+  std::array<int64_t, 4> dpt_hooks() const {
+    return {0, dec_depth * 2 / 4, dec_depth * 3 / 4, dec_depth};
+  }
+};
+
+}  // namespace host3r::nn

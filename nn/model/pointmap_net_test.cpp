@@ -1,0 +1,221 @@
+#include "nn/model/pointmap_net.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "core/io/config.h"
+#include "core/io/safetensors.h"
+#include "core/util/rng.h"
+#include "nn/autograd/graph.h"
+#include "nn/model/preprocess.h"
+#include "nn/model/weight_io.h"
+
+namespace host3r::nn {
+namespace {
+
+fs::path source_dir() {
+  const char* s = std::getenv("HOST3R_SOURCE_DIR");
+  return s != nullptr ? fs::path(s) : fs::path(HOST3R_TEST_SOURCE_DIR);
+}
+
+PointmapNetConfig load(const std::string& name) {
+  return core::load_config<PointmapNetConfig>(source_dir() / "configs/model" / (name + ".yaml"));
+}
+
+int64_t count(const std::vector<WeightSpec>& t, const std::vector<std::string>& prefixes) {
+  int64_t n = 0;
+  for (const auto& w : t) {
+    for (const auto& p : prefixes) {
+      if (w.name.rfind(p, 0) == 0) {
+        n += w.shape.numel();
+        break;
+      }
+    }
+  }
+  return n;
+}
+
+fs::path temp_path(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("host3r_nn_model_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  return dir / name;
+}
+
+TEST(PointmapNet, OfficialParameterCountsMatchTheSpec) {
+  const auto dpt = weight_table(load("dust3r_vitl_512_dpt"));
+  EXPECT_EQ(count(dpt, {"patch_embed", "enc_blocks", "enc_norm"}), 303098880);
+  EXPECT_EQ(count(dpt, {"decoder_embed", "dec_blocks", "dec_norm", "mask_token"}), 227668224);
+  EXPECT_EQ(count(dpt, {"downstream_head1"}), 20201668);
+  EXPECT_EQ(count(dpt, {"downstream_head2"}), 20201668);
+  EXPECT_EQ(count(dpt, {""}), 571171208);
+  EXPECT_EQ(count(weight_table(load("dust3r_vitl_224_linear")), {""}), 532342784);
+  // A few names and shapes straight from the checkpoint key list.
+  bool found = false;
+  for (const auto& w : dpt) {
+    if (w.name == "downstream_head2.dpt.act_postprocess.0.1.weight") {
+      EXPECT_EQ(w.shape, (Dims{96, 96, 4, 4}));
+      found = true;
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST(PointmapNet, ConfigsLoadAndRejectBadValues) {
+  EXPECT_EQ(load("tiny").head, HeadKind::kDpt);
+  EXPECT_EQ(load("dust3r_vitl_224_linear").resize, ResizeMode::kShortSide);
+  EXPECT_EQ(load("small").enc_dim, 192);
+  EXPECT_THROW(core::parse_config<PointmapNetConfig>("enc_heads: 3\n", "x.yaml"), core::InputError);
+  EXPECT_THROW(core::parse_config<PointmapNetConfig>("head: conv\n", "x.yaml"), core::InputError);
+}
+
+TEST(PointmapNet, AliasNames) {
+  EXPECT_EQ(canonical_weight_name("downstream_head1.dpt.scratch.layer_rn.2.weight"),
+            "downstream_head1.dpt.scratch.layer3_rn.weight");
+  EXPECT_EQ(canonical_weight_name("enc_norm.weight"), "enc_norm.weight");
+  EXPECT_EQ(canonical_weight_name("x.dpt.scratch.layer_rn.7.weight"), "x.dpt.scratch.layer_rn.7.weight");
+}
+
+TEST(PointmapNet, ForwardShapesOnOddTokenGridAndInferMatchesForward) {
+  PointmapNet net(load("tiny"));
+  core::Rng rng(7);
+  net.init_vit(rng);
+  const Tensor a = Tensor::uniform({2, 3, 48, 80}, rng, -1.0f, 1.0f);  // 3 x 5 tokens
+  const Tensor b = Tensor::uniform({2, 3, 48, 80}, rng, -1.0f, 1.0f);
+  PairTrace trace;
+  const PairOutput out = net.forward(a, b, &trace);
+  EXPECT_EQ(out.view1.pts3d.shape(), (Dims{2, 48, 80, 3}));
+  EXPECT_EQ(out.view2.conf.shape(), (Dims{2, 48, 80}));
+  EXPECT_EQ(trace.enc1.shape(), (Dims{2, 15, 64}));
+  EXPECT_EQ(trace.dec2.size(), 2u);
+  EXPECT_EQ(trace.head1.shape(), (Dims{2, 4, 48, 80}));
+  const PairOutput lean = net.infer(a, b);
+  EXPECT_EQ(lean.view2.pts3d.to_vector(), out.view2.pts3d.to_vector());
+  EXPECT_EQ(lean.view1.conf.to_vector(), out.view1.conf.to_vector());
+  for (float c : out.view1.conf.to_vector()) ASSERT_GE(c, 1.0f);
+  // Swapping the views changes the result (the two decoders and heads have their own weights
+  // only after init; here check the pair is not treated symmetrically by accident).
+  const PairOutput swapped = net.infer(b, a);
+  EXPECT_NE(swapped.view1.pts3d.to_vector(), out.view1.pts3d.to_vector());
+  // Different sizes per view are accepted.
+  const PairOutput mixed = net.infer(a, Tensor::uniform({2, 3, 64, 32}, rng, -1.0f, 1.0f));
+  EXPECT_EQ(mixed.view2.pts3d.shape(), (Dims{2, 64, 32, 3}));
+  EXPECT_THROW(net.infer(Tensor::zeros({1, 3, 40, 80}), Tensor::zeros({1, 3, 40, 80})), ShapeError);
+}
+
+TEST(PointmapNet, LinearHeadPixelShuffle) {
+  PointmapNetConfig c = load("tiny");
+  c.head = HeadKind::kLinear;
+  PointmapNet net(c);
+  core::Rng rng(3);
+  net.init_vit(rng);
+  const PairOutput out = net.infer(Tensor::zeros({1, 3, 32, 48}), Tensor::zeros({1, 3, 32, 48}));
+  EXPECT_EQ(out.view1.pts3d.shape(), (Dims{1, 32, 48, 3}));
+}
+
+TEST(PointmapNet, PostprocessExpm1DistanceAndConf) {
+  // raw (3, 0, 4, c): direction (0.6, 0, 0.8), distance expm1(5); conf = 1 + exp(c).
+  const Tensor raw = Tensor::from_vector({1, 4, 1, 2}, {3, 0, 0, 0, 4, 0, 0.5f, -2});
+  const ViewOutput v = PointmapNet::postprocess(raw);
+  const auto p = v.pts3d.to_vector();
+  EXPECT_NEAR(p[0], 0.6 * std::expm1(5.0), 1e-3);
+  EXPECT_NEAR(p[2], 0.8 * std::expm1(5.0), 1e-3);
+  EXPECT_EQ(p[3], 0.0f);  // zero vector stays zero
+  EXPECT_NEAR(v.conf.to_vector()[0], 1 + std::exp(0.5), 1e-5);
+  EXPECT_NEAR(v.conf.to_vector()[1], 1 + std::exp(-2.0), 1e-6);
+}
+
+TEST(PointmapNet, SafetensorsRoundTripAndAliases) {
+  PointmapNet net(load("tiny"));
+  core::Rng rng(11);
+  net.init_vit(rng);
+  const fs::path path = temp_path("tiny.safetensors");
+  save_safetensors(net, path);
+  PointmapNet back(load("tiny"));
+  load_weights(back, path);
+  for (const auto& w : net.table()) ASSERT_EQ(back.param(w.name).to_vector(), net.param(w.name).to_vector()) << w.name;
+
+  // The same tensors with the DPT convs under their layer_rn.N alias load too.
+  core::SafetensorsWriter alias;
+  std::vector<std::vector<float>> keep;
+  for (const auto& w : net.table()) {
+    keep.push_back(net.param(w.name).to_vector());
+    std::string name = w.name;
+    const size_t at = name.find(".dpt.scratch.layer4_rn.");
+    if (at != std::string::npos) name = name.substr(0, at) + ".dpt.scratch.layer_rn.3.weight";
+    alias.add<float>(name, w.shape.to_vector(), std::span<const float>(keep.back()));
+  }
+  const fs::path apath = temp_path("alias.safetensors");
+  alias.write(apath);
+  PointmapNet from_alias(load("tiny"));
+  load_safetensors(from_alias, apath);
+  const std::string l4 = "downstream_head1.dpt.scratch.layer4_rn.weight";
+  EXPECT_EQ(from_alias.param(l4).to_vector(), net.param(l4).to_vector());
+}
+
+TEST(PointmapNet, MismatchedFileReportsEveryProblemAtOnce) {
+  PointmapNet net(load("tiny"));
+  core::SafetensorsWriter w;
+  std::vector<std::vector<float>> keep;
+  for (const auto& spec : net.table()) {
+    if (spec.name == "enc_norm.bias") continue;  // missing
+    std::vector<int64_t> shape = spec.shape.to_vector();
+    if (spec.name == "decoder_embed.weight") shape = {64, 32};  // wrong shape
+    keep.emplace_back(static_cast<size_t>(Dims(shape).numel()), 0.5f);
+    w.add<float>(spec.name, shape, std::span<const float>(keep.back()));
+  }
+  keep.emplace_back(3, 0.0f);
+  w.add<float>("pos_embed", {3}, std::span<const float>(keep.back()));  // unexpected
+  const fs::path path = temp_path("bad.safetensors");
+  w.write(path);
+  try {
+    load_safetensors(net, path);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("missing tensor 'enc_norm.bias' [64]"), std::string::npos) << m;
+    EXPECT_NE(m.find("tensor 'decoder_embed.weight' has shape [64,32], expected [64, 64]"), std::string::npos) << m;
+    EXPECT_NE(m.find("unexpected tensor 'pos_embed' [3]"), std::string::npos) << m;
+    EXPECT_NE(m.find("3 problems"), std::string::npos) << m;
+  }
+  // Nothing was assigned.
+  EXPECT_EQ(net.param("enc_norm.weight").to_vector(), std::vector<float>(64, 0.0f));
+}
+
+TEST(Preprocess, CropRulesOf512And224Models) {
+  core::ImageU8 img(640, 480, 3, 100);
+  const PointmapNetConfig c512 = load("dust3r_vitl_512_dpt");
+  core::ImageU8 a = prepare_image(img, c512);
+  EXPECT_EQ(a.width, 512);
+  EXPECT_EQ(a.height, 384);
+  // A constant image stays constant through the Lanczos resize.
+  for (uint8_t v : a.data) ASSERT_EQ(v, 100);
+  core::ImageU8 b = prepare_image(core::ImageU8(1000, 700, 3, 9), c512);  // 512 x 358 -> 512 x 352
+  EXPECT_EQ(b.width, 512);
+  EXPECT_EQ(b.height, 352);
+  core::ImageU8 sq = prepare_image(core::ImageU8(300, 300, 3, 9), c512);  // square -> 4:3
+  EXPECT_EQ(sq.width, 512);
+  EXPECT_EQ(sq.height, 384);
+  core::ImageU8 c = prepare_image(img, load("dust3r_vitl_224_linear"));
+  EXPECT_EQ(c.width, 224);
+  EXPECT_EQ(c.height, 224);
+  const Tensor t = image_to_tensor(a);
+  EXPECT_EQ(t.shape(), (Dims{1, 3, 384, 512}));
+  EXPECT_NEAR(t.to_vector()[0], 100 / 255.0 * 2 - 1, 1e-6);
+}
+
+TEST(Preprocess, ResizeKeepsAnEdgeSharpWhereItShould) {
+  // A left/right split image, halved: the interior pixels keep their values, the boundary
+  // column lies between them (Lanczos overshoot is clamped to [0, 255]).
+  core::ImageU8 img(64, 8, 1, 0);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 32; x < 64; ++x) img.at(x, y) = 200;
+  const core::ImageU8 r = resize_image(img, 32, 4, ResampleFilter::kLanczos3);
+  EXPECT_EQ(r.at(2, 1), 0);
+  EXPECT_EQ(r.at(29, 2), 200);
+  EXPECT_GT(r.at(16, 0), r.at(15, 0));
+}
+
+}  // namespace
+}  // namespace host3r::nn

@@ -1,0 +1,151 @@
+#include "nn/model/preprocess.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/util/check.h"
+
+namespace host3r::nn {
+namespace {
+
+double sinc(double x) {
+  if (x == 0.0) return 1.0;
+  x *= std::numbers::pi;
+  return std::sin(x) / x;
+}
+
+double lanczos3(double x) { return (x > -3.0 && x < 3.0) ? sinc(x) * sinc(x / 3.0) : 0.0; }
+
+double bicubic(double x) {
+  constexpr double a = -0.5;
+  x = std::abs(x);
+  if (x < 1.0) return ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
+  if (x < 2.0) return (((x - 5.0) * x + 8.0) * x - 4.0) * a;
+  return 0.0;
+}
+
+struct Taps {
+  std::vector<int> start;
+  std::vector<std::vector<double>> weights;
+};
+
+Taps make_taps(int in_size, int out_size, ResampleFilter filter) {
+  const double support0 = filter == ResampleFilter::kLanczos3 ? 3.0 : 2.0;
+  const double scale = static_cast<double>(in_size) / out_size;
+  const double filterscale = std::max(scale, 1.0);
+  const double support = support0 * filterscale;
+  Taps taps;
+  taps.start.resize(out_size);
+  taps.weights.resize(out_size);
+  for (int o = 0; o < out_size; ++o) {
+    const double center = (o + 0.5) * scale;
+    const int lo = std::max(static_cast<int>(center - support + 0.5), 0);
+    const int hi = std::min(static_cast<int>(center + support + 0.5), in_size);
+    std::vector<double> w(std::max(hi - lo, 0));
+    double total = 0.0;
+    for (int i = lo; i < hi; ++i) {
+      const double t = (i - center + 0.5) / filterscale;
+      w[i - lo] = filter == ResampleFilter::kLanczos3 ? lanczos3(t) : bicubic(t);
+      total += w[i - lo];
+    }
+    if (total != 0.0) {
+      for (double& v : w) v /= total;
+    }
+    taps.start[o] = lo;
+    taps.weights[o] = std::move(w);
+  }
+  return taps;
+}
+
+uint8_t to_u8(double v) { return static_cast<uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
+
+core::ImageU8 crop(const core::ImageU8& img, int left, int top, int width, int height) {
+  HOST3R_CHECK(left >= 0 && top >= 0 && left + width <= img.width && top + height <= img.height);
+  core::ImageU8 out(width, height, img.channels);
+  for (int y = 0; y < height; ++y) {
+    const uint8_t* src = &img.data[img.index(left, top + y)];
+    std::copy(src, src + size_t(width) * img.channels, &out.data[out.index(0, y)]);
+  }
+  return out;
+}
+
+// PIL's _resize_pil_image(img, long_edge_size).
+core::ImageU8 resize_long_edge(const core::ImageU8& img, int long_edge) {
+  const int S = std::max(img.width, img.height);
+  const ResampleFilter f = S > long_edge ? ResampleFilter::kLanczos3 : ResampleFilter::kBicubic;
+  const int w = static_cast<int>(std::lround(static_cast<double>(img.width) * long_edge / S));
+  const int h = static_cast<int>(std::lround(static_cast<double>(img.height) * long_edge / S));
+  return resize_image(img, w, h, f);
+}
+
+}  // namespace
+
+core::ImageU8 resize_image(const core::ImageU8& image, int width, int height, ResampleFilter filter) {
+  if (image.empty() || width <= 0 || height <= 0) {
+    core::throw_input_error("resize_image: cannot resize a {}x{}x{} image to {}x{}", image.width, image.height,
+                            image.channels, width, height);
+  }
+  const int C = image.channels;
+  core::ImageU8 mid = image;
+  if (width != image.width) {
+    const Taps t = make_taps(image.width, width, filter);
+    mid = core::ImageU8(width, image.height, C);
+    for (int y = 0; y < image.height; ++y) {
+      for (int x = 0; x < width; ++x) {
+        for (int c = 0; c < C; ++c) {
+          double acc = 0.0;
+          for (size_t k = 0; k < t.weights[x].size(); ++k) acc += t.weights[x][k] * image.at(t.start[x] + int(k), y, c);
+          mid.at(x, y, c) = to_u8(acc);
+        }
+      }
+    }
+  }
+  if (height == mid.height) return mid;
+  const Taps t = make_taps(mid.height, height, filter);
+  core::ImageU8 out(width, height, C);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      for (int c = 0; c < C; ++c) {
+        double acc = 0.0;
+        for (size_t k = 0; k < t.weights[y].size(); ++k) acc += t.weights[y][k] * mid.at(x, t.start[y] + int(k), c);
+        out.at(x, y, c) = to_u8(acc);
+      }
+    }
+  }
+  return out;
+}
+
+core::ImageU8 prepare_image(const core::ImageU8& image, const PointmapNetConfig& config) {
+  const core::ImageU8 rgb = image.channels == 3 ? image : core::convert_channels(image, 3, uint8_t{255});
+  const int size = config.image_size;
+  const int p = static_cast<int>(config.patch_size);
+  if (config.resize == ResizeMode::kShortSide) {
+    const double ratio = std::max(double(rgb.width) / rgb.height, double(rgb.height) / rgb.width);
+    const core::ImageU8 r = resize_long_edge(rgb, static_cast<int>(std::lround(size * ratio)));
+    const int cx = r.width / 2, cy = r.height / 2, half = std::min(cx, cy);
+    return crop(r, cx - half, cy - half, 2 * half, 2 * half);
+  }
+  const core::ImageU8 r = resize_long_edge(rgb, size);
+  const int cx = r.width / 2, cy = r.height / 2;
+  const int halfw = ((2 * cx) / p) * p / 2;
+  int halfh = ((2 * cy) / p) * p / 2;
+  if (r.width == r.height) halfh = 3 * halfw / 4;
+  if (halfw <= 0 || halfh <= 0) {
+    core::throw_input_error("prepare_image: a {}x{} image is too small for patch size {}", image.width, image.height, p);
+  }
+  return crop(r, cx - halfw, cy - halfh, 2 * halfw, 2 * halfh);
+}
+
+Tensor image_to_tensor(const core::ImageU8& rgb) {
+  HOST3R_CHECK_MSG(rgb.channels == 3, "image_to_tensor needs RGB");
+  Tensor t = Tensor::empty({1, 3, rgb.height, rgb.width});
+  float* d = t.data();
+  const size_t plane = size_t(rgb.width) * rgb.height;
+  for (size_t i = 0; i < plane; ++i) {
+    for (int c = 0; c < 3; ++c) d[c * plane + i] = rgb.data[i * 3 + c] / 255.0f * 2.0f - 1.0f;
+  }
+  return t;
+}
+
+}  // namespace host3r::nn

@@ -1,0 +1,36 @@
+#pragma once
+// Weight files of the pointmap network.
+//  - safetensors (the Hugging Face model.safetensors of the official models loads as is; any
+//    float dtype is converted to F32); save writes F32 tensors with the canonical names of
+//    weight_table() in table order, atomically.
+//  - PyTorch .pth (torch zip + pickle, read without executing anything by
+//    core::TorchCheckpoint): the state dict under "model" (official checkpoints) or, when the
+//    root has no "model", the root dict itself.
+// Names: the DPT convs scratch.layerN_rn are also accepted under their alias
+// scratch.layer_rn.{N-1} (both appear in the official .pth; equal values). A load checks the
+// whole file first and throws one core::InputError listing every missing, unexpected and
+// wrongly shaped tensor by name and shape; nothing is assigned then.
+#include <string>
+#include <vector>
+
+#include "core/util/fs.h"
+#include "nn/model/pointmap_net.h"
+
+namespace host3r::nn {
+
+void load_safetensors(PointmapNet& net, const fs::path& path);
+void load_pth(PointmapNet& net, const fs::path& path);
+// By extension: .safetensors or .pth/.pt/.bin (torch zip).
+void load_weights(PointmapNet& net, const fs::path& path);
+void save_safetensors(const PointmapNet& net, const fs::path& path);
+
+// Canonical name of a checkpoint name: maps "<h>.dpt.scratch.layer_rn.<i>.weight" to
+// "<h>.dpt.scratch.layer<i+1>_rn.weight"; other names are returned unchanged.
+std::string canonical_weight_name(const std::string& name);
+
+// Converts a .pth state dict to safetensors without a config: every float tensor under
+// "model" (or the root), aliases dropped where the canonical name exists, stored F32.
+// Returns the number of tensors written.
+size_t convert_pth_to_safetensors(const fs::path& in, const fs::path& out);
+
+}  // namespace host3r::nn
