@@ -1,6 +1,7 @@
 #include "nn/model/pointmap_net.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -15,9 +16,9 @@
 namespace host3r::nn {
 namespace {
 
-fs::path source_dir() {
+core::fs::path source_dir() {
   const char* s = std::getenv("HOST3R_SOURCE_DIR");
-  return s != nullptr ? fs::path(s) : fs::path(HOST3R_TEST_SOURCE_DIR);
+  return s != nullptr ? core::fs::path(s) : core::fs::path(HOST3R_TEST_SOURCE_DIR);
 }
 
 PointmapNetConfig load(const std::string& name) {
@@ -37,16 +38,17 @@ int64_t count(const std::vector<WeightSpec>& t, const std::vector<std::string>& 
   return n;
 }
 
-fs::path temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("host3r_nn_model_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+core::fs::path temp_path(const std::string& name) {
+  const core::fs::path dir = core::fs::temp_directory_path() / ("host3r_nn_model_test_" + std::to_string(::getpid()));
+  core::fs::create_directories(dir);
   return dir / name;
 }
 
 TEST(PointmapNet, OfficialParameterCountsMatchTheSpec) {
   const auto dpt = weight_table(load("dust3r_vitl_512_dpt"));
   EXPECT_EQ(count(dpt, {"patch_embed", "enc_blocks", "enc_norm"}), 303098880);
-  EXPECT_EQ(count(dpt, {"decoder_embed", "dec_blocks", "dec_norm", "mask_token"}), 227668224);
+  EXPECT_EQ(count(dpt, {"decoder_embed", "dec_blocks", "dec_norm"}), 227668224);
+  EXPECT_EQ(count(dpt, {"mask_token"}), 768);  // in the total, not in the decoder count
   EXPECT_EQ(count(dpt, {"downstream_head1"}), 20201668);
   EXPECT_EQ(count(dpt, {"downstream_head2"}), 20201668);
   EXPECT_EQ(count(dpt, {""}), 571171208);
@@ -94,10 +96,10 @@ TEST(PointmapNet, ForwardShapesOnOddTokenGridAndInferMatchesForward) {
   EXPECT_EQ(lean.view2.pts3d.to_vector(), out.view2.pts3d.to_vector());
   EXPECT_EQ(lean.view1.conf.to_vector(), out.view1.conf.to_vector());
   for (float c : out.view1.conf.to_vector()) ASSERT_GE(c, 1.0f);
-  // Swapping the views changes the result (the two decoders and heads have their own weights
-  // only after init; here check the pair is not treated symmetrically by accident).
-  const PairOutput swapped = net.infer(b, a);
-  EXPECT_NE(swapped.view1.pts3d.to_vector(), out.view1.pts3d.to_vector());
+  // The two views go through separate decoder stacks and heads: the same image twice gives
+  // different outputs per view.
+  const PairOutput same = net.infer(a, a);
+  EXPECT_NE(same.view1.pts3d.to_vector(), same.view2.pts3d.to_vector());
   // Different sizes per view are accepted.
   const PairOutput mixed = net.infer(a, Tensor::uniform({2, 3, 64, 32}, rng, -1.0f, 1.0f));
   EXPECT_EQ(mixed.view2.pts3d.shape(), (Dims{2, 64, 32, 3}));
@@ -130,7 +132,7 @@ TEST(PointmapNet, SafetensorsRoundTripAndAliases) {
   PointmapNet net(load("tiny"));
   core::Rng rng(11);
   net.init_vit(rng);
-  const fs::path path = temp_path("tiny.safetensors");
+  const core::fs::path path = temp_path("tiny.safetensors");
   save_safetensors(net, path);
   PointmapNet back(load("tiny"));
   load_weights(back, path);
@@ -146,7 +148,7 @@ TEST(PointmapNet, SafetensorsRoundTripAndAliases) {
     if (at != std::string::npos) name = name.substr(0, at) + ".dpt.scratch.layer_rn.3.weight";
     alias.add<float>(name, w.shape.to_vector(), std::span<const float>(keep.back()));
   }
-  const fs::path apath = temp_path("alias.safetensors");
+  const core::fs::path apath = temp_path("alias.safetensors");
   alias.write(apath);
   PointmapNet from_alias(load("tiny"));
   load_safetensors(from_alias, apath);
@@ -167,7 +169,7 @@ TEST(PointmapNet, MismatchedFileReportsEveryProblemAtOnce) {
   }
   keep.emplace_back(3, 0.0f);
   w.add<float>("pos_embed", {3}, std::span<const float>(keep.back()));  // unexpected
-  const fs::path path = temp_path("bad.safetensors");
+  const core::fs::path path = temp_path("bad.safetensors");
   w.write(path);
   try {
     load_safetensors(net, path);
@@ -175,7 +177,7 @@ TEST(PointmapNet, MismatchedFileReportsEveryProblemAtOnce) {
   } catch (const core::InputError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("missing tensor 'enc_norm.bias' [64]"), std::string::npos) << m;
-    EXPECT_NE(m.find("tensor 'decoder_embed.weight' has shape [64,32], expected [64, 64]"), std::string::npos) << m;
+    EXPECT_NE(m.find("tensor 'decoder_embed.weight' has shape [64, 32], expected [64, 64]"), std::string::npos) << m;
     EXPECT_NE(m.find("unexpected tensor 'pos_embed' [3]"), std::string::npos) << m;
     EXPECT_NE(m.find("3 problems"), std::string::npos) << m;
   }

@@ -21,7 +21,7 @@ struct SourceTensor {
 
 std::string shape_text(const std::vector<int64_t>& s) {
   std::string out = "[";
-  for (size_t i = 0; i < s.size(); ++i) out += (i ? "," : "") + std::to_string(s[i]);
+  for (size_t i = 0; i < s.size(); ++i) out += (i ? ", " : "") + std::to_string(s[i]);
   return out + "]";
 }
 
@@ -60,8 +60,6 @@ void assign(PointmapNet& net, const std::map<std::string, SourceTensor>& src, co
   }
 }
 
-bool is_float(core::DType d) { return d == core::DType::kF32 || d == core::DType::kF16 || d == core::DType::kBF16 || d == core::DType::kF64; }
-
 std::map<std::string, core::TorchTensor> pth_state_dict(const core::TorchCheckpoint& ckpt) {
   return ckpt.root().get("model") != nullptr ? ckpt.state_dict("model") : ckpt.state_dict("");
 }
@@ -80,7 +78,7 @@ std::string canonical_weight_name(const std::string& name) {
   return name.substr(0, at) + ".dpt.scratch.layer" + std::to_string(digits[0] - '0' + 1) + "_rn.weight";
 }
 
-void load_safetensors(PointmapNet& net, const fs::path& path) {
+void load_safetensors(PointmapNet& net, const core::fs::path& path) {
   const core::SafetensorsFile file = core::SafetensorsFile::open(path);
   std::map<std::string, SourceTensor> src;
   for (const auto& t : file.tensors()) {
@@ -90,7 +88,7 @@ void load_safetensors(PointmapNet& net, const fs::path& path) {
   assign(net, src, path.string());
 }
 
-void load_pth(PointmapNet& net, const fs::path& path) {
+void load_pth(PointmapNet& net, const core::fs::path& path) {
   const core::TorchCheckpoint ckpt = core::TorchCheckpoint::open(path);
   const auto sd = pth_state_dict(ckpt);
   std::map<std::string, SourceTensor> src;
@@ -101,14 +99,14 @@ void load_pth(PointmapNet& net, const fs::path& path) {
   assign(net, src, path.string());
 }
 
-void load_weights(PointmapNet& net, const fs::path& path) {
+void load_weights(PointmapNet& net, const core::fs::path& path) {
   const std::string ext = path.extension().string();
   if (ext == ".safetensors") return load_safetensors(net, path);
   if (ext == ".pth" || ext == ".pt" || ext == ".bin") return load_pth(net, path);
   core::throw_input_error("{}: unknown weight file type '{}' (expected .safetensors or .pth)", path.string(), ext);
 }
 
-void save_safetensors(const PointmapNet& net, const fs::path& path) {
+void save_safetensors(const PointmapNet& net, const core::fs::path& path) {
   core::SafetensorsWriter writer;
   std::vector<Tensor> keep;
   for (const auto& w : net.table()) {
@@ -121,14 +119,14 @@ void save_safetensors(const PointmapNet& net, const fs::path& path) {
   writer.write(path);
 }
 
-size_t convert_pth_to_safetensors(const fs::path& in, const fs::path& out) {
+size_t convert_pth_to_safetensors(const core::fs::path& in, const core::fs::path& out) {
   const core::TorchCheckpoint ckpt = core::TorchCheckpoint::open(in);
   const auto sd = pth_state_dict(ckpt);
   std::set<std::string> names;
   for (const auto& [name, t] : sd) names.insert(name);
   core::SafetensorsWriter writer;
   for (const auto& [name, t] : sd) {
-    if (!is_float(t.dtype)) continue;
+    if (!core::is_float(t.dtype)) continue;
     const std::string c = canonical_weight_name(name);
     if (c != name && names.count(c) != 0) continue;
     const std::vector<float> v = t.to_f32();

@@ -18,11 +18,11 @@
 
 namespace host3r::nn {
 
-void load_safetensors(PointmapNet& net, const fs::path& path);
-void load_pth(PointmapNet& net, const fs::path& path);
+void load_safetensors(PointmapNet& net, const core::fs::path& path);
+void load_pth(PointmapNet& net, const core::fs::path& path);
 // By extension: .safetensors or .pth/.pt/.bin (torch zip).
-void load_weights(PointmapNet& net, const fs::path& path);
-void save_safetensors(const PointmapNet& net, const fs::path& path);
+void load_weights(PointmapNet& net, const core::fs::path& path);
+void save_safetensors(const PointmapNet& net, const core::fs::path& path);
 
 // Canonical name of a checkpoint name: maps "<h>.dpt.scratch.layer_rn.<i>.weight" to
 // "<h>.dpt.scratch.layer<i+1>_rn.weight"; other names are returned unchanged.
@@ -31,6 +31,6 @@ std::string canonical_weight_name(const std::string& name);
 // Converts a .pth state dict to safetensors without a config: every float tensor under
 // "model" (or the root), aliases dropped where the canonical name exists, stored F32.
 // Returns the number of tensors written.
-size_t convert_pth_to_safetensors(const fs::path& in, const fs::path& out);
+size_t convert_pth_to_safetensors(const core::fs::path& in, const core::fs::path& out);
 
 }  // namespace host3r::nn

@@ -59,7 +59,7 @@ struct Writer {
   }
 };
 
-int gen(const fs::path& dir, const fs::path& config_path, int width, int height, std::vector<std::string> sets) {
+int gen(const core::fs::path& dir, const core::fs::path& config_path, int width, int height, std::vector<std::string> sets) {
   nn::PointmapNetConfig c = core::load_config<nn::PointmapNetConfig>(config_path);
   core::apply_config_overrides(c, sets);
   nn::PointmapNet net(c);
@@ -74,7 +74,7 @@ int gen(const fs::path& dir, const fs::path& config_path, int width, int height,
     float* d = t.data();
     for (int64_t i = 0; i < t.numel(); ++i) d[i] += static_cast<float>(rng.normal(0.0, norm ? 0.1 : 0.02));
   }
-  fs::create_directories(dir);
+  core::fs::create_directories(dir);
   nn::save_safetensors(net, dir / "weights.safetensors");
   nlohmann::json j;
   j["patch_size"] = c.patch_size;
@@ -131,7 +131,7 @@ int gen(const fs::path& dir, const fs::path& config_path, int width, int height,
   return 0;
 }
 
-int check_pth(const fs::path& dir, const fs::path& config_path, std::vector<std::string> sets) {
+int check_pth(const core::fs::path& dir, const core::fs::path& config_path, std::vector<std::string> sets) {
   nn::PointmapNetConfig c = core::load_config<nn::PointmapNetConfig>(config_path);
   core::apply_config_overrides(c, sets);
   nn::PointmapNet ref(c), from_pth(c), converted(c);

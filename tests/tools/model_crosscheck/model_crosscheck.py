@@ -50,7 +50,7 @@ def rope(t, pos_y, pos_x, base):
         ang = torch.cat([ang, ang], dim=-1)
         u1, u2 = u[..., : half // 2], u[..., half // 2:]
         rotated = torch.cat([-u2, u1], dim=-1)
-        return u * ang.cos() + rotated * ang.sin()
+        return u * ang.cos().to(u.dtype) + rotated * ang.sin().to(u.dtype)
 
     return torch.cat([rot1d(t[..., :half], pos_y), rot1d(t[..., half:], pos_x)], dim=-1)
 

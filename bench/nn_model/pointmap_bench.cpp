@@ -1,0 +1,111 @@
+// Pointmap network benchmark (host3r side; torch_pointmap_bench.py is the PyTorch side).
+//   bench_nn_model --config configs/model/X.yaml --mode forward|train [--width 512] [--height 384]
+//                  [--batch 1] [--iters 3] [--warmup 1] [--threads N] [--table-out table.json]
+// forward: no-grad inference of `batch` pairs (random ViT initialisation); train: forward +
+// DUSt3R confidence-weighted regression loss + backward + AdamW step. Prints one JSON line:
+// median seconds, peak RSS and peak RSS above the state after setup (weights allocated).
+// --table-out writes the weight table (names, shapes) so the PyTorch side builds the same model.
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/io/config.h"
+#include "core/util/rng.h"
+#include "core/util/timer.h"
+#include "nn/autograd/graph.h"
+#include "nn/autograd/threads.h"
+#include "nn/model/pointmap_net.h"
+#include "nn/optim/adamw.h"
+
+using namespace host3r;
+using nn::Tensor;
+
+int main(int argc, char** argv) {
+  std::string config, mode = "forward", table_out;
+  int width = 512, height = 384, batch = 1, iters = 3, warmup = 1, threads = nn::num_threads();
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--config") config = v;
+    else if (k == "--mode") mode = v;
+    else if (k == "--table-out") table_out = v;
+    else if (k == "--width") width = std::stoi(v);
+    else if (k == "--height") height = std::stoi(v);
+    else if (k == "--batch") batch = std::stoi(v);
+    else if (k == "--iters") iters = std::stoi(v);
+    else if (k == "--warmup") warmup = std::stoi(v);
+    else if (k == "--threads") threads = std::stoi(v);
+    else {
+      std::fprintf(stderr, "bench_nn_model: unknown option %s\n", k.c_str());
+      return 2;
+    }
+  }
+  if (config.empty() || (mode != "forward" && mode != "train")) {
+    std::fprintf(stderr, "usage: bench_nn_model --config X.yaml --mode forward|train [...]\n");
+    return 2;
+  }
+  nn::set_num_threads(threads);
+  nn::PointmapNet net(core::load_config<nn::PointmapNetConfig>(config));
+  if (!table_out.empty()) {
+    const auto& c = net.config();
+    nlohmann::json t = nlohmann::json::array();
+    for (const auto& w : net.table()) t.push_back({w.name, w.shape.to_vector()});
+    const nlohmann::json j = {{"config",
+                               {{"patch_size", c.patch_size}, {"enc_depth", c.enc_depth}, {"enc_heads", c.enc_heads},
+                                {"dec_depth", c.dec_depth}, {"dec_heads", c.dec_heads}, {"rope_base", c.rope_base},
+                                {"head", c.head == nn::HeadKind::kDpt ? "dpt" : "linear"}}},
+                              {"table", t}};
+    std::ofstream(table_out) << j.dump();
+  }
+  core::Rng rng(5);
+  net.init_vit(rng);
+  const Tensor img1 = Tensor::uniform({batch, 3, height, width}, rng, -1.0f, 1.0f);
+  const Tensor img2 = Tensor::uniform({batch, 3, height, width}, rng, -1.0f, 1.0f);
+  const Tensor gt1 = Tensor::randn({batch, height, width, 3}, rng), gt2 = Tensor::randn({batch, height, width, 3}, rng);
+  std::unique_ptr<nn::AdamW> opt;
+  if (mode == "train") {
+    net.set_requires_grad(true);
+    opt = std::make_unique<nn::AdamW>(net.parameters(), nn::AdamWOptions{1e-4f, 0.9f, 0.95f, 1e-8f, 0.05f});
+  }
+  const double setup_rss = static_cast<double>(core::peak_rss_bytes());
+  std::vector<double> times;
+  for (int it = 0; it < warmup + iters; ++it) {
+    core::Timer timer;
+    if (mode == "forward") {
+      const nn::PairOutput out = net.infer(img1, img2);
+      (void)out;
+    } else {
+      const nn::PairOutput out = net.forward(img1, img2);
+      auto term = [](const nn::ViewOutput& v, const Tensor& gt) {
+        const Tensor l = nn::norm(nn::sub(v.pts3d, gt), {3});
+        return nn::mean(nn::sub(nn::mul(v.conf, l), nn::mul(nn::log(v.conf), 0.2f)));
+      };
+      const Tensor loss = nn::add(term(out.view1, gt1), term(out.view2, gt2));
+      opt->zero_grad();
+      loss.backward();
+      opt->step();
+    }
+    if (it >= warmup) times.push_back(timer.seconds());
+  }
+  std::sort(times.begin(), times.end());
+  const char* core = std::getenv("OPENBLAS_CORETYPE");
+  nlohmann::json j = {{"impl", "host3r"},
+                      {"mode", mode},
+                      {"config", config},
+                      {"size", {width, height}},
+                      {"batch", batch},
+                      {"threads", threads},
+                      {"parameters", net.num_parameters()},
+                      {"median_s", times[times.size() / 2]},
+                      {"times_s", times},
+                      {"peak_rss_mb", core::peak_rss_bytes() / 1048576.0},
+                      {"peak_over_setup_mb", (core::peak_rss_bytes() - setup_rss) / 1048576.0},
+                      {"openblas_coretype", core != nullptr ? core : "(unset)"}};
+  std::printf("%s\n", j.dump().c_str());
+  return 0;
+}
