@@ -14,9 +14,11 @@ add_test(NAME model_torch_tiny_dpt
 add_test(NAME model_torch_tiny_linear
   COMMAND ${_run} ${CMAKE_CURRENT_BINARY_DIR}/tiny_linear ${_cfg}/tiny.yaml 64 48 head=linear)
 # ViT-Large widths (1024 / 768, 16 / 12 heads), reduced depth, DPT head at 512x336 (21 x 32
-# tokens: the odd row count exercises the path4 crop).
+# tokens: the odd row count exercises the path4 crop). The reference runs in float32 here to keep
+# CI time modest (see GRAD_TOL_F32 in model_crosscheck.py).
 add_test(NAME model_torch_vitl_reduced
   COMMAND ${_run} ${CMAKE_CURRENT_BINARY_DIR}/vitl_reduced ${_cfg}/dust3r_vitl_512_dpt.yaml 512 336
           enc_depth=1 dec_depth=2)
 set_tests_properties(model_torch_tiny_dpt model_torch_tiny_linear model_torch_vitl_reduced
   PROPERTIES LABELS "torch" SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(model_torch_vitl_reduced PROPERTIES ENVIRONMENT "REFERENCE_DTYPE=float32" TIMEOUT 900)

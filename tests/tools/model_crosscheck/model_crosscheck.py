@@ -3,7 +3,8 @@
 against the C++ outputs written by model_crosscheck (gen mode), then a torch.save .pth of the
 same weights (official names plus the scratch.layer_rn.N aliases) for the import check.
 
-usage: model_crosscheck.py DIR   (exit 0 ok, 1 mismatch, 77 torch missing)
+usage: model_crosscheck.py DIR [float32|float64] [-v]   (exit 0 ok, 1 mismatch, 77 torch missing)
+The reference runs in float64 by default; float32 keeps the ViT-Large-width case within CI time.
 """
 import json
 import math
@@ -20,6 +21,11 @@ except ImportError as e:  # ctest SKIP_RETURN_CODE
     sys.exit(77)
 
 TOL = 1e-4
+# Gradient tolerance when the reference itself runs in float32: a weight gradient of the DPT
+# head sums ~1e5 pixel terms of both signs, so each float32 implementation is ~K*eps ~ 1e-3
+# away from the exact value (measured: 7e-4..2.2e-3 at 512x336); with the float64 reference
+# the C++ gradients agree to ~1e-6 at the tiny sizes.
+GRAD_TOL_F32 = 5e-3
 
 
 def read_safetensors(path):
@@ -195,14 +201,15 @@ def rel(a, b):
 
 def main():
     d = sys.argv[1]
+    dt = torch.float32 if "float32" in sys.argv[2:] else torch.float64
     cfg = json.load(open(d + "/config.json"))
     weights = read_safetensors(d + "/weights.safetensors")
     cpp = read_safetensors(d + "/cpp.safetensors")
-    W = {k: v.to(torch.float64).requires_grad_(k in cfg["grads"]) for k, v in weights.items()}
+    W = {k: v.to(dt).requires_grad_(k in cfg["grads"]) for k, v in weights.items()}
     net = Net(cfg, W)
-    m1, m2, h1, h2, (p1, c1), (p2, c2) = net.forward(cpp["img1"].double(), cpp["img2"].double())
-    loss = (p1 * cpp["g1"].double()).sum() + (c1 * cpp["g2"].double()).sum() + \
-        (p2 * cpp["g3"].double()).sum() + (c2 * cpp["g4"].double()).sum()
+    m1, m2, h1, h2, (p1, c1), (p2, c2) = net.forward(cpp["img1"].to(dt), cpp["img2"].to(dt))
+    loss = (p1 * cpp["g1"].to(dt)).sum() + (c1 * cpp["g2"].to(dt)).sum() + \
+        (p2 * cpp["g3"].to(dt)).sum() + (c2 * cpp["g4"].to(dt)).sum()
     loss.backward()
     checks = [("enc1", m1[0]), ("enc2", m2[0])]
     for i in range(cfg["dec_depth"]):
@@ -220,7 +227,8 @@ def main():
             continue
         r = rel(got, ref.detach())
         worst = max(worst, r)
-        ok = r <= TOL
+        tol = GRAD_TOL_F32 if (dt == torch.float32 and name.startswith("grad.")) else TOL
+        ok = r <= tol
         bad += not ok
         if not ok or "-v" in sys.argv:
             print("  %-60s rel %.2e %s" % (name, r, "ok" if ok else "FAIL"))
