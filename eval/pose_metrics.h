@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "eval/pose_file.h"
-#include "eval/similarity.h"
+#include "core/geometry/sim3.h"
 
 namespace host3r::eval {
 
@@ -87,7 +87,7 @@ struct SequencePoseResult {
   // k = 0..179; RTE in 1 cm bins [k, k+1) cm, k = 0..99, plus one overflow bin.
   std::vector<int64_t> rre_histogram;
   std::vector<int64_t> rte_histogram;
-  Similarity3 est_to_gt;  // the alignment applied to the estimate's positions (and meshes)
+  core::Sim3d est_to_gt;  // the alignment applied to the estimate's positions (and meshes)
   // Per recovered frame, in increasing id order.
   std::vector<int64_t> recovered_ids;
   std::vector<double> frame_rre_mean_deg;  // mean over j of RRE_ij

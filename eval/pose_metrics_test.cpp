@@ -5,16 +5,12 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
+#include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "core/util/rng.h"
 
 namespace host3r::eval {
 namespace {
-
-Eigen::Matrix3d random_rotation(core::Rng& rng) {
-  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
-  return q.normalized().toRotationMatrix();
-}
 
 std::vector<FramePose> make_trajectory(int n, uint64_t seed) {
   core::Rng rng(seed);
@@ -22,7 +18,7 @@ std::vector<FramePose> make_trajectory(int n, uint64_t seed) {
   for (int i = 0; i < n; ++i) {
     FramePose p;
     p.id = 100 + i;
-    p.world_from_cam.topLeftCorner<3, 3>() = random_rotation(rng);
+    p.world_from_cam.topLeftCorner<3, 3>() = core::so3::random_rotation(rng);
     p.world_from_cam.topRightCorner<3, 1>() = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 0.4;
     poses.push_back(p);
   }
@@ -95,7 +91,7 @@ TEST(PoseMetrics, MissingFramesLowerDetectionAndDivideByNSquared) {
 TEST(PoseMetrics, SimilarityOfGtScoresZero) {
   const auto gt = make_trajectory(9, 4);
   core::Rng rng(5);
-  const Eigen::Matrix3d q = random_rotation(rng);
+  const Eigen::Matrix3d q = core::so3::random_rotation(rng);
   const double s = 3.7;
   const Eigen::Vector3d u(1.0, -2.0, 0.5);
   auto est = gt;
@@ -123,7 +119,7 @@ TEST(PoseMetrics, SimilarityInvarianceOfNoisyEstimate) {
   const auto base = evaluate_poses(gt, est);
   EXPECT_GT(base.rre_mean_deg, 1.0);
   EXPECT_GT(base.rte_mean_m, 0.01);
-  const Eigen::Matrix3d q = random_rotation(rng);
+  const Eigen::Matrix3d q = core::so3::random_rotation(rng);
   auto moved = est;
   for (auto& p : moved) {
     p.world_from_cam.topLeftCorner<3, 3>() = q * p.world_from_cam.topLeftCorner<3, 3>();
@@ -153,8 +149,8 @@ TEST(PoseMetrics, RteByHandAfterAlignment) {
   double sum = 0;
   for (int i = 0; i < 4; ++i) {
     for (int j = 0; j < 4; ++j) {
-      const Eigen::Vector3d a = r.est_to_gt.apply(est[i].world_from_cam.topRightCorner<3, 1>());
-      const Eigen::Vector3d b = r.est_to_gt.apply(est[j].world_from_cam.topRightCorner<3, 1>());
+      const Eigen::Vector3d a = r.est_to_gt * Eigen::Vector3d(est[i].world_from_cam.topRightCorner<3, 1>());
+      const Eigen::Vector3d b = r.est_to_gt * Eigen::Vector3d(est[j].world_from_cam.topRightCorner<3, 1>());
       sum += ((c[i] - c[j]) - (a - b)).norm();
     }
   }
@@ -222,32 +218,16 @@ TEST(PoseMetrics, DuplicateGtIdIsInputError) {
   EXPECT_THROW(evaluate_poses(gt, gt), core::InputError);
 }
 
-TEST(Similarity, UmeyamaRecoversSimilarity) {
-  core::Rng rng(14);
-  Similarity3 t;
-  t.scale = 0.3;
-  t.rotation = random_rotation(rng);
-  t.translation = {0.1, 0.2, -0.3};
-  std::vector<Eigen::Vector3d> src, dst;
-  for (int i = 0; i < 10; ++i) {
-    src.emplace_back(rng.normal(), rng.normal(), rng.normal());
-    dst.push_back(t.apply(src.back()));
-  }
-  const auto f = umeyama(src, dst);
-  EXPECT_NEAR(f.scale, 0.3, 1e-12);
-  EXPECT_LT((f.rotation - t.rotation).norm(), 1e-10);
-  EXPECT_LT((f.translation - t.translation).norm(), 1e-10);
-  const auto inv = f.inverse();
-  EXPECT_LT((inv.apply(dst[3]) - src[3]).norm(), 1e-10);
-}
-
-TEST(Similarity, RotationAngleBetween) {
-  const Eigen::Matrix3d a = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Matrix3d b = a * Eigen::AngleAxisd(1.1, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix();
-  EXPECT_NEAR(rotation_angle_between(a, b), 1.1, 1e-12);
-  const Eigen::Matrix3d c = a * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  EXPECT_NEAR(rotation_angle_between(a, c), M_PI, 1e-9);
-  EXPECT_NEAR(rotation_angle_between(a, a), 0.0, 1e-15);
+TEST(PoseMetrics, TwoFramesAlignExactly) {
+  // M = 2: Umeyama's rotation is not unique; any minimiser maps both centres exactly.
+  const auto gt = make_trajectory(2, 15);
+  auto est = gt;
+  for (auto& p : est) p.world_from_cam.topRightCorner<3, 1>() = 3.0 * p.world_from_cam.topRightCorner<3, 1>() + Eigen::Vector3d(1, 0, 0);
+  const auto r = evaluate_poses(gt, est);
+  EXPECT_NEAR(r.rte_mean_m, 0.0, 1e-12);
+  EXPECT_NEAR(r.abs_trans_mean_m, 0.0, 1e-12);
+  EXPECT_NEAR(r.est_to_gt.scale, 1.0 / 3.0, 1e-12);
+  EXPECT_TRUE(r.deviations.empty());
 }
 
 }  // namespace
