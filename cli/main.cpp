@@ -22,6 +22,7 @@ constexpr std::array kCommands = {
     Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
     Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
     Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
+    Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
 };
 
 void print_help(std::FILE* out) {
