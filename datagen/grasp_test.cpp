@@ -28,6 +28,30 @@ TEST(Grasp, SameSeedGivesIdenticalGrasp) {
   EXPECT_NE(a.object_from_hand, c.object_from_hand);
 }
 
+// Regression: a second call (same MeshSdf, or a MeshSdf built again from the same mesh) must
+// return exactly the same grasp; the Multi-View ObMan shards depend on it.
+TEST(Grasp, RepeatedCallsAndRebuiltSdfGiveIdenticalGrasps) {
+  GraspOptions options;
+  options.max_attempts = 4;
+  for (int c = 0; c < kNumObjectCategories; ++c) {
+    core::Rng rng(11, static_cast<uint64_t>(c));
+    const core::TriangleMesh mesh = make_object(ObjectCategory(c), rng);
+    const MeshSdf sdf(mesh);
+    const MeshSdf rebuilt(mesh);
+    for (uint64_t index = 0; index < 3; ++index) {
+      const Grasp a = synthesize_grasp(hand(), sdf, 99, index, options);
+      const Grasp b = synthesize_grasp(hand(), sdf, 99, index, options);
+      const Grasp r = synthesize_grasp(hand(), rebuilt, 99, index, options);
+      for (const Grasp* other : {&b, &r}) {
+        EXPECT_EQ(a.pose, other->pose) << category_name(ObjectCategory(c)) << " index " << index << (other == &b ? " second call" : " rebuilt sdf");
+        EXPECT_EQ(a.object_from_hand, other->object_from_hand) << category_name(ObjectCategory(c));
+        EXPECT_EQ(a.score, other->score) << category_name(ObjectCategory(c));
+        EXPECT_EQ(a.attempts, other->attempts) << category_name(ObjectCategory(c));
+      }
+    }
+  }
+}
+
 TEST(Grasp, ReportedMetricsMatchAnIndependentCheck) {
   core::Rng rng(3);
   const core::TriangleMesh mesh = make_object(ObjectCategory::kMug, rng);

@@ -78,14 +78,15 @@ MeshSdf::MeshSdf(const core::TriangleMesh& mesh) {
       const Vector3d e2 = (vertices_[f[(k + 2) % 3]] - vertices_[f[k]]).normalized();
       const double angle = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
       vertex_normals_[f[k]] += angle * face_normals_[i];
-      edge_sum[edge_key(f[k], f[(k + 1) % 3])] += face_normals_[i];
+      // Explicit zero: operator[] would default-construct an Eigen vector, which is uninitialised.
+      edge_sum.try_emplace(edge_key(f[k], f[(k + 1) % 3]), Vector3d::Zero()).first->second += face_normals_[i];
     }
   }
   for (auto& n : vertex_normals_) n.normalize();
   edge_normals_.resize(nf);
   for (size_t i = 0; i < nf; ++i)
     for (int k = 0; k < 3; ++k)
-      edge_normals_[i][k] = edge_sum[edge_key(faces_[i][k], faces_[i][(k + 1) % 3])].normalized();
+      edge_normals_[i][k] = edge_sum.at(edge_key(faces_[i][k], faces_[i][(k + 1) % 3])).normalized();
 
   std::vector<Vector3d> centroids(nf);
   for (size_t i = 0; i < nf; ++i)
