@@ -150,6 +150,19 @@ std::map<std::string, std::string> checksums(const fs::path& dir) {
   return out;
 }
 
+// Regression: sample_spec builds a fresh MeshSdf per call; a second call must give the same
+// scene (it did not while the SDF's edge normals were summed into uninitialised vectors).
+TEST(MvObman, SampleSpecTwiceGivesTheSameScene) {
+  const MvSceneGenerator gen(small_options());
+  for (uint64_t i = 0; i < 6; ++i) {
+    const MvSceneSpec a = gen.sample_spec(i, 0), b = gen.sample_spec(i, 0);
+    EXPECT_EQ(a.object.vertices, b.object.vertices) << "scene " << i;
+    EXPECT_EQ(a.grasp.pose, b.grasp.pose) << "scene " << i;
+    EXPECT_EQ(a.grasp.object_from_hand, b.grasp.object_from_hand) << "scene " << i;
+    EXPECT_EQ(a.hand_pose, b.hand_pose) << "scene " << i;
+  }
+}
+
 TEST(MvObman, DeterministicAcrossShardsAndWorkersAndRerunsSafe) {
   const MvObmanOptions o = small_options();
   const fs::path a = fresh_dir("a"), b = fresh_dir("b");
