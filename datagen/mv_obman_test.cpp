@@ -132,7 +132,8 @@ TEST(MvObman, CrossViewConsistency) {
       const Eigen::Vector2d back = v0.camera.project(apply(m_from_0.inverse(), shifted.camera.unproject(uv, d)));
       shifted_err.push_back((back - Eigen::Vector2d(x, y)).norm());
     }
-  if (shifted_err.size() > 50) EXPECT_GT(median(shifted_err), median(pixel_err) + 0.1);
+  ASSERT_GE(shifted_err.size(), size_t(10)) << "too few co-visible pixels in the shifted view";
+  EXPECT_GT(median(shifted_err), median(pixel_err) + 0.1);
 
   // Visibility ratios are ratios, consistent with the masks' pixel counts.
   for (const MvView& v : s.views) {
