@@ -20,7 +20,7 @@ constexpr std::array kCommands = {
     Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
     Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
     Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
-    Command{"datagen", "Synthetic data: open hand asset, objects, grasps (see --help)", cmd_datagen},
+    Command{"datagen", "Synthetic data: hand asset, objects, grasps, Multi-View ObMan shards, sequences (see --help)", cmd_datagen},
     Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
     Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
 };
