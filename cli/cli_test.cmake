@@ -1,17 +1,5 @@
 # CLI behaviour: --help lists commands, --version, unknown commands/flags are errors with a hint.
-function(expect_run)
-  cmake_parse_arguments(ARG "" "RC;STDOUT;STDERR" "ARGS" ${ARGN})
-  execute_process(COMMAND ${HOST3R} ${ARG_ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL ARG_RC)
-    message(FATAL_ERROR "host3r ${ARG_ARGS}: exit ${rc}, expected ${ARG_RC}\nstdout: ${out}\nstderr: ${err}")
-  endif()
-  if(ARG_STDOUT AND NOT out MATCHES "${ARG_STDOUT}")
-    message(FATAL_ERROR "host3r ${ARG_ARGS}: stdout does not match '${ARG_STDOUT}':\n${out}")
-  endif()
-  if(ARG_STDERR AND NOT err MATCHES "${ARG_STDERR}")
-    message(FATAL_ERROR "host3r ${ARG_ARGS}: stderr does not match '${ARG_STDERR}':\n${err}")
-  endif()
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/../cmake/host3r_expect_run.cmake)
 
 expect_run(ARGS --help RC 0 STDOUT "Commands:.*info")
 expect_run(ARGS --version RC 0 STDOUT "^host3r [0-9]+\\.[0-9]+\\.[0-9]+")
