@@ -7,7 +7,9 @@ seed: 1
 scenes: 6000
 cameras:
   views_per_scene: 8
+  distance_m: [0.25, 0.55]   # closer than the 512x384 recipe: the hand-object fills more of a small image
 intrinsics:
+  fov_deg: [35, 65]
   resolutions: [[160, 120], [120, 160], [128, 128]]
 rejection:
   min_hand_pixels: 60
