@@ -42,3 +42,5 @@ endif()
 # infer/: PnP RANSAC (OpenCV calib3d) and the Shonan certificate's eigenvalue (Spectra).
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(Spectra 1.0 REQUIRED NO_MODULE)
+# train/: data-parallel training (`mpirun -np K host3r train`); optional, OpenMPI on Debian.
+find_package(MPI COMPONENTS C)

@@ -1,0 +1,164 @@
+#include "train/checkpoint.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "core/io/config.h"
+#include "core/io/safetensors.h"
+#include "core/util/check.h"
+#include "core/util/log.h"
+#include "nn/model/weight_io.h"
+#include "train/optimizer.h"
+
+namespace host3r::train {
+
+namespace fs = std::filesystem;
+
+void save_model_file(const nn::PointmapNet& net, const fs::path& path, int64_t step) {
+  core::SafetensorsWriter w;
+  for (const auto& spec : net.table()) {
+    const nn::Tensor& p = net.param(spec.name);
+    HOST3R_CHECK(p.is_contiguous());
+    w.add_view(spec.name, core::DType::kF32, spec.shape.to_vector(),
+               std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(p.data()), size_t(p.numel()) * 4));
+  }
+  w.set_metadata("host3r.model_config", core::config_to_yaml(net.config()));
+  w.set_metadata("host3r.step", std::to_string(step));
+  w.write(path);
+}
+
+nn::PointmapNetConfig model_config_from_file(const fs::path& path) {
+  const core::SafetensorsFile f = core::SafetensorsFile::open(path);
+  const auto it = f.metadata().find("host3r.model_config");
+  if (it == f.metadata().end())
+    core::throw_input_error("{}: no metadata 'host3r.model_config' (pass the model config explicitly)", path.string());
+  return core::parse_config<nn::PointmapNetConfig>(it->second, path.string() + " [host3r.model_config]");
+}
+
+std::string trainer_state_to_json(const TrainerState& s) {
+  const nlohmann::json j = {{"format", "host3r.trainer_state"},
+                            {"version", kTrainerStateVersion},
+                            {"step", s.step},
+                            {"skipped_steps", s.skipped_steps},
+                            {"bad_in_row", s.bad_in_row},
+                            {"pairs_seen", s.pairs_seen},
+                            {"elapsed_s", s.elapsed_s},
+                            {"best_val_loss", s.best_val_loss},
+                            {"best_step", s.best_step},
+                            {"seed", s.seed},
+                            {"world_size", s.world_size},
+                            {"threads", s.threads},
+                            {"train_config", s.train_config_yaml},
+                            {"model_config", s.model_config_yaml}};
+  return j.dump(2) + "\n";
+}
+
+TrainerState trainer_state_from_json(const std::string& text, const std::string& source) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    core::throw_input_error("{}: not valid JSON: {}", source, e.what());
+  }
+  if (!j.is_object() || j.value("format", "") != "host3r.trainer_state")
+    core::throw_input_error("{}: not a trainer state (expected \"format\": \"host3r.trainer_state\")", source);
+  TrainerState s;
+  try {
+    const int version = j.at("version").get<int>();
+    if (version != kTrainerStateVersion)
+      core::throw_input_error("{}: trainer state version {}, expected {}", source, version, kTrainerStateVersion);
+    s.step = j.at("step").get<int64_t>();
+    s.skipped_steps = j.at("skipped_steps").get<int64_t>();
+    s.bad_in_row = j.at("bad_in_row").get<int>();
+    s.pairs_seen = j.at("pairs_seen").get<int64_t>();
+    s.elapsed_s = j.at("elapsed_s").get<double>();
+    s.best_val_loss = j.at("best_val_loss").get<double>();
+    s.best_step = j.at("best_step").get<int64_t>();
+    s.seed = j.at("seed").get<uint64_t>();
+    s.world_size = j.at("world_size").get<int>();
+    s.threads = j.at("threads").get<int>();
+    s.train_config_yaml = j.at("train_config").get<std::string>();
+    s.model_config_yaml = j.at("model_config").get<std::string>();
+  } catch (const core::InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    core::throw_input_error("{}: bad trainer state: {}", source, e.what());
+  }
+  if (s.step < 0) core::throw_input_error("{}: key 'step' is {}, expected >= 0", source, s.step);
+  return s;
+}
+
+namespace {
+
+std::string checkpoint_name(int64_t step) { return fmt::format("step_{:08d}", step); }
+
+}  // namespace
+
+fs::path save_checkpoint(const fs::path& run_dir, const nn::PointmapNet& net, const TrainOptimizer& optimizer,
+                         const TrainerState& state, int keep_last) {
+  const fs::path root = run_dir / "checkpoints";
+  core::ensure_directory(root);
+  const std::string name = checkpoint_name(state.step);
+  const fs::path final_dir = root / name;
+  const fs::path tmp = root / fmt::format(".{}.tmp.{}", name, ::getpid());
+  fs::remove_all(tmp);
+  core::ensure_directory(tmp);
+  save_model_file(net, tmp / "model.safetensors", state.step);
+  optimizer.save(tmp / "optimizer.safetensors");
+  core::write_file_atomic(tmp / "trainer_state.json", trainer_state_to_json(state));
+  if (fs::exists(final_dir)) {
+    // Same step written again (e.g. a final checkpoint right after a periodic one).
+    const fs::path old = root / fmt::format(".{}.old.{}", name, ::getpid());
+    fs::remove_all(old);
+    fs::rename(final_dir, old);
+    fs::rename(tmp, final_dir);
+    fs::remove_all(old);
+  } else {
+    fs::rename(tmp, final_dir);
+  }
+  const nlohmann::json latest = {{"checkpoint", name}, {"step", state.step}};
+  core::write_file_atomic(root / "latest.json", latest.dump() + "\n");
+  std::vector<fs::path> steps;
+  for (const auto& e : fs::directory_iterator(root)) {
+    const std::string n = e.path().filename().string();
+    if (e.is_directory() && n.rfind("step_", 0) == 0) steps.push_back(e.path());
+  }
+  std::sort(steps.begin(), steps.end());
+  for (size_t i = 0; i + size_t(std::max(keep_last, 1)) < steps.size(); ++i)
+    if (steps[i] != final_dir) fs::remove_all(steps[i]);
+  return final_dir;
+}
+
+fs::path latest_checkpoint(const fs::path& run_dir) {
+  const fs::path file = run_dir / "checkpoints" / "latest.json";
+  if (!fs::exists(file)) core::throw_input_error("{}: no checkpoint to resume from (file missing)", file.string());
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(core::read_file_text(file));
+  } catch (const core::InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    core::throw_input_error("{}: not valid JSON: {}", file.string(), e.what());
+  }
+  if (!j.is_object() || !j.contains("checkpoint") || !j["checkpoint"].is_string())
+    core::throw_input_error("{}: expected {{\"checkpoint\": \"step_N\", ...}}", file.string());
+  const fs::path dir = run_dir / "checkpoints" / j["checkpoint"].get<std::string>();
+  if (!fs::is_directory(dir)) core::throw_input_error("{}: names '{}', which does not exist", file.string(), dir.string());
+  return dir;
+}
+
+TrainerState read_trainer_state(const fs::path& dir) {
+  const fs::path file = dir / "trainer_state.json";
+  return trainer_state_from_json(core::read_file_text(file), file.string());
+}
+
+void load_checkpoint(const fs::path& dir, nn::PointmapNet& net, TrainOptimizer& optimizer) {
+  nn::load_safetensors(net, dir / "model.safetensors");
+  optimizer.load(dir / "optimizer.safetensors");
+}
+
+}  // namespace host3r::train

@@ -1,0 +1,53 @@
+#include "train/loss.h"
+
+#include "core/util/check.h"
+
+namespace host3r::train {
+
+using nn::Tensor;
+
+namespace {
+
+// Per-sample average distance over both views' valid pixels, [B, 1, 1, 1].
+Tensor avg_distance(const Tensor& p1, const Tensor& p2, const Tensor& count) {
+  const Tensor d = nn::add(nn::sum(nn::norm(p1, {3}), {1, 2}), nn::sum(nn::norm(p2, {3}), {1, 2}));
+  const Tensor z = nn::clamp_min(nn::div(d, count), 1e-8f);
+  return nn::reshape(z, {-1, 1, 1, 1});
+}
+
+}  // namespace
+
+LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, const Tensor& pts2, const Tensor& conf2,
+                                      const Tensor& gt1, const Tensor& gt2, const Tensor& mask1, const Tensor& mask2,
+                                      float alpha) {
+  HOST3R_CHECK(pts1.ndim() == 4 && pts1.size(3) == 3 && pts2.ndim() == 4 && pts2.size(3) == 3);
+  HOST3R_CHECK(mask1.ndim() == 3 && mask2.ndim() == 3);
+  const Tensor zero = Tensor::zeros({1});
+  const Tensor one = Tensor::ones({1});
+  const Tensor m1 = nn::unsqueeze(mask1, 3), m2 = nn::unsqueeze(mask2, 3);
+  const Tensor p1 = nn::where(m1, pts1, zero), p2 = nn::where(m2, pts2, zero);
+  const Tensor g1 = nn::where(m1, gt1, zero), g2 = nn::where(m2, gt2, zero);
+  const Tensor count = nn::clamp_min(nn::add(nn::sum(mask1, {1, 2}), nn::sum(mask2, {1, 2})), 1.0f);
+  const Tensor zp = avg_distance(p1, p2, count);
+  const Tensor zg = avg_distance(g1.detach(), g2.detach(), count);
+  const Tensor l1 = nn::norm(nn::sub(nn::div(p1, zp), nn::div(g1.detach(), zg)), {3});
+  const Tensor l2 = nn::norm(nn::sub(nn::div(p2, zp), nn::div(g2.detach(), zg)), {3});
+  const Tensor c1 = nn::where(mask1, conf1, one), c2 = nn::where(mask2, conf2, one);
+  LossOutput out;
+  out.valid1 = int64_t(nn::sum(mask1).item() + 0.5f);
+  out.valid2 = int64_t(nn::sum(mask2).item() + 0.5f);
+  auto term = [alpha](const Tensor& c, const Tensor& l, int64_t n) {
+    const Tensor t = nn::sum(nn::sub(nn::mul(c, l), nn::mul(nn::log(c), alpha)));
+    return nn::mul(t, 1.0f / float(std::max<int64_t>(n, 1)));
+  };
+  const Tensor t1 = term(c1, l1, out.valid1), t2 = term(c2, l2, out.valid2);
+  out.loss = nn::add(t1, t2);
+  out.value = out.loss.item();
+  out.term1 = t1.item();
+  out.term2 = t2.item();
+  out.regression1 = nn::sum(l1.detach()).item() / double(std::max<int64_t>(out.valid1, 1));
+  out.regression2 = nn::sum(l2.detach()).item() / double(std::max<int64_t>(out.valid2, 1));
+  return out;
+}
+
+}  // namespace host3r::train

@@ -1,0 +1,38 @@
+#pragma once
+// The training loss of the method (DUSt3R's confidence-weighted regression restricted to
+// hand-object pixels; shared/spec/pointmap-network.md "Loss used to train DUSt3R"):
+//   valid pixels V_v of view v: mask (hand-object label and valid depth);
+//   per sample b: z_b = sum_{V_1 u V_2} |x| / (n_1 + n_2), separately for prediction and GT;
+//   l_i = | x_hat_i / z_hat_b - x_i / z_b |  (Euclidean);
+//   term_v = sum_{b, i in V_v} (C_i l_i - alpha log C_i) / sum_b |V_v|,  C = 1 + exp(raw);
+//   loss = term_1 + term_2.
+// Masked-out pixels never enter the graph (their predictions are replaced by constants with
+// `where`), so they get exactly zero gradient even when their values are inf or NaN.
+#include <cstdint>
+
+#include "nn/autograd/ops.h"
+#include "nn/model/pointmap_net.h"
+
+namespace host3r::train {
+
+struct LossOutput {
+  nn::Tensor loss;              // scalar, differentiable
+  double value = 0;             // loss.item()
+  double term1 = 0, term2 = 0;  // the two views' terms
+  double regression1 = 0, regression2 = 0;  // mean l over valid pixels (no confidence), per view
+  int64_t valid1 = 0, valid2 = 0;           // valid pixels in the batch
+};
+
+// pts [B, H, W, 3] (view 1: own frame; view 2: view 1's frame), conf [B, H, W] (>= 1),
+// gt [B, H, W, 3] in view 1's frame, mask [B, H, W] with 1 = valid, 0 = ignored.
+LossOutput confidence_regression_loss(const nn::Tensor& pts1, const nn::Tensor& conf1, const nn::Tensor& pts2,
+                                      const nn::Tensor& conf2, const nn::Tensor& gt1, const nn::Tensor& gt2,
+                                      const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha);
+
+inline LossOutput confidence_regression_loss(const nn::PairOutput& out, const nn::Tensor& gt1, const nn::Tensor& gt2,
+                                             const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha) {
+  return confidence_regression_loss(out.view1.pts3d, out.view1.conf, out.view2.pts3d, out.view2.conf, gt1, gt2, mask1,
+                                    mask2, alpha);
+}
+
+}  // namespace host3r::train

@@ -1,0 +1,180 @@
+#include "train/optimizer.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "core/io/safetensors.h"
+#include "core/util/check.h"
+
+namespace host3r::train {
+
+void OptimOptions::check() const {
+  if (batch_size < 1) core::throw_input_error("optim.batch_size must be >= 1, got {}", batch_size);
+  if (accumulation < 1) core::throw_input_error("optim.accumulation must be >= 1, got {}", accumulation);
+  if (steps < 1) core::throw_input_error("optim.steps must be >= 1, got {}", steps);
+  if (!(lr > 0) || !(min_lr >= 0) || min_lr > lr)
+    core::throw_input_error("optim: need 0 <= min_lr <= lr and lr > 0, got lr {} min_lr {}", lr, min_lr);
+  if (warmup_steps < 0) core::throw_input_error("optim.warmup_steps must be >= 0, got {}", warmup_steps);
+  if (!(beta1 >= 0 && beta1 < 1) || !(beta2 >= 0 && beta2 < 1))
+    core::throw_input_error("optim: betas must be in [0, 1), got {} {}", beta1, beta2);
+  if (!(eps > 0)) core::throw_input_error("optim.eps must be > 0, got {}", eps);
+  if (!(weight_decay >= 0)) core::throw_input_error("optim.weight_decay must be >= 0, got {}", weight_decay);
+  if (!(clip_grad_norm >= 0)) core::throw_input_error("optim.clip_grad_norm must be >= 0, got {}", clip_grad_norm);
+  if (!(alpha > 0)) core::throw_input_error("optim.alpha must be > 0, got {}", alpha);
+  if (max_bad_steps < 1) core::throw_input_error("optim.max_bad_steps must be >= 1, got {}", max_bad_steps);
+}
+
+double learning_rate(const OptimOptions& o, int64_t step) {
+  if (step < o.warmup_steps) return o.lr * double(step + 1) / double(o.warmup_steps);
+  const int64_t span = o.steps - o.warmup_steps;
+  if (span <= 0 || step >= o.steps) return o.min_lr;
+  const double t = double(step - o.warmup_steps) / double(span);
+  return o.min_lr + 0.5 * (o.lr - o.min_lr) * (1.0 + std::cos(M_PI * t));
+}
+
+bool no_weight_decay(const std::string& name, const nn::Dims& shape) {
+  return shape.size() <= 1 || name == "mask_token";
+}
+
+TrainOptimizer::TrainOptimizer(const nn::PointmapNet& net, const OptimOptions& options) : options_(options) {
+  std::vector<bool> used(options.freeze.size(), false);
+  std::vector<nn::Tensor> decay, no_decay;
+  for (const auto& spec : net.table()) {
+    nn::Tensor p = net.param(spec.name);
+    bool frozen = spec.name == "mask_token";  // unused by the forward pass: never gets a gradient
+    for (size_t k = 0; k < options.freeze.size(); ++k)
+      if (spec.name.rfind(options.freeze[k], 0) == 0) {
+        frozen = true;
+        used[k] = true;
+      }
+    p.set_requires_grad(!frozen);
+    if (frozen) continue;
+    const bool d = !no_weight_decay(spec.name, spec.shape);
+    auto& group = d ? decay : no_decay;
+    slots_.push_back({spec.name, p, d, group.size()});
+    names_.push_back(spec.name);
+    group.push_back(p);
+  }
+  for (size_t k = 0; k < used.size(); ++k)
+    if (!used[k]) core::throw_input_error("optim.freeze: prefix '{}' matches no parameter", options.freeze[k]);
+  if (slots_.empty()) core::throw_input_error("optim.freeze: every parameter is frozen");
+  const nn::AdamWOptions base{float(options.lr), float(options.beta1), float(options.beta2), float(options.eps),
+                              float(options.weight_decay)};
+  nn::AdamWOptions nd = base;
+  nd.weight_decay = 0.0f;
+  if (!decay.empty()) decay_ = std::make_unique<nn::AdamW>(decay, base);
+  if (!no_decay.empty()) no_decay_ = std::make_unique<nn::AdamW>(no_decay, nd);
+}
+
+void TrainOptimizer::zero_grad() {
+  if (decay_) decay_->zero_grad();
+  if (no_decay_) no_decay_->zero_grad();
+}
+
+double TrainOptimizer::grad_norm() const {
+  double sq = 0;
+  for (const Slot& s : slots_) {
+    const nn::Tensor g = s.param.grad();
+    if (!g.defined()) continue;
+    const nn::Tensor gc = g.is_contiguous() ? g : g.detach().contiguous();
+    const float* d = gc.data();
+    for (int64_t i = 0; i < gc.numel(); ++i) sq += double(d[i]) * double(d[i]);
+  }
+  return std::sqrt(sq);
+}
+
+void TrainOptimizer::scale_grads(double f) {
+  for (const Slot& s : slots_) {
+    const nn::Tensor g = s.param.grad();
+    if (!g.defined()) continue;
+    HOST3R_CHECK(g.is_contiguous());
+    float* d = g.data();
+    const float ff = float(f);
+    for (int64_t i = 0; i < g.numel(); ++i) d[i] *= ff;
+  }
+}
+
+void TrainOptimizer::step(double lr) {
+  if (decay_) {
+    decay_->set_lr(float(lr));
+    decay_->step();
+  }
+  if (no_decay_) {
+    no_decay_->set_lr(float(lr));
+    no_decay_->step();
+  }
+}
+
+std::vector<nn::Tensor> TrainOptimizer::params() const {
+  std::vector<nn::Tensor> out;
+  for (const Slot& s : slots_) out.push_back(s.param);
+  return out;
+}
+
+int64_t TrainOptimizer::num_trainable() const {
+  int64_t n = 0;
+  for (const Slot& s : slots_) n += s.param.numel();
+  return n;
+}
+
+const nn::Tensor& TrainOptimizer::moment(const Slot& s, bool second) const {
+  const nn::AdamW& o = s.decay ? *decay_ : *no_decay_;
+  return second ? o.exp_avg_sq(s.index) : o.exp_avg(s.index);
+}
+
+void TrainOptimizer::save(const core::fs::path& path) const {
+  core::SafetensorsWriter w;
+  for (const Slot& s : slots_) {
+    for (bool second : {false, true}) {
+      const nn::Tensor& m = moment(s, second);
+      const auto shape = m.shape().to_vector();
+      w.add_view((second ? "exp_avg_sq." : "exp_avg.") + s.name, core::DType::kF32,
+                 std::vector<int64_t>(shape.begin(), shape.end()),
+                 std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(m.data()), size_t(m.numel()) * 4));
+    }
+  }
+  w.set_metadata("steps", std::to_string(steps()));
+  w.set_metadata("format", "host3r.adamw");
+  w.write(path);
+}
+
+void TrainOptimizer::load(const core::fs::path& path) {
+  const core::SafetensorsFile f = core::SafetensorsFile::open(path);
+  const auto it = f.metadata().find("steps");
+  if (it == f.metadata().end()) core::throw_input_error("{}: no metadata 'steps' (not an optimiser state)", path.string());
+  int64_t saved_steps = 0;
+  try {
+    saved_steps = std::stoll(it->second);
+  } catch (const std::exception&) {
+    core::throw_input_error("{}: metadata 'steps' is '{}', expected an integer", path.string(), it->second);
+  }
+  std::vector<std::vector<float>> values;
+  for (const Slot& s : slots_)
+    for (bool second : {false, true}) {
+      const nn::Tensor& m = moment(s, second);
+      const auto shape = m.shape().to_vector();
+      const std::string name = (second ? "exp_avg_sq." : "exp_avg.") + s.name;
+      if (!f.contains(name))
+        core::throw_input_error("{}: no tensor '{}' (the optimiser state does not match the trainable parameters)",
+                                path.string(), name);
+      values.push_back(f.read_f32(name, std::vector<int64_t>(shape.begin(), shape.end())));
+    }
+  size_t k = 0;
+  for (const Slot& s : slots_)
+    for (bool second : {false, true}) {
+      const nn::Tensor& m = moment(s, second);
+      std::memcpy(m.data(), values[k++].data(), size_t(m.numel()) * sizeof(float));
+    }
+  // nn::AdamW keeps its step count privately; a step with no gradients only advances it
+  // (documented in adamw.h), which restores the bias corrections exactly.
+  zero_grad();
+  while (steps() < saved_steps) {
+    if (decay_) decay_->step();
+    if (no_decay_) no_decay_->step();
+  }
+  if (steps() != saved_steps)
+    core::throw_input_error("{}: optimiser state has {} steps, the optimiser is already at {}", path.string(),
+                            saved_steps, steps());
+}
+
+}  // namespace host3r::train

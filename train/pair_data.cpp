@@ -1,0 +1,533 @@
+#include "train/pair_data.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "core/util/check.h"
+#include "datagen/mv_shard.h"
+
+namespace host3r::train {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::mutex& hdf5_mutex() {
+  static std::mutex m;
+  return m;
+}
+}  // namespace
+
+void DataOptions::check() const {
+  if (resolutions.empty()) core::throw_input_error("data.resolutions: at least one size is needed");
+  for (const auto& r : resolutions)
+    if (r[0] < 16 || r[1] < 16 || r[0] % 16 != 0 || r[1] % 16 != 0)
+      core::throw_input_error("data.resolutions: sizes must be multiples of 16 (>= 16), got [{}, {}]", r[0], r[1]);
+  if (!(max_zoom >= 1.0 && max_zoom <= 4.0)) core::throw_input_error("data.max_zoom must be in [1, 4], got {}", max_zoom);
+  if (!(min_covisibility >= 0.0 && min_covisibility <= 1.0))
+    core::throw_input_error("data.min_covisibility must be in [0, 1], got {}", min_covisibility);
+  if (!(covisibility_depth_tolerance > 0.0))
+    core::throw_input_error("data.covisibility_depth_tolerance must be > 0, got {}", covisibility_depth_tolerance);
+  if (max_pair_draws < 1) core::throw_input_error("data.max_pair_draws must be >= 1, got {}", max_pair_draws);
+  if (rotation_bins < 1 || occlusion_bins < 1)
+    core::throw_input_error("data.rotation_bins and data.occlusion_bins must be >= 1, got {} and {}", rotation_bins,
+                            occlusion_bins);
+  for (double x : {brightness, contrast, saturation})
+    if (!(x >= 0.0 && x < 1.0)) core::throw_input_error("data: colour jitter factors must be in [0, 1), got {}", x);
+  if (!(hue >= 0.0 && hue <= 0.5)) core::throw_input_error("data.hue must be in [0, 0.5], got {}", hue);
+  if (prefetch_batches < 1) core::throw_input_error("data.prefetch_batches must be >= 1, got {}", prefetch_batches);
+}
+
+SceneIndex::SceneIndex(const fs::path& dir) {
+  if (!fs::exists(dir)) core::throw_input_error("shard folder '{}' does not exist", dir.string());
+  fs::path shard_dir = dir;
+  if (fs::is_directory(dir / "shards")) shard_dir = dir / "shards";
+  for (const auto& e : fs::directory_iterator(shard_dir))
+    if (e.is_regular_file() && e.path().extension() == ".h5") paths_.push_back(e.path());
+  std::sort(paths_.begin(), paths_.end());
+  if (paths_.empty()) core::throw_input_error("{}: no shard files (*.h5)", shard_dir.string());
+  std::lock_guard<std::mutex> lock(hdf5_mutex());
+  for (size_t s = 0; s < paths_.size(); ++s) {
+    auto reader = std::make_unique<datagen::MvShardReader>(paths_[s]);
+    for (int64_t i = 0; i < reader->num_scenes(); ++i) {
+      datagen::MvScene scene;
+      try {
+        scene = reader->read_scene(i, false);
+      } catch (const std::exception& e) {
+        core::throw_input_error("{}: scene {}: {}", paths_[s].string(), i, e.what());
+      }
+      SceneMeta m;
+      m.shard = int(s);
+      m.local = i;
+      m.scene_id = int64_t(scene.spec.index);
+      m.width = scene.spec.resolution[0];
+      m.height = scene.spec.resolution[1];
+      for (const auto& v : scene.views) {
+        ViewMeta vm;
+        vm.camera = v.camera;
+        vm.cam_from_world = v.cam_from_world;
+        vm.hand_visibility = v.hand_visibility;
+        vm.object_visibility = v.object_visibility;
+        m.views.push_back(vm);
+      }
+      if (m.views.size() >= 2) scenes_.push_back(std::move(m));
+    }
+    readers_.push_back(std::move(reader));
+  }
+  if (scenes_.empty()) core::throw_input_error("{}: no scene with at least two views", shard_dir.string());
+}
+
+SceneIndex::~SceneIndex() {
+  std::lock_guard<std::mutex> lock(hdf5_mutex());
+  readers_.clear();
+}
+
+int64_t SceneIndex::num_views() const {
+  int64_t n = 0;
+  for (const auto& s : scenes_) n += int64_t(s.views.size());
+  return n;
+}
+
+datagen::MvView SceneIndex::read_view(int64_t scene, int view) const {
+  HOST3R_CHECK(scene >= 0 && scene < int64_t(scenes_.size()));
+  const SceneMeta& m = scenes_[size_t(scene)];
+  std::lock_guard<std::mutex> lock(hdf5_mutex());
+  datagen::MvView v;
+  try {
+    v = readers_[size_t(m.shard)]->read_view(m.local, view);
+  } catch (const std::exception& e) {
+    core::throw_input_error("{}: scene {} view {}: {}", paths_[size_t(m.shard)].string(), m.local, view, e.what());
+  }
+  const size_t px = size_t(m.width) * size_t(m.height);
+  if (v.rgb.size() != 3 * px || v.depth.size() != px || v.mask.size() != px)
+    core::throw_input_error("{}: scene {} view {}: image sizes do not match {}x{}", paths_[size_t(m.shard)].string(),
+                            m.local, view, m.width, m.height);
+  return v;
+}
+
+namespace {
+
+void apply_jitter(std::vector<float>& rgb01, const std::vector<uint8_t>& fg, int n, const ColorJitter& j) {
+  float* r = rgb01.data();
+  float* g = r + n;
+  float* b = g + n;
+  double mean = 0;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!fg[size_t(i)]) continue;
+    r[i] *= float(j.brightness);
+    g[i] *= float(j.brightness);
+    b[i] *= float(j.brightness);
+    mean += 0.299 * r[i] + 0.587 * g[i] + 0.114 * b[i];
+    ++count;
+  }
+  if (count == 0) return;
+  const float m = float(mean / count);
+  const float ang = float(2.0 * M_PI * j.hue);
+  const float ch = std::cos(ang), sh = std::sin(ang);
+  for (int i = 0; i < n; ++i) {
+    if (!fg[size_t(i)]) continue;
+    float c[3] = {r[i], g[i], b[i]};
+    for (float& x : c) x = (x - m) * float(j.contrast) + m;
+    const float gray = 0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2];
+    for (float& x : c) x = (x - gray) * float(j.saturation) + gray;
+    // Hue: rotation of the chroma plane in YIQ.
+    const float y = 0.299f * c[0] + 0.587f * c[1] + 0.114f * c[2];
+    const float ii = 0.596f * c[0] - 0.274f * c[1] - 0.322f * c[2];
+    const float q = 0.211f * c[0] - 0.523f * c[1] + 0.312f * c[2];
+    const float i2 = ii * ch - q * sh, q2 = ii * sh + q * ch;
+    c[0] = y + 0.956f * i2 + 0.621f * q2;
+    c[1] = y - 0.272f * i2 - 0.647f * q2;
+    c[2] = y - 1.106f * i2 + 1.703f * q2;
+    r[i] = std::clamp(c[0], 0.0f, 1.0f);
+    g[i] = std::clamp(c[1], 0.0f, 1.0f);
+    b[i] = std::clamp(c[2], 0.0f, 1.0f);
+  }
+}
+
+Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& t) {
+  Eigen::Matrix4d r = Eigen::Matrix4d::Identity();
+  r.topLeftCorner<3, 3>() = t.topLeftCorner<3, 3>().transpose();
+  r.topRightCorner<3, 1>() = -r.topLeftCorner<3, 3>() * t.topRightCorner<3, 1>();
+  return r;
+}
+
+void transform_points(std::vector<float>& pts, const std::vector<uint8_t>& valid, const Eigen::Matrix4d& t) {
+  const Eigen::Matrix3d r = t.topLeftCorner<3, 3>();
+  const Eigen::Vector3d tr = t.topRightCorner<3, 1>();
+  for (size_t i = 0; i < valid.size(); ++i) {
+    if (!valid[i]) continue;
+    const Eigen::Vector3d p(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
+    const Eigen::Vector3d q = r * p + tr;
+    for (int c = 0; c < 3; ++c) pts[3 * i + size_t(c)] = float(q[c]);
+  }
+}
+
+}  // namespace
+
+AugmentedView augment_view(const datagen::MvView& view, int tw, int th, double s, int x0, int y0,
+                           const ColorJitter& jitter) {
+  const int w = view.camera.width, h = view.camera.height;
+  HOST3R_CHECK(s > 0 && x0 >= 0 && y0 >= 0);
+  HOST3R_CHECK_MSG(x0 + tw <= int(std::floor(w * s + 1e-6)) && y0 + th <= int(std::floor(h * s + 1e-6)),
+                   "crop outside the scaled image");
+  AugmentedView out;
+  out.width = tw;
+  out.height = th;
+  out.camera = core::PinholeCamera{tw,
+                                   th,
+                                   s * view.camera.fx,
+                                   s * view.camera.fy,
+                                   s * (view.camera.cx + 0.5) - 0.5 - x0,
+                                   s * (view.camera.cy + 0.5) - 0.5 - y0};
+  const int n = tw * th;
+  std::vector<float> rgb01(size_t(3 * n));
+  std::vector<uint8_t> fg(static_cast<size_t>(n));
+  out.points.assign(size_t(3 * n), 0.0f);
+  out.valid.assign(size_t(n), 0);
+  for (int v = 0; v < th; ++v) {
+    const double ys = (v + y0 + 0.5) / s - 0.5;
+    const int yn = std::clamp(int(std::lround(ys)), 0, h - 1);
+    const int yf = std::clamp(int(std::floor(ys)), 0, h - 1), yc = std::min(yf + 1, h - 1);
+    const double wy = std::clamp(ys - std::floor(ys), 0.0, 1.0);
+    for (int u = 0; u < tw; ++u) {
+      const double xs = (u + x0 + 0.5) / s - 0.5;
+      const int xn = std::clamp(int(std::lround(xs)), 0, w - 1);
+      const int xf = std::clamp(int(std::floor(xs)), 0, w - 1), xc = std::min(xf + 1, w - 1);
+      const double wx = std::clamp(xs - std::floor(xs), 0.0, 1.0);
+      const int i = v * tw + u;
+      for (int c = 0; c < 3; ++c) {
+        auto px = [&](int yy, int xx) { return double(view.rgb[size_t(3 * (yy * w + xx) + c)]); };
+        const double val = (1 - wy) * ((1 - wx) * px(yf, xf) + wx * px(yf, xc)) + wy * ((1 - wx) * px(yc, xf) + wx * px(yc, xc));
+        rgb01[size_t(c * n + i)] = float(val / 255.0);
+      }
+      const size_t src = size_t(yn * w + xn);
+      const uint8_t label = view.mask[src];
+      fg[size_t(i)] = label != 0;
+      const float d = view.depth[src];
+      if (hand_object_label(label) && d > 0.0f && std::isfinite(d)) {
+        const Eigen::Vector3d p = view.camera.unproject(Eigen::Vector2d(xn, yn), d);
+        out.points[size_t(3 * i)] = float(p.x());
+        out.points[size_t(3 * i + 1)] = float(p.y());
+        out.points[size_t(3 * i + 2)] = float(p.z());
+        out.valid[size_t(i)] = 1;
+      }
+    }
+  }
+  if (jitter.brightness != 1 || jitter.contrast != 1 || jitter.saturation != 1 || jitter.hue != 0)
+    apply_jitter(rgb01, fg, n, jitter);
+  out.rgb.resize(rgb01.size());
+  for (size_t k = 0; k < rgb01.size(); ++k) out.rgb[k] = rgb01[k] * 2.0f - 1.0f;
+  return out;
+}
+
+double covisibility(const datagen::MvView& a, const datagen::MvView& b, double tol, int stride) {
+  const int w = a.camera.width, h = a.camera.height;
+  const Eigen::Matrix4d b_from_a = b.cam_from_world * inverse_rigid(a.cam_from_world);
+  const Eigen::Matrix3d r = b_from_a.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = b_from_a.topRightCorner<3, 1>();
+  int64_t total = 0, seen = 0;
+  for (int v = 0; v < h; v += stride)
+    for (int u = 0; u < w; u += stride) {
+      const size_t i = size_t(v * w + u);
+      const float d = a.depth[i];
+      if (!hand_object_label(a.mask[i]) || !(d > 0.0f && std::isfinite(d))) continue;
+      ++total;
+      const Eigen::Vector3d q = r * a.camera.unproject(Eigen::Vector2d(u, v), d) + t;
+      if (q.z() <= 0) continue;
+      const Eigen::Vector2d uv = b.camera.project(q);
+      if (!b.camera.in_image(uv)) continue;
+      const int ub = std::clamp(int(std::lround(uv.x())), 0, b.camera.width - 1);
+      const int vb = std::clamp(int(std::lround(uv.y())), 0, b.camera.height - 1);
+      const float db = b.depth[size_t(vb * b.camera.width + ub)];
+      if (db > 0.0f && std::abs(double(db) - q.z()) <= tol * q.z()) ++seen;
+    }
+  return total > 0 ? double(seen) / double(total) : 0.0;
+}
+
+double relative_rotation_deg(const ViewMeta& a, const ViewMeta& b) {
+  const Eigen::Matrix3d r = a.cam_from_world.topLeftCorner<3, 3>() * b.cam_from_world.topLeftCorner<3, 3>().transpose();
+  const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
+  return std::acos(c) * 180.0 / M_PI;
+}
+
+PairSample PairSample::swapped() const {
+  PairSample s;
+  s.width = width;
+  s.height = height;
+  s.img1 = img2;
+  s.img2 = img1;
+  s.valid1 = valid2;
+  s.valid2 = valid1;
+  const Eigen::Matrix4d cam2_from_cam1 = inverse_rigid(cam1_from_cam2);
+  s.pts1 = pts2;
+  s.pts2 = pts1;
+  transform_points(s.pts1, s.valid1, cam2_from_cam1);
+  transform_points(s.pts2, s.valid2, cam2_from_cam1);
+  s.camera1 = camera2;
+  s.camera2 = camera1;
+  s.cam1_from_cam2 = cam2_from_cam1;
+  s.scene = scene;
+  s.view1 = view2;
+  s.view2 = view1;
+  s.covisibility = covisibility;
+  return s;
+}
+
+PairSampler::PairSampler(const SceneIndex& index, const DataOptions& options) : index_(index), options_(options) {
+  options_.check();
+  const auto& scenes = index_.scenes();
+  const int rb = options_.rotation_bins, ob = options_.occlusion_bins;
+  for (size_t s = 0; s < scenes.size(); ++s) {
+    const auto& views = scenes[s].views;
+    for (size_t a = 0; a < views.size(); ++a)
+      for (size_t b = a + 1; b < views.size(); ++b) candidates_.push_back({int32_t(s), uint8_t(a), uint8_t(b)});
+  }
+  strata_.resize(options_.resolutions.size());
+  for (size_t r = 0; r < options_.resolutions.size(); ++r) {
+    const int tw = options_.resolutions[r][0], th = options_.resolutions[r][1];
+    Stratum& st = strata_[r];
+    st.cells.resize(size_t(rb * ob));
+    for (size_t c = 0; c < candidates_.size(); ++c) {
+      const Candidate& cand = candidates_[c];
+      const SceneMeta& m = scenes[size_t(cand.scene)];
+      if ((tw > th && m.width < m.height) || (th > tw && m.height < m.width)) continue;
+      const ViewMeta& va = m.views[cand.a];
+      const ViewMeta& vb = m.views[cand.b];
+      const int rot = std::min(int(relative_rotation_deg(va, vb) / 180.0 * rb), rb - 1);
+      const double vis = std::min(va.object_visibility, vb.object_visibility);
+      const int occ = std::clamp(int(vis * ob), 0, ob - 1);
+      st.cells[size_t(rot * ob + occ)].push_back(uint32_t(c));
+    }
+    for (size_t c = 0; c < st.cells.size(); ++c)
+      if (!st.cells[c].empty()) st.nonempty.push_back(int(c));
+  }
+}
+
+int64_t PairSampler::num_candidates(size_t r) const {
+  int64_t n = 0;
+  for (const auto& c : strata_.at(r).cells) n += int64_t(c.size());
+  return n;
+}
+
+namespace {
+
+struct ViewDraw {
+  double scale;
+  int x0, y0;
+  ColorJitter jitter;
+};
+
+ViewDraw draw_view_params(const datagen::MvView& v, int tw, int th, const DataOptions& o, core::Rng* rng) {
+  const double s_min = std::max(double(tw) / v.camera.width, double(th) / v.camera.height) * (1.0 + 1e-9);
+  ViewDraw d;
+  d.scale = rng ? s_min * rng->uniform(1.0, o.max_zoom) : s_min;
+  const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
+  const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
+  HOST3R_CHECK(free_x >= 0 && free_y >= 0);
+  if (rng) {
+    d.x0 = int(rng->uniform_int(0, free_x));
+    d.y0 = int(rng->uniform_int(0, free_y));
+    d.jitter.brightness = rng->uniform(1.0 - o.brightness, 1.0 + o.brightness);
+    d.jitter.contrast = rng->uniform(1.0 - o.contrast, 1.0 + o.contrast);
+    d.jitter.saturation = rng->uniform(1.0 - o.saturation, 1.0 + o.saturation);
+    d.jitter.hue = rng->uniform(-o.hue, o.hue + 1e-12);
+  } else {
+    d.x0 = free_x / 2;
+    d.y0 = free_y / 2;
+  }
+  return d;
+}
+
+PairSample build_pair(const datagen::MvView& va, const datagen::MvView& vb, int tw, int th, const DataOptions& o,
+                      core::Rng* rng) {
+  const ViewDraw da = draw_view_params(va, tw, th, o, rng);
+  const ViewDraw db = draw_view_params(vb, tw, th, o, rng);
+  AugmentedView a = augment_view(va, tw, th, da.scale, da.x0, da.y0, da.jitter);
+  AugmentedView b = augment_view(vb, tw, th, db.scale, db.x0, db.y0, db.jitter);
+  PairSample p;
+  p.width = tw;
+  p.height = th;
+  p.cam1_from_cam2 = va.cam_from_world * inverse_rigid(vb.cam_from_world);
+  transform_points(b.points, b.valid, p.cam1_from_cam2);
+  p.img1 = std::move(a.rgb);
+  p.img2 = std::move(b.rgb);
+  p.pts1 = std::move(a.points);
+  p.pts2 = std::move(b.points);
+  p.valid1 = std::move(a.valid);
+  p.valid2 = std::move(b.valid);
+  p.camera1 = a.camera;
+  p.camera2 = b.camera;
+  return p;
+}
+
+}  // namespace
+
+PairSample PairSampler::make_pair(int64_t scene, int view1, int view2, size_t resolution, core::Rng* rng) const {
+  const datagen::MvView va = index_.read_view(scene, view1);
+  const datagen::MvView vb = index_.read_view(scene, view2);
+  const auto& res = options_.resolutions.at(resolution);
+  PairSample p = build_pair(va, vb, res[0], res[1], options_, rng);
+  p.scene = scene;
+  p.view1 = view1;
+  p.view2 = view2;
+  p.covisibility = std::min(covisibility(va, vb, options_.covisibility_depth_tolerance),
+                            covisibility(vb, va, options_.covisibility_depth_tolerance));
+  return p;
+}
+
+PairSample PairSampler::draw(core::Rng& rng, size_t resolution, bool augment) const {
+  const Stratum& st = strata_.at(resolution);
+  const auto& res = options_.resolutions[resolution];
+  if (st.nonempty.empty())
+    core::throw_input_error("{}: no scene fits the training size {}x{} (landscape sizes need scenes with width >= "
+                            "height, portrait sizes height >= width)",
+                            index_.shard_paths().front().parent_path().string(), res[0], res[1]);
+  for (int attempt = 0;; ++attempt) {
+    const int cell = st.nonempty[size_t(rng.uniform_int(0, int64_t(st.nonempty.size()) - 1))];
+    const auto& ids = st.cells[size_t(cell)];
+    const Candidate& c = candidates_[ids[size_t(rng.uniform_int(0, int64_t(ids.size()) - 1))]];
+    int a = c.a, b = c.b;
+    if (rng.bernoulli(0.5)) std::swap(a, b);
+    const datagen::MvView va = index_.read_view(c.scene, a);
+    const datagen::MvView vb = index_.read_view(c.scene, b);
+    const double cov = std::min(covisibility(va, vb, options_.covisibility_depth_tolerance),
+                                covisibility(vb, va, options_.covisibility_depth_tolerance));
+    if (cov < options_.min_covisibility && attempt + 1 < options_.max_pair_draws) continue;
+    PairSample p = build_pair(va, vb, res[0], res[1], options_, augment ? &rng : nullptr);
+    p.scene = c.scene;
+    p.view1 = a;
+    p.view2 = b;
+    p.covisibility = cov;
+    return p;
+  }
+}
+
+Batch collate(const std::vector<PairSample>& items, bool keep_samples) {
+  HOST3R_CHECK(!items.empty());
+  const int64_t bsz = int64_t(items.size());
+  const int64_t w = items[0].width, h = items[0].height, n = w * h;
+  Batch b;
+  b.img1 = nn::Tensor::empty({bsz, 3, h, w});
+  b.img2 = nn::Tensor::empty({bsz, 3, h, w});
+  b.gt1 = nn::Tensor::empty({bsz, h, w, 3});
+  b.gt2 = nn::Tensor::empty({bsz, h, w, 3});
+  b.mask1 = nn::Tensor::empty({bsz, h, w});
+  b.mask2 = nn::Tensor::empty({bsz, h, w});
+  for (int64_t i = 0; i < bsz; ++i) {
+    const PairSample& s = items[size_t(i)];
+    HOST3R_CHECK(s.width == w && s.height == h);
+    std::memcpy(b.img1.data() + i * 3 * n, s.img1.data(), sizeof(float) * size_t(3 * n));
+    std::memcpy(b.img2.data() + i * 3 * n, s.img2.data(), sizeof(float) * size_t(3 * n));
+    std::memcpy(b.gt1.data() + i * 3 * n, s.pts1.data(), sizeof(float) * size_t(3 * n));
+    std::memcpy(b.gt2.data() + i * 3 * n, s.pts2.data(), sizeof(float) * size_t(3 * n));
+    for (int64_t k = 0; k < n; ++k) {
+      b.mask1.data()[i * n + k] = s.valid1[size_t(k)] ? 1.0f : 0.0f;
+      b.mask2.data()[i * n + k] = s.valid2[size_t(k)] ? 1.0f : 0.0f;
+    }
+  }
+  if (keep_samples) b.samples = items;
+  return b;
+}
+
+std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, int64_t step, int micro, int rank,
+                                   int world, int items, bool symmetrize) {
+  HOST3R_CHECK(items >= 1 && (!symmetrize || items % 2 == 0));
+  const core::Rng step_rng = core::Rng(seed, 1).substream(uint64_t(step));
+  core::Rng res_rng = step_rng.substream(0);
+  const size_t nres = sampler.num_resolutions();
+  const size_t res = size_t(res_rng.uniform_int(0, int64_t(nres) - 1));
+  const int pairs = symmetrize ? items / 2 : items;
+  std::vector<PairSample> out;
+  out.reserve(size_t(items));
+  for (int k = 0; k < pairs; ++k) {
+    const int64_t g = (int64_t(micro) * world + rank) * pairs + k;
+    core::Rng rng = step_rng.substream(uint64_t(1 + g));
+    PairSample p = sampler.draw(rng, res, true);
+    if (symmetrize) {
+      PairSample q = p.swapped();
+      out.push_back(std::move(p));
+      out.push_back(std::move(q));
+    } else {
+      out.push_back(std::move(p));
+    }
+  }
+  return out;
+}
+
+std::vector<PairSample> draw_validation_pairs(const PairSampler& sampler, uint64_t seed, int pairs) {
+  std::vector<PairSample> out;
+  const core::Rng base(seed, 2);
+  for (int k = 0; k < pairs; ++k) {
+    core::Rng rng = base.substream(uint64_t(k));
+    out.push_back(sampler.draw(rng, size_t(k) % sampler.num_resolutions(), false));
+  }
+  return out;
+}
+
+BatchLoader::BatchLoader(const PairSampler& sampler, uint64_t seed, int64_t first_step, int accumulation, int rank,
+                         int world, int items, bool symmetrize, int depth)
+    : sampler_(sampler),
+      seed_(seed),
+      step_(first_step),
+      accumulation_(accumulation),
+      rank_(rank),
+      world_(world),
+      items_(items),
+      symmetrize_(symmetrize),
+      depth_(size_t(std::max(depth, 1))) {
+  thread_ = std::thread([this] { run(); });
+}
+
+BatchLoader::~BatchLoader() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void BatchLoader::run() {
+  int64_t step = step_;
+  int micro = 0;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [&] { return stop_ || queue_.size() < depth_; });
+      if (stop_) return;
+    }
+    Batch b;
+    try {
+      b = collate(draw_items(sampler_, seed_, step, micro, rank_, world_, items_, symmetrize_), false);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      error_ = std::current_exception();
+      cv_.notify_all();
+      return;
+    }
+    b.step = step;
+    b.micro = micro;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(std::move(b));
+    }
+    cv_.notify_all();
+    if (++micro == accumulation_) {
+      micro = 0;
+      ++step;
+    }
+  }
+}
+
+Batch BatchLoader::next() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait(lock, [&] { return !queue_.empty() || error_ != nullptr; });
+  if (queue_.empty()) std::rethrow_exception(error_);
+  Batch b = std::move(queue_.front());
+  queue_.pop_front();
+  cv_.notify_all();
+  return b;
+}
+
+}  // namespace host3r::train

@@ -1,0 +1,160 @@
+#include "train/pair_data.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+
+#include "core/util/check.h"
+#include "train/testing/synthetic_shards.h"
+
+namespace host3r::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PairDataTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("host3r_pair_data_" + std::to_string(::getpid()));
+    testing::write_synthetic_shards(dir_, 4, 4, 64, 48, 5, 2);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static DataOptions options() {
+    DataOptions o;
+    o.resolutions = {{48, 32}};
+    o.min_covisibility = 0.0;
+    return o;
+  }
+  static fs::path dir_;
+};
+fs::path PairDataTest::dir_;
+
+// Every valid GT pixel of view 1 projects back onto its own pixel through the augmented
+// intrinsics, and view 2's GT (in view 1's frame) does so through camera 2 after the inverse
+// relative pose: crop, rescale and K stay consistent.
+void expect_consistent(const PairSample& p, double tol_px) {
+  const Eigen::Matrix4d cam2_from_cam1 = p.cam1_from_cam2.inverse();
+  int checked = 0;
+  for (int view = 0; view < 2; ++view) {
+    const auto& pts = view == 0 ? p.pts1 : p.pts2;
+    const auto& valid = view == 0 ? p.valid1 : p.valid2;
+    const core::PinholeCamera& cam = view == 0 ? p.camera1 : p.camera2;
+    for (int v = 0; v < p.height; ++v)
+      for (int u = 0; u < p.width; ++u) {
+        const size_t i = size_t(v * p.width + u);
+        if (!valid[i]) continue;
+        Eigen::Vector3d x(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
+        if (view == 1) x = cam2_from_cam1.topLeftCorner<3, 3>() * x + cam2_from_cam1.topRightCorner<3, 1>();
+        const Eigen::Vector2d uv = cam.project(x);
+        ASSERT_NEAR(uv.x(), u, tol_px) << "view " << view + 1 << " pixel " << u << "," << v;
+        ASSERT_NEAR(uv.y(), v, tol_px) << "view " << view + 1 << " pixel " << u << "," << v;
+        ++checked;
+      }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST_F(PairDataTest, GroundTruthAndIntrinsicsStayConsistentUnderAugmentation) {
+  const SceneIndex index(dir_);
+  ASSERT_EQ(index.scenes().size(), 4u);
+  const PairSampler sampler(index, options());
+  // Scale 48/64 = 0.75 (no zoom): a target pixel reads the nearest source pixel, at most half
+  // a source pixel (0.375 target pixels) away, plus the zoom's share.
+  expect_consistent(sampler.make_pair(0, 0, 1, 0, nullptr), 0.5);
+  core::Rng rng(9);
+  for (int k = 0; k < 4; ++k) expect_consistent(sampler.make_pair(k, 1, 2, 0, &rng), 0.5);
+}
+
+TEST_F(PairDataTest, SwappedPairIsTheOtherOrder) {
+  const SceneIndex index(dir_);
+  const PairSampler sampler(index, options());
+  const PairSample p = sampler.make_pair(1, 0, 3, 0, nullptr);
+  const PairSample q = p.swapped();
+  expect_consistent(q, 0.5);
+  const PairSample back = q.swapped();
+  ASSERT_EQ(back.pts2.size(), p.pts2.size());
+  for (size_t i = 0; i < p.pts2.size(); ++i) ASSERT_NEAR(back.pts2[i], p.pts2[i], 1e-6);
+  EXPECT_EQ(back.img1, p.img1);
+}
+
+TEST_F(PairDataTest, ItemsDependOnlyOnSeedStepAndIndex) {
+  const SceneIndex index(dir_);
+  const PairSampler sampler(index, options());
+  const auto whole = draw_items(sampler, 4, 7, 0, 0, 1, 8, true);
+  const auto again = draw_items(sampler, 4, 7, 0, 0, 1, 8, true);
+  const auto rank0 = draw_items(sampler, 4, 7, 0, 0, 2, 4, true);
+  const auto rank1 = draw_items(sampler, 4, 7, 0, 1, 2, 4, true);
+  ASSERT_EQ(whole.size(), 8u);
+  for (size_t i = 0; i < 8; ++i) {
+    EXPECT_EQ(whole[i].img1, again[i].img1);
+    const PairSample& r = i < 4 ? rank0[i] : rank1[i - 4];
+    EXPECT_EQ(whole[i].img1, r.img1) << i;
+    EXPECT_EQ(whole[i].pts2, r.pts2) << i;
+  }
+  // Symmetrised: item 2k+1 is item 2k in the other order.
+  EXPECT_EQ(whole[1].img1, whole[0].img2);
+  EXPECT_EQ(whole[1].view1, whole[0].view2);
+  const auto other_step = draw_items(sampler, 4, 8, 0, 0, 1, 8, true);
+  EXPECT_NE(other_step[0].img1, whole[0].img1);
+}
+
+TEST_F(PairDataTest, LoaderDeliversTheSameBatchesAsDirectDraws) {
+  const SceneIndex index(dir_);
+  const PairSampler sampler(index, options());
+  BatchLoader loader(sampler, 3, 5, 2, 0, 1, 2, true, 2);
+  for (int64_t step = 5; step < 7; ++step)
+    for (int micro = 0; micro < 2; ++micro) {
+      const Batch b = loader.next();
+      EXPECT_EQ(b.step, step);
+      EXPECT_EQ(b.micro, micro);
+      const Batch ref = collate(draw_items(sampler, 3, step, micro, 0, 1, 2, true), false);
+      EXPECT_EQ(b.img1.to_vector(), ref.img1.to_vector());
+      EXPECT_EQ(b.mask2.to_vector(), ref.mask2.to_vector());
+    }
+}
+
+TEST_F(PairDataTest, CovisibilityIsHighForAViewWithItself) {
+  const SceneIndex index(dir_);
+  const datagen::MvView v = index.read_view(0, 0);
+  EXPECT_NEAR(covisibility(v, v, 0.02), 1.0, 1e-9);
+}
+
+TEST_F(PairDataTest, CorruptShardIsAnErrorNamingTheFile) {
+  const fs::path bad = dir_.string() + "_bad";
+  fs::create_directories(bad);
+  fs::copy_file(dir_ / "shard_00000.h5", bad / "shard_00000.h5", fs::copy_options::overwrite_existing);
+  {
+    // Truncate the second shard to half its size.
+    const auto size = fs::file_size(dir_ / "shard_00001.h5");
+    fs::copy_file(dir_ / "shard_00001.h5", bad / "shard_00001.h5", fs::copy_options::overwrite_existing);
+    fs::resize_file(bad / "shard_00001.h5", size / 2);
+  }
+  try {
+    const SceneIndex index(bad);
+    FAIL() << "no error for a truncated shard";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("shard_00001.h5"), std::string::npos) << e.what();
+  }
+  // Garbage in the image data (the metadata reads fine): the error comes at read time.
+  {
+    fs::copy_file(dir_ / "shard_00001.h5", bad / "shard_00001.h5", fs::copy_options::overwrite_existing);
+    std::fstream f(bad / "shard_00001.h5", std::ios::in | std::ios::out | std::ios::binary);
+    const auto size = fs::file_size(bad / "shard_00001.h5");
+    std::string junk(size_t(size / 3), '\x5a');
+    f.seekp(std::streamoff(size / 3));
+    f.write(junk.data(), std::streamsize(junk.size()));
+  }
+  try {
+    const SceneIndex index(bad);
+    for (size_t s = 0; s < index.scenes().size(); ++s)
+      for (int v = 0; v < 4; ++v) (void)index.read_view(int64_t(s), v);
+    FAIL() << "no error for a shard with overwritten data";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("shard_00001.h5"), std::string::npos) << e.what();
+  }
+  fs::remove_all(bad);
+}
+
+}  // namespace
+}  // namespace host3r::train

@@ -1,0 +1,138 @@
+#pragma once
+// Options of `host3r train` (configs/train/*.yaml, core/io/config.h rules: unknown keys are
+// errors, every run saves its resolved copy as RUN_DIR/train_config.yaml). Keys are part of
+// the checkpoint format: trainer_state.json stores the resolved config, so new keys must get
+// defaults that reproduce the old behaviour.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace host3r::train {
+
+// Pair sampling and augmentation (spec: shared/spec/datasets.md, pointmap-network.md "Loss").
+struct DataOptions {
+  // Training input sizes (width, height); each step draws one of them. A scene is used for a
+  // size when its aspect allows (landscape sizes take scenes with width >= height, portrait
+  // sizes height >= width).
+  std::vector<std::array<int, 2>> resolutions = {{128, 96}, {96, 128}};
+  // Random rescale factor range relative to the smallest scale that covers the crop (1 = the
+  // crop just fits; 1.3 = up to 30 % zoom-in), then a random crop position.
+  double max_zoom = 1.3;
+  // Minimum co-visibility of a pair: min over both directions of the share of a view's
+  // hand-object pixels seen by the other view (projection inside, depth within tolerance).
+  double min_covisibility = 0.15;
+  double covisibility_depth_tolerance = 0.02;  // relative depth difference for "seen"
+  int max_pair_draws = 32;                     // redraws before accepting a low-overlap pair
+  // Stratification: relative rotation 0-180 deg in `rotation_bins` bins and occlusion (the
+  // pair's lower object visibility ratio) in `occlusion_bins` bins over [0, 1]; each pair is
+  // drawn from a uniformly chosen non-empty (rotation, occlusion) cell.
+  int rotation_bins = 6;
+  int occlusion_bins = 3;
+  // Colour jitter per view: factors drawn uniformly from [1 - x, 1 + x]; hue shift in turns.
+  double brightness = 0.25;
+  double contrast = 0.25;
+  double saturation = 0.25;
+  double hue = 0.03;
+  bool symmetrize = true;   // every pair appears as (A, B) and (B, A) in the same batch
+  int prefetch_batches = 3; // batches prepared ahead by the loader thread (the memory bound)
+
+  template <typename V>
+  void visit(V& v) {
+    v("resolutions", resolutions, "training input sizes [width, height]");
+    v("max_zoom", max_zoom, "largest random zoom over the covering scale");
+    v("min_covisibility", min_covisibility, "minimum pair co-visibility (0..1)");
+    v("covisibility_depth_tolerance", covisibility_depth_tolerance, "relative depth tolerance of the co-visibility test");
+    v("max_pair_draws", max_pair_draws, "pair redraws before a low-overlap pair is accepted");
+    v("rotation_bins", rotation_bins, "relative-rotation strata over 0-180 deg");
+    v("occlusion_bins", occlusion_bins, "object-visibility strata over [0, 1]");
+    v("brightness", brightness, "colour jitter: brightness factor range +-");
+    v("contrast", contrast, "colour jitter: contrast factor range +-");
+    v("saturation", saturation, "colour jitter: saturation factor range +-");
+    v("hue", hue, "colour jitter: hue shift range +-, turns");
+    v("symmetrize", symmetrize, "both orders of each pair in a batch");
+    v("prefetch_batches", prefetch_batches, "batches prepared ahead (memory bound)");
+  }
+  void check() const;
+};
+
+struct OptimOptions {
+  int batch_size = 4;  // items (pairs, both orders counted) per micro-batch per process
+  int accumulation = 1;  // micro-batches per optimiser step
+  int64_t steps = 4000;  // optimiser steps of the schedule
+  double lr = 3e-4;
+  double min_lr = 1e-6;
+  int64_t warmup_steps = 200;  // linear warm-up from 0, then cosine to min_lr at `steps`
+  double beta1 = 0.9;
+  double beta2 = 0.95;
+  double eps = 1e-8;
+  double weight_decay = 0.05;  // not applied to norms, biases, mask_token
+  double clip_grad_norm = 1.0; // global L2 norm; 0 = off
+  double alpha = 0.2;          // confidence regulariser of the loss
+  std::vector<std::string> freeze;  // parameter-name prefixes kept fixed, e.g. "enc_", "patch_embed"
+  int max_bad_steps = 10;      // consecutive non-finite steps before the run stops
+
+  template <typename V>
+  void visit(V& v) {
+    v("batch_size", batch_size, "items per micro-batch per process");
+    v("accumulation", accumulation, "micro-batches per optimiser step");
+    v("steps", steps, "optimiser steps of the schedule");
+    v("lr", lr, "peak learning rate");
+    v("min_lr", min_lr, "final learning rate of the cosine");
+    v("warmup_steps", warmup_steps, "linear warm-up steps");
+    v("beta1", beta1, "AdamW beta1");
+    v("beta2", beta2, "AdamW beta2");
+    v("eps", eps, "AdamW epsilon");
+    v("weight_decay", weight_decay, "AdamW decoupled weight decay (weights only)");
+    v("clip_grad_norm", clip_grad_norm, "global gradient-norm clip, 0 = off");
+    v("alpha", alpha, "loss: C*l - alpha*log C");
+    v("freeze", freeze, "parameter-name prefixes to freeze");
+    v("max_bad_steps", max_bad_steps, "consecutive non-finite steps before stopping");
+  }
+  void check() const;
+};
+
+struct RunOptions {
+  int64_t log_every = 10;          // steps between log lines / JSONL records
+  int64_t checkpoint_every = 250;  // steps between checkpoints
+  int keep_last = 3;               // step checkpoints kept (plus best)
+  int64_t val_every = 500;         // steps between validations (0 = only at the end)
+  int val_pairs = 48;              // held-out pairs (each evaluated in both orders)
+  uint64_t val_seed = 12345;
+  double max_minutes = 0;          // wall-clock bound of this invocation (0 = none)
+  int threads = 0;                 // nn thread budget (0 = HOST3R_NUM_THREADS / cores)
+
+  template <typename V>
+  void visit(V& v) {
+    v("log_every", log_every, "steps between log records");
+    v("checkpoint_every", checkpoint_every, "steps between checkpoints");
+    v("keep_last", keep_last, "step checkpoints kept");
+    v("val_every", val_every, "steps between validations (0 = end only)");
+    v("val_pairs", val_pairs, "held-out pairs per validation");
+    v("val_seed", val_seed, "seed of the validation pair draw");
+    v("max_minutes", max_minutes, "stop cleanly with a checkpoint after this long (0 = no bound)");
+    v("threads", threads, "thread budget (0 = default)");
+  }
+  void check() const;
+};
+
+struct TrainConfig {
+  std::string model = "configs/model/host3r_tiny.yaml";  // model config YAML
+  std::string init;  // optional weights to fine-tune from (.safetensors/.pth); empty = from scratch
+  uint64_t seed = 1;
+  DataOptions data;
+  OptimOptions optim;
+  RunOptions run;
+
+  template <typename V>
+  void visit(V& v) {
+    v("model", model, "model config YAML");
+    v("init", init, "weights to start from (empty = random init)");
+    v("seed", seed, "seed of initialisation, sampling and augmentation");
+    v("data", data);
+    v("optim", optim);
+    v("run", run);
+  }
+};
+
+}  // namespace host3r::train

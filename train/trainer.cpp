@@ -1,0 +1,384 @@
+#include "train/trainer.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <fstream>
+#include <sstream>
+
+#include "core/io/config.h"
+#include "core/util/check.h"
+#include "core/util/log.h"
+#include "core/util/progress.h"
+#include "core/util/rng.h"
+#include "core/util/timer.h"
+#include "eval/svg_plot.h"
+#include "nn/autograd/threads.h"
+#include "nn/model/weight_io.h"
+#include "train/checkpoint.h"
+#include "train/dist.h"
+#include "train/loss.h"
+#include "train/optimizer.h"
+#include "train/pair_data.h"
+
+namespace host3r::train {
+
+namespace fs = std::filesystem;
+
+void RunOptions::check() const {
+  if (log_every < 1) core::throw_input_error("run.log_every must be >= 1, got {}", log_every);
+  if (checkpoint_every < 1) core::throw_input_error("run.checkpoint_every must be >= 1, got {}", checkpoint_every);
+  if (keep_last < 1) core::throw_input_error("run.keep_last must be >= 1, got {}", keep_last);
+  if (val_every < 0) core::throw_input_error("run.val_every must be >= 0, got {}", val_every);
+  if (val_pairs < 1) core::throw_input_error("run.val_pairs must be >= 1, got {}", val_pairs);
+  if (!(max_minutes >= 0)) core::throw_input_error("run.max_minutes must be >= 0, got {}", max_minutes);
+  if (threads < 0) core::throw_input_error("run.threads must be >= 0, got {}", threads);
+}
+
+namespace {
+
+std::atomic<bool> g_stop_requested{false};
+extern "C" void on_stop_signal(int) { g_stop_requested.store(true); }
+
+struct SignalGuard {
+  using Handler = void (*)(int);
+  Handler old_int, old_term;
+  SignalGuard() {
+    g_stop_requested.store(false);
+    old_int = std::signal(SIGINT, on_stop_signal);
+    old_term = std::signal(SIGTERM, on_stop_signal);
+  }
+  ~SignalGuard() {
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  }
+};
+
+struct History {
+  std::vector<double> step, loss, val_step, val_loss, val_rot, val_under15;
+  void add(const nlohmann::json& j) {
+    if (j.value("type", "") == "train") {
+      step.push_back(j.at("step").get<double>());
+      loss.push_back(j.at("loss").get<double>());
+    } else if (j.value("type", "") == "val") {
+      val_step.push_back(j.at("step").get<double>());
+      val_loss.push_back(j.at("loss").get<double>());
+      val_rot.push_back(j.at("rotation_median_deg").get<double>());
+      val_under15.push_back(100.0 * j.at("rotation_under_15").get<double>());
+    }
+  }
+};
+
+void write_curves(const fs::path& out, const History& h) {
+  eval::PlotSpec loss;
+  loss.id = "loss";
+  loss.title = "Training loss";
+  loss.x_label = "step";
+  loss.y_label = "loss";
+  loss.width = 640;
+  loss.height = 360;
+  loss.series.push_back({"train", "#1f77b4", h.step, h.loss});
+  if (!h.val_step.empty()) loss.series.push_back({"validation", "#d62728", h.val_step, h.val_loss});
+  core::write_file_atomic(out / "curves_loss.svg", eval::svg_plot(loss) + "\n");
+  if (h.val_step.empty()) return;
+  eval::PlotSpec val;
+  val.id = "val";
+  val.title = "Validation: relative pose from PnP";
+  val.x_label = "step";
+  val.y_label = "deg / %";
+  val.width = 640;
+  val.height = 360;
+  val.series.push_back({"median rotation error (deg)", "#d62728", h.val_step, h.val_rot});
+  val.series.push_back({"pairs under 15 deg (%)", "#2ca02c", h.val_step, h.val_under15});
+  core::write_file_atomic(out / "curves_val.svg", eval::svg_plot(val) + "\n");
+}
+
+nlohmann::json val_record(int64_t step, const ValidationResult& v) {
+  return {{"type", "val"},
+          {"step", step},
+          {"pairs", v.pairs},
+          {"loss", v.loss},
+          {"pointmap_rel_error", v.pointmap_rel_error},
+          {"pointmap_error_mm", v.pointmap_error_mm},
+          {"rotation_median_deg", v.rotation_median_deg},
+          {"rotation_under_15", v.rotation_under_15},
+          {"translation_median_deg", v.translation_median_deg},
+          {"pnp_failures", v.pnp_failures},
+          {"seconds", v.seconds}};
+}
+
+// Keeps the log records up to `step` (a killed run may have logged past its last
+// checkpoint) and returns them.
+History load_history(const fs::path& log, int64_t step) {
+  History h;
+  if (!fs::exists(log)) return h;
+  std::istringstream in(core::read_file_text(log));
+  std::string line, kept;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const std::exception& e) {
+      core::throw_input_error("{}: bad JSON line: {}", log.string(), e.what());
+    }
+    if (j.value("step", int64_t(0)) > step) continue;
+    h.add(j);
+    kept += line + "\n";
+  }
+  core::write_file_atomic(log, kept);
+  return h;
+}
+
+std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConfig& config,
+                                        std::unique_ptr<SceneIndex>& index) {
+  index = std::make_unique<SceneIndex>(val_dir);
+  const PairSampler sampler(*index, config.data);
+  return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
+}
+
+}  // namespace
+
+TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) {
+  config.data.check();
+  config.optim.check();
+  config.run.check();
+  if (config.data.symmetrize && config.optim.batch_size % 2 != 0)
+    core::throw_input_error("optim.batch_size must be even with data.symmetrize (got {})", config.optim.batch_size);
+  if (config.run.threads > 0) nn::set_num_threads(config.run.threads);
+  const Communicator& comm = inputs.comm ? *inputs.comm : Communicator::world();
+  const bool root = comm.is_root();
+  const fs::path out = inputs.out_dir;
+  if (root) core::ensure_directory(out);
+  comm.barrier();
+  const fs::path log_path = out / "log.jsonl";
+
+  std::optional<TrainerState> resumed;
+  fs::path resume_dir;
+  if (inputs.resume) {
+    resume_dir = latest_checkpoint(out);
+    resumed = read_trainer_state(resume_dir);
+  } else if (fs::exists(out / "checkpoints" / "latest.json")) {
+    core::throw_input_error("{}: the run folder already has checkpoints; pass --resume or choose a new folder",
+                            out.string());
+  }
+  const nn::PointmapNetConfig model_config =
+      resumed ? core::parse_config<nn::PointmapNetConfig>(resumed->model_config_yaml,
+                                                          (resume_dir / "trainer_state.json").string() + " [model_config]")
+              : core::load_config<nn::PointmapNetConfig>(config.model);
+  comm.barrier();  // every rank has checked the run folder before rank 0 writes into it
+  if (root) core::save_config(out / "train_config.yaml", config);
+
+  nn::PointmapNet net(model_config);
+  {
+    core::Rng rng(config.seed, 7);
+    net.init_vit(rng);
+  }
+  if (!resumed && !config.init.empty()) {
+    nn::load_weights(net, config.init);
+    HOST3R_LOG_INFO("train: initial weights from {}", config.init);
+  }
+  TrainOptimizer opt(net, config.optim);
+  TrainerState state;
+  if (resumed) {
+    load_checkpoint(resume_dir, net, opt);
+    state = *resumed;
+    if (state.threads != nn::num_threads())
+      HOST3R_LOG_WARN("train: checkpoint written with {} threads, now {}: the continuation is not bit-identical",
+                      state.threads, nn::num_threads());
+    HOST3R_LOG_INFO("train: resumed from {} at step {}", resume_dir.string(), state.step);
+    if (state.world_size != comm.size())
+      HOST3R_LOG_WARN("train: checkpoint written by {} processes, now {}: batches differ from the original run",
+                      state.world_size, comm.size());
+  }
+  comm.broadcast_tensors(net.parameters());
+  state.seed = config.seed;
+  state.world_size = comm.size();
+  state.threads = nn::num_threads();
+  state.train_config_yaml = core::config_to_yaml(config);
+  state.model_config_yaml = core::config_to_yaml(model_config);
+
+  SceneIndex train_index(inputs.data_dir);
+  const PairSampler sampler(train_index, config.data);
+  HOST3R_LOG_INFO("train: {} scenes, {} views in {} shards; {} parameters ({} trainable), {} threads",
+                  train_index.scenes().size(), train_index.num_views(), train_index.shard_paths().size(),
+                  net.num_parameters(), opt.num_trainable(), nn::num_threads());
+  std::unique_ptr<SceneIndex> val_index;
+  std::vector<PairSample> val_pairs;
+  if (!inputs.val_dir.empty() && root) val_pairs = load_validation(inputs.val_dir, config, val_index);
+
+  History history;
+  std::ofstream log;
+  if (root) {
+    history = load_history(log_path, state.step);
+    log.open(log_path, std::ios::app);
+    if (!log) core::throw_input_error("{}: cannot open for appending", log_path.string());
+  }
+  auto write_record = [&](const nlohmann::json& j) {
+    if (!root) return;
+    log << j.dump() << "\n";
+    log.flush();
+    history.add(j);
+  };
+
+  TrainSummary summary;
+  summary.first_step = state.step;
+  const OptimOptions& oo = config.optim;
+  const int items = oo.batch_size;
+  const float alpha = float(oo.alpha);
+  auto do_validation = [&](int64_t step) {
+    if (val_pairs.empty() || !root) return;
+    const ValidationResult v = validate(net, val_pairs, alpha);
+    HOST3R_LOG_INFO("train: step {} validation: {} ({:.1f} s)", step, validation_summary(v), v.seconds);
+    write_record(val_record(step, v));
+    if (state.best_step < 0 || v.loss < state.best_val_loss) {
+      state.best_val_loss = v.loss;
+      state.best_step = step;
+      save_model_file(net, out / "best_model.safetensors", step);
+    }
+    summary.validation = v;
+  };
+  auto checkpoint = [&]() {
+    if (!root) return;
+    const fs::path dir = save_checkpoint(out, net, opt, state, config.run.keep_last);
+    save_model_file(net, out / "model.safetensors", state.step);
+    write_curves(out, history);
+    HOST3R_LOG_INFO("train: checkpoint {}", dir.string());
+  };
+
+  SignalGuard signals;
+  core::Timer wall;
+  const double elapsed_before = state.elapsed_s;
+  BatchLoader loader(sampler, config.seed, state.step, oo.accumulation, comm.rank(), comm.size(), items,
+                     config.data.symmetrize, config.data.prefetch_batches);
+  const std::vector<nn::Tensor> trainable = opt.params();
+  const int64_t items_per_step = int64_t(items) * oo.accumulation * comm.size();
+  core::Progress progress("train", std::max<int64_t>(oo.steps - state.step, 0), core::ProgressOptions{30.0, stderr, root});
+  double acc_loss = 0, acc_reg = 0, acc_gn = 0;
+  int acc_n = 0;
+  core::Timer interval;
+  int64_t interval_items = 0;
+  bool killed = false;
+  while (state.step < oo.steps) {
+    // Rank 0 decides (its clock and signals), so that every rank stops at the same step.
+    double stop = 0;
+    if (root && g_stop_requested.load()) {
+      HOST3R_LOG_WARN("train: stop requested by signal at step {}", state.step);
+      stop = 1;
+    }
+    if (root && config.run.max_minutes > 0 && wall.seconds() > config.run.max_minutes * 60.0) {
+      HOST3R_LOG_INFO("train: time bound of {} min reached at step {}", config.run.max_minutes, state.step);
+      stop = 1;
+    }
+    comm.allreduce_sum(&stop, 1);
+    if (stop > 0) {
+      summary.stopped_by_time = true;
+      break;
+    }
+    const int64_t step = state.step;
+    opt.zero_grad();
+    bool finite = true;
+    double step_loss = 0, step_reg = 0;
+    for (int m = 0; m < oo.accumulation; ++m) {
+      Batch b = loader.next();
+      if (inputs.on_batch) inputs.on_batch(b);
+      HOST3R_CHECK(b.step == step && b.micro == m);
+      const nn::PairOutput o = net.forward(b.img1, b.img2);
+      const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha);
+      if (!std::isfinite(l.value)) {
+        finite = false;
+        continue;
+      }
+      step_loss += l.value / oo.accumulation;
+      step_reg += 0.5 * (l.regression1 + l.regression2) / oo.accumulation;
+      if (finite) nn::mul(l.loss, 1.0f / float(oo.accumulation)).backward();
+    }
+    double shared[3] = {finite ? 0.0 : 1.0, step_loss, step_reg};
+    comm.allreduce_sum(shared, 3);
+    finite = shared[0] == 0.0;
+    step_loss = shared[1] / comm.size();
+    step_reg = shared[2] / comm.size();
+    if (finite) comm.allreduce_mean_grads(trainable);
+    const double gn = finite ? opt.grad_norm() : NAN;
+    state.pairs_seen += items_per_step;
+    interval_items += items_per_step;
+    if (!finite || !std::isfinite(gn)) {
+      opt.zero_grad();
+      ++state.skipped_steps;
+      ++state.bad_in_row;
+      HOST3R_LOG_WARN("train: step {} skipped: non-finite {} ({} in a row, limit {})", step,
+                      finite ? "gradient" : "loss", state.bad_in_row, oo.max_bad_steps);
+      write_record({{"type", "skip"}, {"step", step + 1}, {"reason", finite ? "gradient" : "loss"}});
+      if (state.bad_in_row >= oo.max_bad_steps)
+        core::throw_input_error("train: {} consecutive non-finite steps (optim.max_bad_steps) at step {}; last "
+                                "checkpoint is in {}",
+                                state.bad_in_row, step, (out / "checkpoints").string());
+    } else {
+      if (oo.clip_grad_norm > 0 && gn > oo.clip_grad_norm) opt.scale_grads(oo.clip_grad_norm / gn);
+      opt.step(learning_rate(oo, step));
+      state.bad_in_row = 0;
+      acc_loss += step_loss;
+      acc_reg += step_reg;
+      acc_gn += gn;
+      ++acc_n;
+    }
+    state.step = step + 1;
+    progress.advance();
+    if (state.step % config.run.log_every == 0 && acc_n > 0) {
+      const double rate = double(interval_items) / std::max(interval.seconds(), 1e-9);
+      const double eta = rate > 0 ? double((oo.steps - state.step) * items_per_step) / rate : 0;
+      if (root)
+        HOST3R_LOG_INFO("train: step {}/{} loss {:.4f} regr {:.4f} lr {:.3g} |g| {:.3g} {:.2f} pairs/s ETA {}",
+                      state.step, oo.steps, acc_loss / acc_n, acc_reg / acc_n, learning_rate(oo, step),
+                      acc_gn / acc_n, rate, core::format_duration(eta));
+      write_record({{"type", "train"},
+                    {"step", state.step},
+                    {"loss", acc_loss / acc_n},
+                    {"regression", acc_reg / acc_n},
+                    {"lr", learning_rate(oo, step)},
+                    {"grad_norm", acc_gn / acc_n},
+                    {"pairs_per_s", rate},
+                    {"elapsed_s", elapsed_before + wall.seconds()},
+                    {"skipped_steps", state.skipped_steps}});
+      summary.final_loss = acc_loss / acc_n;
+      acc_loss = acc_reg = acc_gn = 0;
+      acc_n = 0;
+      interval.reset();
+      interval_items = 0;
+    }
+    if (inputs.after_step && !inputs.after_step(state.step)) {
+      killed = true;
+      break;
+    }
+    state.elapsed_s = elapsed_before + wall.seconds();
+    if (config.run.val_every > 0 && state.step % config.run.val_every == 0 && state.step < oo.steps)
+      do_validation(state.step);
+    if (state.step % config.run.checkpoint_every == 0 && state.step < oo.steps) checkpoint();
+  }
+  progress.finish();
+  summary.last_step = state.step;
+  summary.skipped_steps = state.skipped_steps;
+  summary.pairs_per_s = double((state.step - summary.first_step) * items_per_step) / std::max(wall.seconds(), 1e-9);
+  if (killed) return summary;
+  state.elapsed_s = elapsed_before + wall.seconds();
+  if (state.step >= oo.steps || summary.stopped_by_time) do_validation(state.step);
+  checkpoint();
+  comm.barrier();
+  return summary;
+}
+
+ValidationResult evaluate_model(const fs::path& weights, const fs::path& val_dir, const TrainConfig& config,
+                                const fs::path& model_config) {
+  if (config.run.threads > 0) nn::set_num_threads(config.run.threads);
+  nn::PointmapNet net(model_config.empty() ? model_config_from_file(weights)
+                                           : core::load_config<nn::PointmapNetConfig>(model_config));
+  nn::load_weights(net, weights);
+  std::unique_ptr<SceneIndex> index;
+  const std::vector<PairSample> pairs = load_validation(val_dir, config, index);
+  return validate(net, pairs, float(config.optim.alpha));
+}
+
+}  // namespace host3r::train

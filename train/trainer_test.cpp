@@ -1,0 +1,180 @@
+#include "train/trainer.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "core/io/safetensors.h"
+#include "core/util/check.h"
+#include "train/checkpoint.h"
+#include "train/testing/synthetic_shards.h"
+
+namespace host3r::train {
+namespace {
+
+namespace fs = std::filesystem;
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / ("host3r_trainer_" + std::to_string(::getpid()));
+    testing::write_synthetic_shards(root_ / "data", 4, 3, 48, 48, 2, 2);
+    testing::write_synthetic_shards(root_ / "val", 2, 3, 48, 48, 99, 2);
+  }
+  static void TearDownTestSuite() { fs::remove_all(root_); }
+  static TrainConfig config() {
+    TrainConfig c;
+    c.model = std::string(HOST3R_TEST_SOURCE_DIR) + "/configs/model/tiny.yaml";
+    c.seed = 3;
+    c.data.resolutions = {{32, 32}};
+    c.data.min_covisibility = 0.0;
+    c.data.prefetch_batches = 2;
+    c.optim.batch_size = 2;
+    c.optim.steps = 6;
+    c.optim.warmup_steps = 2;
+    c.optim.lr = 1e-3;
+    c.run.log_every = 1;
+    c.run.checkpoint_every = 3;
+    c.run.keep_last = 1;
+    c.run.val_every = 0;
+    c.run.val_pairs = 2;
+    c.run.threads = 2;
+    return c;
+  }
+  static TrainInputs inputs(const std::string& name) {
+    TrainInputs in;
+    in.data_dir = root_ / "data";
+    in.out_dir = root_ / name;
+    return in;
+  }
+  static std::string bytes(const fs::path& p) { return core::read_file_text(p); }
+  static fs::path root_;
+};
+fs::path TrainerTest::root_;
+
+TEST_F(TrainerTest, ResumeAfterKillContinuesBitIdentically) {
+  const TrainSummary whole = run_training(config(), inputs("whole"));
+  EXPECT_EQ(whole.last_step, 6);
+
+  TrainInputs killed = inputs("killed");
+  killed.after_step = [](int64_t step) { return step < 4; };  // dies after step 4, checkpoint at 3
+  const TrainSummary first = run_training(config(), killed);
+  EXPECT_EQ(first.last_step, 4);
+  EXPECT_EQ(read_trainer_state(latest_checkpoint(killed.out_dir)).step, 3);
+  TrainInputs resumed = inputs("killed");
+  resumed.resume = true;
+  const TrainSummary second = run_training(config(), resumed);
+  EXPECT_EQ(second.first_step, 3);
+  EXPECT_EQ(second.last_step, 6);
+
+  const fs::path a = root_ / "whole" / "checkpoints" / "step_00000006";
+  const fs::path b = root_ / "killed" / "checkpoints" / "step_00000006";
+  EXPECT_EQ(bytes(a / "model.safetensors"), bytes(b / "model.safetensors"));
+  EXPECT_EQ(bytes(a / "optimizer.safetensors"), bytes(b / "optimizer.safetensors"));
+  // Keep-last-1: step 3 was pruned after step 6.
+  EXPECT_FALSE(fs::exists(root_ / "whole" / "checkpoints" / "step_00000003"));
+  // The exported model carries its config.
+  EXPECT_EQ(model_config_from_file(root_ / "whole" / "model.safetensors").enc_dim, 64);
+  // The log of the resumed run has no records past the checkpoint from the killed part twice.
+  std::istringstream log(bytes(root_ / "killed" / "log.jsonl"));
+  std::string line;
+  std::vector<int64_t> steps;
+  while (std::getline(log, line)) steps.push_back(nlohmann::json::parse(line)["step"].get<int64_t>());
+  EXPECT_EQ(steps, (std::vector<int64_t>{1, 2, 3, 4, 5, 6}));
+  EXPECT_TRUE(fs::exists(root_ / "whole" / "curves_loss.svg"));
+}
+
+TEST_F(TrainerTest, NanBatchIsSkipped) {
+  TrainInputs in = inputs("nan");
+  in.on_batch = [](Batch& b) {
+    if (b.step == 2) b.img1.data()[5] = std::numeric_limits<float>::quiet_NaN();
+  };
+  TrainConfig c = config();
+  c.optim.steps = 4;
+  const TrainSummary s = run_training(c, in);
+  EXPECT_EQ(s.skipped_steps, 1);
+  EXPECT_EQ(s.last_step, 4);
+  const core::SafetensorsFile f = core::SafetensorsFile::open(in.out_dir / "model.safetensors");
+  for (const auto& name : f.names())
+    for (float x : f.read_f32(name)) ASSERT_TRUE(std::isfinite(x)) << name;
+  const core::SafetensorsFile o = core::SafetensorsFile::open(latest_checkpoint(in.out_dir) / "optimizer.safetensors");
+  EXPECT_EQ(o.metadata().at("steps"), "3");  // AdamW did not step on the skipped batch
+  EXPECT_NE(bytes(in.out_dir / "log.jsonl").find("\"skip\""), std::string::npos);
+}
+
+TEST_F(TrainerTest, StopsAfterTooManyNonFiniteStepsInARow) {
+  TrainInputs in = inputs("nan_all");
+  in.on_batch = [](Batch& b) { b.img2.data()[0] = std::numeric_limits<float>::infinity(); };
+  TrainConfig c = config();
+  c.optim.max_bad_steps = 3;
+  try {
+    run_training(c, in);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("3 consecutive non-finite steps"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(TrainerTest, CorruptCheckpointIsAnErrorNamingTheFile) {
+  TrainConfig c = config();
+  c.optim.steps = 3;
+  const TrainInputs in = inputs("corrupt");
+  run_training(c, in);
+  const fs::path ckpt = latest_checkpoint(in.out_dir);
+  TrainInputs again = in;
+  again.resume = true;
+  c.optim.steps = 5;
+  const std::string good_state = bytes(ckpt / "trainer_state.json");
+  core::write_file_atomic(ckpt / "trainer_state.json", std::string("{\"format\": \"host3r.trainer_state\", \"step\": "));
+  try {
+    run_training(c, again);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find((ckpt / "trainer_state.json").string()), std::string::npos) << e.what();
+  }
+  core::write_file_atomic(ckpt / "trainer_state.json", good_state);
+  {
+    std::string model = bytes(ckpt / "model.safetensors");
+    model.resize(model.size() - 100);
+    core::write_file_atomic(ckpt / "model.safetensors", model);
+  }
+  try {
+    run_training(c, again);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find((ckpt / "model.safetensors").string()), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(TrainerTest, ValidationReportsPoseMetrics) {
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  TrainInputs in = inputs("val");
+  in.val_dir = root_ / "val";
+  const TrainSummary s = run_training(c, in);
+  ASSERT_TRUE(s.validation.has_value());
+  EXPECT_EQ(s.validation->pairs, 2);
+  EXPECT_TRUE(std::isfinite(s.validation->loss));
+  EXPECT_GE(s.validation->rotation_median_deg, 0.0);
+  EXPECT_LE(s.validation->rotation_median_deg, 180.0);
+  const ValidationResult r = evaluate_model(in.out_dir / "model.safetensors", root_ / "val", c);
+  EXPECT_EQ(r.pairs, 2);
+  EXPECT_DOUBLE_EQ(r.loss, s.validation->loss);
+  EXPECT_TRUE(fs::exists(in.out_dir / "curves_val.svg"));
+}
+
+TEST_F(TrainerTest, RefusesToOverwriteARunWithoutResume) {
+  TrainConfig c = config();
+  c.optim.steps = 1;
+  const TrainInputs in = inputs("twice");
+  run_training(c, in);
+  EXPECT_THROW(run_training(c, in), core::InputError);
+}
+
+}  // namespace
+}  // namespace host3r::train

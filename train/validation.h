@@ -1,0 +1,39 @@
+#pragma once
+// Validation of the pointmap network on held-out pairs (each pair evaluated in both orders,
+// as one batch of two):
+//  - loss: the training loss (train/loss.h) of the pair batch, averaged over pairs;
+//  - pointmap error: both views' predicted points (view 1's frame, valid pixels) aligned to
+//    the GT by the least-squares scale s = sum(p_hat . p) / sum(p_hat . p_hat), then
+//    mean |s p_hat - p| / mean |p| (relative, dimensionless) and in millimetres;
+//  - relative pose: focal of view 2 by Weiszfeld (infer/focal.h) on the swapped order's
+//    view-1 pointmap over view 2's hand-object pixels, principal point at (W/2, H/2), then
+//    PnP-RANSAC (infer/pnp.h) on pts3d_in_other_view over view 2's hand-object pixels whose
+//    confidence exceeds min(3, median confidence there); errors against the GT
+//    cam1_from_cam2: rotation angle and translation-direction angle, degrees. A failed PnP
+//    counts as 180 degrees.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "nn/model/pointmap_net.h"
+#include "train/pair_data.h"
+
+namespace host3r::train {
+
+struct ValidationResult {
+  int pairs = 0;
+  double loss = 0;
+  double pointmap_rel_error = 0;   // mean over pairs
+  double pointmap_error_mm = 0;    // mean over pairs
+  double rotation_median_deg = 0;
+  double rotation_under_15 = 0;    // share of pairs
+  double translation_median_deg = 0;
+  int pnp_failures = 0;
+  double seconds = 0;
+};
+
+ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha);
+
+std::string validation_summary(const ValidationResult& r);
+
+}  // namespace host3r::train
