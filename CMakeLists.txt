@@ -28,7 +28,7 @@ if(HOST3R_BUILD_TESTS)
 endif()
 
 # Modules in dependency order; links point downward only.
-set(HOST3R_MODULES core render datagen nn train infer eval cli bench)
+set(HOST3R_MODULES core render datagen nn train infer eval recon cli bench)
 foreach(module IN LISTS HOST3R_MODULES)
   if(module STREQUAL "bench" AND NOT HOST3R_BUILD_BENCH)
     continue()

@@ -1,0 +1,34 @@
+host3r_add_library(recon
+  SOURCES
+    frame_ops.cpp
+    marching_cubes.cpp
+    mesh_export.cpp
+    recon_input.cpp
+    recon_run.cpp
+    tsdf.cpp
+    visual_hull.cpp
+  DEPS host3r::core_util host3r::core_geometry host3r::core_io host3r::eval Eigen3::Eigen
+  PRIVATE_DEPS nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_compile_options(host3r_recon PRIVATE -O3)
+
+if(HOST3R_BUILD_TESTS)
+  add_library(host3r_recon_testing STATIC testing/sphere_scene.cpp)
+  target_link_libraries(host3r_recon_testing PUBLIC host3r::recon PRIVATE host3r::render nlohmann_json::nlohmann_json)
+  target_compile_options(host3r_recon_testing PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
+endif()
+
+host3r_add_test(recon
+  SOURCES recon_test.cpp
+  DEPS host3r_recon_testing
+  TIMEOUT 120)
+
+# A rendered Multi-View ObMan sequence (needs EGL, like render's own tests).
+host3r_add_test(recon_sequence
+  SOURCES recon_sequence_test.cpp
+  DEPS host3r::recon host3r::datagen_mv
+  LABELS render
+  TIMEOUT 300)
+if(TARGET test_recon_sequence)
+  target_compile_definitions(test_recon_sequence PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+

@@ -1,0 +1,47 @@
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli/commands.h"
+#include "core/util/log.h"
+#include "recon/recon_run.h"
+
+namespace host3r::cli {
+
+int cmd_recon(int argc, char** argv) {
+  CLI::App app{"Reconstruct a hand-object mesh from a sequence / inference folder (rgb/, mask/, depth/, "
+               "poses.json, intrinsics.json): visual hull (vh) or TSDF fusion of the depth (tsdf)"};
+  recon::ReconRunOptions o;
+  std::string input, out, method = "tsdf", log_level = "info";
+  app.add_option("--input", input, "Sequence or `host3r infer` output folder")->required();
+  app.add_option("--out", out, "Output folder (mesh.ply/.obj/.glb, recon.json)")->required();
+  app.add_option("--method", method, "vh | tsdf")->check(CLI::IsMember({"vh", "tsdf"}))->capture_default_str();
+  app.add_option("--max-frames", o.max_frames, "Use this many frames, evenly spaced (0 = all)")->capture_default_str();
+  app.add_option("--resolution", o.vh.resolution, "Cells along the longest side of the volume (vh and tsdf)")
+      ->capture_default_str();
+  app.add_option("--vh-coarse", o.vh.coarse_resolution, "vh: cells along the longest side of the first level")
+      ->capture_default_str();
+  app.add_option("--truncation", o.tsdf.truncation_voxels, "tsdf: truncation distance in voxels")->capture_default_str();
+  app.add_option("--free-space-weight", o.tsdf.free_space_weight,
+                 "tsdf: weight of the free-space observation of background mask pixels (0 = off)")
+      ->capture_default_str();
+  bool no_confidence = false;
+  app.add_flag("--no-confidence", no_confidence, "tsdf: ignore the depth's confidence channel");
+  app.add_option("--min-component", o.vh.min_component_fraction,
+                 "Drop surface components smaller than this fraction of the largest")
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  core::set_log_level(core::parse_log_level(log_level));
+  o.input = input;
+  o.out = out;
+  o.method = recon::parse_recon_method(method);
+  o.tsdf.resolution = o.vh.resolution;
+  o.tsdf.min_component_fraction = o.vh.min_component_fraction;
+  o.tsdf.use_confidence = !no_confidence;
+  const recon::ReconRunReport r = recon::run_recon(o);
+  fmt::print("wrote {}: {} mesh of {} vertices, {} faces from {} frames in {:.1f} s\n", out, method,
+             r.mesh.vertices.size(), r.mesh.faces.size(), r.frames, r.seconds);
+  return 0;
+}
+
+}  // namespace host3r::cli

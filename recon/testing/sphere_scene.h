@@ -1,0 +1,32 @@
+#pragma once
+// An exactly known scene for the reconstruction tests: a sphere seen by a ring of cameras,
+// with masks, depth and colours computed by ray casting (no renderer needed).
+#include "core/geometry/triangle_mesh.h"
+#include "recon/recon_input.h"
+
+namespace host3r::recon::testing {
+
+struct SphereScene {
+  Eigen::Vector3d centre = Eigen::Vector3d(0.01, -0.005, 0.02);
+  double radius = 0.05;
+  int frames = 12;
+  int width = 128, height = 96;
+  double focal = 120.0;
+  double distance = 0.35;
+  double elevation_deg = 20.0;  // alternating +- per frame
+};
+
+// world_from_cam of frame k looking at the sphere's centre.
+core::Rigid3d sphere_scene_pose(const SphereScene& scene, int k);
+
+// Frames with rgb (0.5 + 0.5 n), mask and depth; ids 0..frames-1.
+ReconInput make_sphere_input(const SphereScene& scene);
+
+// The sphere as an icosphere (render::make_icosphere, 4 subdivisions, 5120 faces).
+core::TriangleMesh sphere_mesh(const SphereScene& scene);
+
+// Writes the input in the folder layout of recon_input.h (rgb/, mask/, depth/, poses.json,
+// intrinsics.json).
+void write_input_folder(const ReconInput& input, const std::filesystem::path& dir);
+
+}  // namespace host3r::recon::testing
