@@ -14,17 +14,24 @@ host3r_add_library(eval
     report.cpp
     showme.cpp
     svg_plot.cpp
+    synthetic.cpp
   DEPS host3r::core_util host3r::core_geometry host3r::core_io Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS nanoflann::nanoflann OpenMP::OpenMP_CXX)
 
 host3r_add_test(eval
   SOURCES
     eval_run_test.cpp
+    ho3d_test.cpp
     pose_metrics_test.cpp
     readers_test.cpp
     recon_metrics_test.cpp
     report_test.cpp
+    synthetic_test.cpp
   DEPS host3r::eval)
+if(TARGET test_eval)
+  # ho3d_test.cpp writes its meta pickles with tools/make_ho3d_fixture.py (/usr/bin/python3 + numpy).
+  target_compile_definitions(test_eval PRIVATE HOST3R_EVAL_TOOLS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tools")
+endif()
 
 # Cross-check of `host3r eval poses` against an independent numpy implementation of the protocol.
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
@@ -32,4 +39,10 @@ if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/showme_pose_crosscheck.py
                    $<TARGET_FILE:host3r> ${CMAKE_CURRENT_BINARY_DIR}/pose_crosscheck)
   set_tests_properties(eval_pose_crosscheck PROPERTIES LABELS "crosscheck" TIMEOUT 120)
+  # The HTML report rendered in headless Chromium (Debian's chromium, in scripts/deps); label
+  # "browser" keeps it out of the fast unit set (about 10 s alone, more on a loaded machine).
+  add_test(NAME eval_report_chromium
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/report_chromium_check.py
+                   $<TARGET_FILE:host3r> ${CMAKE_CURRENT_BINARY_DIR}/report_chromium)
+  set_tests_properties(eval_report_chromium PROPERTIES LABELS "browser" TIMEOUT 300)
 endif()

@@ -11,6 +11,7 @@
 #include "eval/recon_eval_run.h"
 #include "eval/report.h"
 #include "eval/showme.h"
+#include "eval/synthetic.h"
 
 namespace host3r::cli {
 
@@ -63,9 +64,9 @@ struct ReconFlags {
 std::vector<eval::ReconSequenceInput> showme_recon_inputs(const fs::path& root, const fs::path& pred_dir) {
   core::require_exists(pred_dir, "prediction folder");
   std::vector<eval::ReconSequenceInput> inputs;
-  for (const auto& name : eval::list_showme_sequences(root)) {
-    const eval::ShowmeSequence seq{name, root / name};
-    inputs.push_back({name, seq.ho_mesh_path(), true, eval::find_sequence_mesh(pred_dir, name)});
+  for (const auto& name : eval::list_gt_sequences(root)) {
+    const eval::GtSequence seq = eval::read_gt_sequence(root / name);
+    inputs.push_back({name, seq.ho_mesh_path, seq.mesh_in_showme_units, eval::find_sequence_mesh(pred_dir, name)});
   }
   if (inputs.empty()) core::throw_input_error("{}: no SHOWMe sequence folders inside", root.string());
   return inputs;
@@ -92,7 +93,8 @@ int cmd_eval(int argc, char** argv) {
   std::string est_dir;
   PoseFlags pose_flags;
   poses->add_option("--gt", gt,
-                    "GT per sequence: a poses JSON file or a SHOWMe sequence folder (icp_res/%010d/f_trans.txt); "
+                    "GT per sequence: a poses JSON file, a SHOWMe sequence folder (icp_res/%010d/f_trans.txt), a "
+                    "'host3r datagen sequence' folder (poses.json) or an HO3D sequence folder (meta/%04d.pkl); "
                     "repeat for several sequences");
   poses->add_option("--est", est, "estimated poses JSON per sequence, in the order of --gt ('-' = no output)");
   poses->add_option("--name", names, "sequence names, in the order of --gt (default: file stem / folder name)");
@@ -120,12 +122,18 @@ int cmd_eval(int argc, char** argv) {
   recon->add_option("--method", method, "label of the results in the tables");
   recon_flags.add(recon);
 
-  CLI::App* run = app.add_subcommand("run", "Poses and reconstruction of every sequence of a SHOWMe root in one report; "
-                                            "meshes are aligned with each sequence's pose similarity");
-  run->add_option("--showme-root", showme_root, "SHOWMe root")->required();
-  run->add_option("--est-dir", est_dir, "<est-dir>/<seq>.json (or <seq>/poses.json) poses and "
-                                        "<est-dir>/<seq>.{ply,obj,...} (or <seq>/mesh.{ply,obj}) meshes")
-      ->required();
+  CLI::App* run = app.add_subcommand(
+      "run", "Poses and reconstruction of every sequence (a SHOWMe or synthetic root, or listed sequence folders) in "
+             "one report; meshes are aligned with each sequence's pose similarity");
+  std::vector<std::string> sequences, run_est, run_meshes;
+  run->add_option("--showme-root", showme_root, "root of SHOWMe and/or 'host3r datagen sequence' folders ...");
+  run->add_option("--est-dir", est_dir, "... with <est-dir>/<seq>.json (or <seq>/poses.json) poses and "
+                                        "<est-dir>/<seq>.{ply,obj,...} (or <seq>/mesh.{ply,obj}) meshes");
+  run->add_option("--sequence", sequences, "or: a GT sequence folder (SHOWMe or 'host3r datagen sequence'); repeatable");
+  run->add_option("--est", run_est, "estimate per --sequence: poses JSON or a 'host3r infer' output folder ('-' = none)");
+  run->add_option("--mesh", run_meshes, "mesh per --sequence: a file or a 'host3r recon' output folder ('-' = none; "
+                                        "default: no reconstruction evaluation)");
+  run->add_option("--name", names, "names per --sequence (default: folder name)");
   run->add_option("--out", out, "output folder")->required();
   run->add_option("--method", method, "label of the results in the tables");
   pose_flags.add(run);
@@ -185,13 +193,43 @@ int cmd_eval(int argc, char** argv) {
     eval::run_recon_evaluation(inputs, recon_flags.options(), sims, report);
     finish(report, out);
   } else if (run->parsed()) {
-    eval::EvalReport report = eval::run_pose_evaluation(eval::showme_root_inputs(showme_root, est_dir),
-                                                        pose_flags.options(), method);
+    std::vector<eval::PoseSequenceInput> pose_inputs;
+    std::vector<eval::ReconSequenceInput> recon_inputs;
+    if (!showme_root.empty()) {
+      if (!sequences.empty()) core::throw_input_error("--showme-root excludes --sequence");
+      if (est_dir.empty()) core::throw_input_error("--showme-root needs --est-dir");
+      pose_inputs = eval::showme_root_inputs(showme_root, est_dir);
+      recon_inputs = showme_recon_inputs(showme_root, est_dir);
+    } else {
+      if (sequences.empty()) core::throw_input_error("give --showme-root (with --est-dir) or --sequence (with --est)");
+      if (run_est.size() != sequences.size()) {
+        core::throw_input_error("{} --sequence but {} --est: give one estimate (or '-') per sequence", sequences.size(),
+                                run_est.size());
+      }
+      if (!run_meshes.empty() && run_meshes.size() != sequences.size()) {
+        core::throw_input_error("{} --sequence but {} --mesh: give one mesh (or '-') per sequence, or none",
+                                sequences.size(), run_meshes.size());
+      }
+      if (!names.empty() && names.size() != sequences.size()) {
+        core::throw_input_error("{} --sequence but {} --name: give one name per sequence or none", sequences.size(),
+                                names.size());
+      }
+      for (size_t i = 0; i < sequences.size(); ++i) {
+        const eval::GtSequence seq = eval::read_gt_sequence(sequences[i]);
+        const std::string name = names.empty() ? seq.name : names[i];
+        pose_inputs.push_back({name, sequences[i], eval::resolve_estimate_poses(run_est[i])});
+        if (!run_meshes.empty()) {
+          recon_inputs.push_back({name, seq.ho_mesh_path, seq.mesh_in_showme_units,
+                                  eval::resolve_estimate_mesh(run_meshes[i])});
+        }
+      }
+    }
+    eval::EvalReport report = eval::run_pose_evaluation(pose_inputs, pose_flags.options(), method);
     std::map<std::string, core::Sim3d> sims;
     for (const auto& s : report.poses) {
       if (s.num_recovered > 0) sims[s.name] = s.est_to_gt;
     }
-    eval::run_recon_evaluation(showme_recon_inputs(showme_root, est_dir), recon_flags.options(), sims, report);
+    if (!recon_inputs.empty()) eval::run_recon_evaluation(recon_inputs, recon_flags.options(), sims, report);
     finish(report, out);
   }
   return 0;

@@ -8,9 +8,10 @@
 // The object pose (cam_gl_from_obj = [R(objRot) | objTrans]) gives the GT rigid hand-object
 // trajectory.
 //
-// UNFINISHED: reading meta/%04d.pkl needs the pickle reader that core/io is to provide (the
-// one the .pth import uses); until it lands, Ho3dMeta must be filled by the caller and no
-// command reads HO3D.
+// The meta pickles are read with core/io/pickle.h (the unpickler the .pth import uses; nothing
+// is executed): a dict whose values are numpy arrays (protocol 2 pickles written by Python 2
+// or 3, or protocols 3-5), lists/tuples of numbers, numbers, strings or None (the evaluation
+// split leaves the hand fields None).
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -48,6 +49,13 @@ std::vector<float> decode_ho3d_depth(std::span<const uint8_t> pixels, int width,
 // camera frame (applied on the camera side). Its own inverse.
 Eigen::Matrix4d opengl_to_opencv(const Eigen::Matrix4d& cam_gl_from_x);
 
+// Reads depth/%04d.png (8-bit RGB or RGBA) and decodes it: HxW metres, row-major.
+struct Ho3dDepth {
+  int width = 0, height = 0;
+  std::vector<float> metres;
+};
+Ho3dDepth read_ho3d_depth(const std::filesystem::path& png);
+
 struct Ho3dMeta {
   Eigen::Matrix3d cam_mat = Eigen::Matrix3d::Identity();
   Eigen::Vector3d obj_rot = Eigen::Vector3d::Zero();    // axis-angle, radians, OpenGL camera frame
@@ -56,8 +64,21 @@ struct Ho3dMeta {
   std::vector<double> hand_pose;                        // 48
   std::vector<double> hand_beta;                        // 10
   Eigen::Vector3d hand_trans = Eigen::Vector3d::Zero();
-  std::vector<Eigen::Vector3d> hand_joints3d;           // 21, OpenGL camera frame
+  std::vector<Eigen::Vector3d> hand_joints3d;           // 21 (1 in the evaluation split), OpenGL camera frame
+  bool has_object_pose = false;                         // objRot and objTrans present (not None)
 };
+
+// Parses a meta pickle: camMat (3x3) is required; objRot (3 or 3x1), objTrans (3), objName,
+// handPose (48), handBeta (10), handTrans (3), handJoints3D (Kx3) are read when present and
+// not None. Throws InputError naming the file and key on an unexpected type or shape.
+Ho3dMeta parse_ho3d_meta(std::span<const uint8_t> pickle_bytes, const std::string& source);
+Ho3dMeta read_ho3d_meta(const std::filesystem::path& pkl);
+
+// True when dir has a meta/ folder with at least one %04d.pkl (an HO3D sequence folder).
+bool is_ho3d_sequence(const std::filesystem::path& dir);
+// GT poses of an HO3D sequence folder (<root>/<split>/<SEQ>): one per meta/%04d.pkl with an
+// object pose, world = object frame, OpenCV camera convention. InputError when none has one.
+std::vector<FramePose> read_ho3d_gt_poses(const std::filesystem::path& sequence_dir);
 
 // The OpenCV cam_from_obj of a frame: diag(1,-1,-1) [Rodrigues(objRot) | objTrans].
 Eigen::Matrix4d ho3d_cam_from_obj(const Ho3dMeta& meta);

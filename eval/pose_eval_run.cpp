@@ -3,7 +3,8 @@
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/log.h"
-#include "eval/showme.h"
+#include "eval/ho3d.h"
+#include "eval/synthetic.h"
 
 namespace host3r::eval {
 
@@ -12,7 +13,8 @@ namespace fs = std::filesystem;
 std::vector<FramePose> read_gt_poses(const fs::path& gt) {
   core::require_exists(gt, "GT poses");
   if (fs::is_directory(gt)) {
-    auto seq = read_showme_sequence(gt);
+    if (is_ho3d_sequence(gt) && !is_synthetic_sequence(gt)) return read_ho3d_gt_poses(gt);
+    auto seq = read_gt_sequence(gt);
     if (seq.gt_poses.empty()) core::throw_input_error("{}: no icp_res/%010d/f_trans.txt GT poses", gt.string());
     return std::move(seq.gt_poses);
   }
@@ -22,7 +24,7 @@ std::vector<FramePose> read_gt_poses(const fs::path& gt) {
 std::vector<PoseSequenceInput> showme_root_inputs(const fs::path& showme_root, const fs::path& est_dir) {
   core::require_exists(est_dir, "estimate folder");
   std::vector<PoseSequenceInput> inputs;
-  for (const auto& name : list_showme_sequences(showme_root)) {
+  for (const auto& name : list_gt_sequences(showme_root)) {
     PoseSequenceInput in{name, showme_root / name, std::nullopt};
     for (const fs::path& candidate : {est_dir / (name + ".json"), est_dir / name / "poses.json"}) {
       if (fs::exists(candidate)) {

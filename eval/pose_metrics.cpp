@@ -191,6 +191,7 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
   if (m == 0) {
     out.rre_mean_deg = out.rre_median_deg = out.rte_mean_m = out.rte_median_m = kNaN;
     out.abs_trans_mean_m = out.abs_trans_median_m = kNaN;
+    out.abs_rot_mean_deg = out.abs_rot_median_deg = kNaN;
     for (int d = 1; d <= options.curve_max_deg; ++d) out.threshold_curve.emplace_back(d, 0.0);
     return out;
   }
@@ -204,6 +205,8 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
     out.est_positions_aligned.push_back(out.est_to_gt * c_est[i]);
     delta[i] = c_gt[i] - out.est_positions_aligned[i];
     out.frame_abs_trans_m.push_back(delta[i].norm());
+    out.frame_abs_rot_deg.push_back(
+        core::so3::geodesic_distance(r_gt[i], out.est_to_gt.rotation * r_est[i]) * kRadToDeg);
   }
 
   const int curve_n = options.curve_max_deg;
@@ -247,6 +250,9 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
   out.abs_trans_mean_m =
       std::accumulate(out.frame_abs_trans_m.begin(), out.frame_abs_trans_m.end(), 0.0) / static_cast<double>(m);
   out.abs_trans_median_m = median(out.frame_abs_trans_m);
+  out.abs_rot_mean_deg =
+      std::accumulate(out.frame_abs_rot_deg.begin(), out.frame_abs_rot_deg.end(), 0.0) / static_cast<double>(m);
+  out.abs_rot_median_deg = median(out.frame_abs_rot_deg);
   for (size_t k = 0; k < options.thresholds.size(); ++k) {
     out.thresholds[k].pairs = both[k];
     out.thresholds[k].score_percent = 100.0 * static_cast<double>(both[k]) / n2;
@@ -286,6 +292,7 @@ AggregatePoseResult aggregate_poses(const std::vector<SequencePoseResult>& seque
       agg.rre_mean_deg += s.rre_mean_deg;
       agg.rte_mean_m += s.rte_mean_m;
       agg.abs_trans_mean_m += s.abs_trans_mean_m;
+      agg.abs_rot_mean_deg += s.abs_rot_mean_deg;
     }
     for (const auto& d : s.deviations) deviations.insert(d.starts_with("positions") || d.starts_with("alignment") || d.starts_with("thresholds") ? d : s.name + ": " + d);
   }
@@ -298,8 +305,9 @@ AggregatePoseResult aggregate_poses(const std::vector<SequencePoseResult>& seque
     agg.rre_mean_deg /= nv;
     agg.rte_mean_m /= nv;
     agg.abs_trans_mean_m /= nv;
+    agg.abs_rot_mean_deg /= nv;
   } else {
-    agg.rre_mean_deg = agg.rte_mean_m = agg.abs_trans_mean_m = kNaN;
+    agg.rre_mean_deg = agg.rte_mean_m = agg.abs_trans_mean_m = agg.abs_rot_mean_deg = kNaN;
   }
   if (agg.num_sequences_with_poses < agg.num_sequences) {
     deviations.insert(fmt::format(

@@ -9,6 +9,8 @@
 //   camera positions c_i  = translation of world_from_cam (camera centre in the object frame)
 //   alignment             = similarity (Umeyama with scale) mapping est positions onto GT
 //   absolute trans. error = |c_gt_i - A(c_est_i)|
+//   absolute rot. error   = angle(R_gt_i^T R_A R_est_i), R_A the alignment's rotation (deg);
+//                           not in evaluation.md's tables, reported beside them
 //   RTE_ij (m)            = |(c_gt_i - c_gt_j) - (A(c_est_i) - A(c_est_j))|, all M x M pairs
 //                           (on the aligned estimate, as the public script does)
 //   threshold score (%)   = #{recovered pairs with RRE < deg and RTE < m} / N^2 * 100 (strict <),
@@ -80,6 +82,8 @@ struct SequencePoseResult {
   double rte_median_m = 0;
   double abs_trans_mean_m = 0;
   double abs_trans_median_m = 0;
+  double abs_rot_mean_deg = 0;
+  double abs_rot_median_deg = 0;
   std::vector<ThresholdScore> thresholds;
   // (d, score%) for d = 1..curve_max_deg: RRE < d deg and RTE < d cm, over N^2.
   std::vector<std::pair<double, double>> threshold_curve;
@@ -93,6 +97,7 @@ struct SequencePoseResult {
   std::vector<double> frame_rre_mean_deg;  // mean over j of RRE_ij
   std::vector<double> frame_rte_mean_m;    // mean over j of RTE_ij
   std::vector<double> frame_abs_trans_m;
+  std::vector<double> frame_abs_rot_deg;
   std::vector<Eigen::Vector3d> gt_positions;           // c_gt_i
   std::vector<Eigen::Vector3d> est_positions_aligned;  // A(c_est_i)
   std::vector<int64_t> missing_ids;  // GT frames without an estimate
@@ -112,6 +117,7 @@ struct AggregatePoseResult {
   double rre_mean_deg = 0;               // mean over sequences with M > 0 of the per-sequence means
   double rte_mean_m = 0;
   double abs_trans_mean_m = 0;
+  double abs_rot_mean_deg = 0;
   std::vector<ThresholdScore> thresholds;  // mean over all sequences (a sequence with M = 0 scores 0)
   std::vector<std::pair<double, double>> threshold_curve;
   std::vector<std::string> deviations;   // union of the sequences' deviations

@@ -29,6 +29,7 @@ void expect_perfect(const SequencePoseResult& r, double tol) {
   EXPECT_NEAR(r.rre_mean_deg, 0.0, tol);
   EXPECT_NEAR(r.rte_mean_m, 0.0, tol);
   EXPECT_NEAR(r.abs_trans_mean_m, 0.0, tol);
+  EXPECT_NEAR(r.abs_rot_mean_deg, 0.0, tol);
   EXPECT_DOUBLE_EQ(r.detection_rate_percent, 100.0);
   for (const auto& t : r.thresholds) EXPECT_DOUBLE_EQ(t.score_percent, 100.0);
 }
@@ -58,6 +59,11 @@ TEST(PoseMetrics, KnownRotationOffsetOnOneFrameGivesHandComputedRre) {
   EXPECT_NEAR(r.rre_mean_deg, 2.0 * (m - 1) * theta_deg / (m * m), 1e-9);
   EXPECT_NEAR(r.frame_rre_mean_deg[2], (m - 1) * theta_deg / m, 1e-9);
   EXPECT_NEAR(r.frame_rre_mean_deg[0], theta_deg / m, 1e-9);
+  // Positions are untouched, so the alignment is the identity and only frame 2 has an
+  // absolute rotation error, theta.
+  EXPECT_NEAR(r.frame_abs_rot_deg[2], theta_deg, 1e-9);
+  EXPECT_NEAR(r.frame_abs_rot_deg[0], 0.0, 1e-9);
+  EXPECT_NEAR(r.abs_rot_mean_deg, theta_deg / m, 1e-9);
   EXPECT_NEAR(r.rte_mean_m, 0.0, 1e-9);  // positions untouched
   // 20 deg: pairs touching frame 2 fail at 5, 10 and 15 deg, pass at 25 and 30; at 20 the strict
   // "<" decides on rounding, so it is not asserted.

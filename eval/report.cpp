@@ -83,6 +83,7 @@ json pose_sequence_json(const SequencePoseResult& s) {
   for (size_t i = 0; i < s.recovered_ids.size(); ++i) {
     frames.push_back({{"id", s.recovered_ids[i]}, {"rre_mean_deg", s.frame_rre_mean_deg[i]},
                       {"rte_mean_m", s.frame_rte_mean_m[i]}, {"abs_trans_err_m", s.frame_abs_trans_m[i]},
+                      {"abs_rot_err_deg", s.frame_abs_rot_deg[i]},
                       {"gt_position_m", vec_json(s.gt_positions[i])},
                       {"est_position_aligned_m", vec_json(s.est_positions_aligned[i])}});
   }
@@ -97,6 +98,8 @@ json pose_sequence_json(const SequencePoseResult& s) {
           {"rte_median_m", num(s.rte_median_m)},
           {"abs_trans_err_mean_m", num(s.abs_trans_mean_m)},
           {"abs_trans_err_median_m", num(s.abs_trans_median_m)},
+          {"abs_rot_err_mean_deg", num(s.abs_rot_mean_deg)},
+          {"abs_rot_err_median_deg", num(s.abs_rot_median_deg)},
           {"score_at_15deg_15cm_percent", num(score_at(s.thresholds, 15, 0.15))},
           {"score_at_30deg_30cm_percent", num(score_at(s.thresholds, 30, 0.30))},
           {"thresholds", thresholds_json(s.thresholds)},
@@ -214,6 +217,7 @@ json report_json(const EvalReport& report) {
                    {"rre_mean_deg", num(a.rre_mean_deg)},
                    {"rte_mean_m", num(a.rte_mean_m)},
                    {"abs_trans_err_mean_m", num(a.abs_trans_mean_m)},
+                   {"abs_rot_err_mean_deg", num(a.abs_rot_mean_deg)},
                    {"score_at_15deg_15cm_percent", num(score_at(a.thresholds, 15, 0.15))},
                    {"score_at_30deg_30cm_percent", num(score_at(a.thresholds, 30, 0.30))},
                    {"thresholds", thresholds_json(a.thresholds)},
@@ -274,8 +278,8 @@ std::string pose_table(const EvalReport& r, const AggregatePoseResult& a) {
 }
 
 std::string pose_sequence_table(const std::vector<SequencePoseResult>& seqs) {
-  std::string md = "| Sequence | N | M | Det. (%) | RRE mean (deg) | RRE median (deg) | RTE mean (m) | Abs. trans. err (m)";
-  std::string sep = "|---|---:|---:|---:|---:|---:|---:|---:";
+  std::string md = "| Sequence | N | M | Det. (%) | RRE mean (deg) | RRE median (deg) | RTE mean (m) | Abs. trans. err (m) | Abs. rot. err (deg)";
+  std::string sep = "|---|---:|---:|---:|---:|---:|---:|---:|---:";
   if (!seqs.empty()) {
     for (const auto& t : seqs[0].thresholds) {
       md += fmt::format(" | @{:g}cm&{:g}° (%)", t.threshold.m * 100, t.threshold.deg);
@@ -284,9 +288,9 @@ std::string pose_sequence_table(const std::vector<SequencePoseResult>& seqs) {
   }
   md += " |\n" + sep + "|\n";
   for (const auto& s : seqs) {
-    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {}", s.name, s.num_gt_frames, s.num_recovered,
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {}", s.name, s.num_gt_frames, s.num_recovered,
                       cell(s.detection_rate_percent, 1), cell(s.rre_mean_deg, 2), cell(s.rre_median_deg, 2),
-                      cell(s.rte_mean_m, 3), cell(s.abs_trans_mean_m, 3));
+                      cell(s.rte_mean_m, 3), cell(s.abs_trans_mean_m, 3), cell(s.abs_rot_mean_deg, 2));
     for (const auto& t : s.thresholds) md += " | " + cell(t.score_percent, 1);
     md += " |\n";
   }
@@ -453,17 +457,20 @@ std::string per_frame_plot(const std::string& id, const SequencePoseResult& s) {
   p.y_label = "deg / cm";
   PlotSeries rre{"mean RRE to all frames (deg)", "#1f77b4", {}, {}};
   PlotSeries ate{"abs. translation error (cm)", "#ff7f0e", {}, {}};
+  PlotSeries are{"abs. rotation error (deg)", "#2ca02c", {}, {}};
   for (size_t i = 0; i < s.recovered_ids.size(); ++i) {
     // Break the lines across missing frames.
     if (i > 0 && s.recovered_ids[i] != s.recovered_ids[i - 1] + 1) {
-      for (auto* ser : {&rre, &ate}) ser->x.push_back(kNaN), ser->y.push_back(kNaN);
+      for (auto* ser : {&rre, &ate, &are}) ser->x.push_back(kNaN), ser->y.push_back(kNaN);
     }
     rre.x.push_back(static_cast<double>(s.recovered_ids[i]));
     rre.y.push_back(s.frame_rre_mean_deg[i]);
     ate.x.push_back(static_cast<double>(s.recovered_ids[i]));
     ate.y.push_back(100.0 * s.frame_abs_trans_m[i]);
+    are.x.push_back(static_cast<double>(s.recovered_ids[i]));
+    are.y.push_back(s.frame_abs_rot_deg[i]);
   }
-  p.series = {rre, ate};
+  p.series = {rre, ate, are};
   return svg_plot(p);
 }
 
