@@ -1,5 +1,7 @@
 host3r_add_library(eval
   SOURCES
+    colmap_model.cpp
+    colmap_peer.cpp
     convex_hull.cpp
     ho3d.cpp
     icp.cpp
@@ -20,6 +22,7 @@ host3r_add_library(eval
 
 host3r_add_test(eval
   SOURCES
+    colmap_model_test.cpp
     eval_run_test.cpp
     ho3d_test.cpp
     pose_metrics_test.cpp

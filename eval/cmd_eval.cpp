@@ -7,6 +7,7 @@
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/log.h"
+#include "eval/colmap_peer.h"
 #include "eval/pose_eval_run.h"
 #include "eval/recon_eval_run.h"
 #include "eval/report.h"
@@ -139,6 +140,22 @@ int cmd_eval(int argc, char** argv) {
   pose_flags.add(run);
   recon_flags.add(run);
 
+  CLI::App* colmap = app.add_subcommand(
+      "colmap", "Peer: run Debian's COLMAP (CPU, unknown focal, masks applied) on the frames and write its poses in the "
+                "'host3r infer' layout (poses.json with failed frames, intrinsics.json, points.ply, colmap/*.txt) for "
+                "'host3r eval run --est'");
+  eval::ColmapPeerOptions peer;
+  std::string peer_frames, peer_masks, peer_out;
+  colmap->add_option("--frames", peer_frames, "frames folder (e.g. SEQ/rgb)")->required();
+  colmap->add_option("--masks", peer_masks, "masks folder with the same file names (0 = ignored)");
+  colmap->add_option("--out", peer_out, "output folder")->required();
+  colmap->add_option("--colmap", peer.colmap, "COLMAP executable");
+  colmap->add_option("--camera-model", peer.camera_model, "COLMAP camera model (one shared camera, focal unknown)");
+  colmap->add_option("--matcher", peer.matcher, "exhaustive | sequential")
+      ->check(CLI::IsMember({"exhaustive", "sequential"}));
+  colmap->add_option("--threads", peer.threads, "COLMAP threads");
+  colmap->add_option("--max-image-size", peer.max_image_size, "SiftExtraction.max_image_size");
+
   CLI11_PARSE(app, argc, argv);
   core::set_log_level(core::parse_log_level(log_level));
 
@@ -192,6 +209,13 @@ int cmd_eval(int argc, char** argv) {
     report.method = method;
     eval::run_recon_evaluation(inputs, recon_flags.options(), sims, report);
     finish(report, out);
+  } else if (colmap->parsed()) {
+    peer.frames = peer_frames;
+    if (!peer_masks.empty()) peer.masks = fs::path(peer_masks);
+    peer.out = peer_out;
+    const eval::ColmapPeerResult r = eval::run_colmap_peer(peer);
+    fmt::print("COLMAP registered {}/{} frames ({} model(s)) in {:.1f} s; wrote {}/poses.json, colmap_peer.json\n",
+               r.num_registered, r.num_frames, r.num_models, r.seconds, peer_out);
   } else if (run->parsed()) {
     std::vector<eval::PoseSequenceInput> pose_inputs;
     std::vector<eval::ReconSequenceInput> recon_inputs;
