@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -25,8 +26,12 @@ uint16_t RenderedView::label_at(int u, int v) const {
 
 namespace {
 
-constexpr int kRgbBit = 1, kDepthBit = 2, kMaskBit = 4, kNormalsBit = 8, kPointsBit = 16;
+constexpr int kRgbBit = 1, kDepthBit = 2, kMaskBit = 4, kNormalsBit = 8, kPointsBit = 16, kCoverageBit = 32;
 constexpr int kGeometryBits = kDepthBit | kMaskBit | kNormalsBit | kPointsBit;
+constexpr int kMaxCoverageLabel = 31;
+// Targets kept allocated (one per size and output set): callers alternating between output
+// sets, like visibility tests followed by full renders, do not reallocate every time.
+constexpr size_t kMaxTargets = 4;
 
 struct GpuMesh {
   GlObject vao;
@@ -83,6 +88,7 @@ struct Target {
   GlObject depth_buffer;
   GlObject ms_fbo, ms_color, ms_depth;            // colour pass when samples > 1
   GlObject resolve_fbo, resolve_color;
+  GlObject coverage_fbo, coverage;                // coverage pass (no depth buffer)
 };
 
 struct ReadSpec {
@@ -120,7 +126,8 @@ struct Renderer::Impl {
   GlObject background_texture;
   const core::TextureImage* background_uploaded = nullptr;
   std::vector<uint8_t> background_copy;  // what was uploaded, to detect changes
-  Target target;
+  std::vector<std::unique_ptr<Target>> targets;  // most recently used last
+  Target* target = nullptr;
   std::vector<Slot> slots;
 
   explicit Impl(const RendererOptions& o) : options(o), context(o.context) {
@@ -181,17 +188,39 @@ struct Renderer::Impl {
 
   void ensure_target(int width, int height, int bits) {
     const int samples = options.msaa_samples;
-    if (target.width == width && target.height == height && target.bits == bits && target.samples == samples) return;
-    target = Target{};
-    target.width = width;
-    target.height = height;
-    target.bits = bits;
-    target.samples = samples;
+    for (size_t i = 0; i < targets.size(); ++i) {
+      Target& t = *targets[i];
+      if (t.width == width && t.height == height && t.bits == bits && t.samples == samples) {
+        std::rotate(targets.begin() + static_cast<std::ptrdiff_t>(i), targets.begin() + static_cast<std::ptrdiff_t>(i) + 1, targets.end());
+        target = targets.back().get();
+        return;
+      }
+    }
+    if (targets.size() >= kMaxTargets) targets.erase(targets.begin());
+    targets.push_back(std::make_unique<Target>());
+    target = targets.back().get();
+    target->width = width;
+    target->height = height;
+    target->bits = bits;
+    target->samples = samples;
     const bool separate_color = samples > 1 && (bits & kRgbBit);
-    const int single_bits = separate_color ? (bits & kGeometryBits) : bits;
-    static constexpr GLenum kFormats[shaders::kNumLocations] = {GL_RGBA8, GL_R32F, GL_R8UI, GL_RGBA16F, GL_RGBA32F};
+    const int single_bits = (separate_color ? (bits & kGeometryBits) : bits) & ~kCoverageBit;
+    static constexpr GLenum kFormats[shaders::kNumLocations] = {GL_RGBA8, GL_R32F, GL_R8UI, GL_RGBA16F, GL_RGBA32F, GL_R32UI};
+    if (bits & kCoverageBit) {
+      target->coverage_fbo = GlObject(GlKind::kFramebuffer);
+      target->coverage = GlObject(GlKind::kRenderbuffer);
+      glNamedRenderbufferStorage(target->coverage.id(), GL_R32UI, width, height);
+      const GLenum point = attachment_point(shaders::kLocationCoverage);
+      glNamedFramebufferRenderbuffer(target->coverage_fbo.id(), point, GL_RENDERBUFFER, target->coverage.id());
+      std::array<GLenum, shaders::kNumLocations> draw{};
+      draw.fill(GL_NONE);
+      draw[shaders::kLocationCoverage] = point;
+      glNamedFramebufferDrawBuffers(target->coverage_fbo.id(), shaders::kNumLocations, draw.data());
+      const GLenum status = glCheckNamedFramebufferStatus(target->coverage_fbo.id(), GL_FRAMEBUFFER);
+      HOST3R_CHECK_MSG(status == GL_FRAMEBUFFER_COMPLETE, "coverage framebuffer incomplete (0x{:x})", status);
+    }
     if (single_bits != 0) {
-      target.fbo = GlObject(GlKind::kFramebuffer);
+      target->fbo = GlObject(GlKind::kFramebuffer);
       std::array<GLenum, shaders::kNumLocations> draw{};
       for (int loc = 0; loc < shaders::kNumLocations; ++loc) {
         draw[static_cast<size_t>(loc)] = GL_NONE;
@@ -200,32 +229,32 @@ struct Renderer::Impl {
         if (loc == shaders::kLocationMask && options.label_format == LabelFormat::kU16) format = GL_R16UI;
         GlObject rb(GlKind::kRenderbuffer);
         glNamedRenderbufferStorage(rb.id(), format, width, height);
-        glNamedFramebufferRenderbuffer(target.fbo.id(), attachment_point(loc), GL_RENDERBUFFER, rb.id());
-        target.attachment[static_cast<size_t>(loc)] = std::move(rb);
+        glNamedFramebufferRenderbuffer(target->fbo.id(), attachment_point(loc), GL_RENDERBUFFER, rb.id());
+        target->attachment[static_cast<size_t>(loc)] = std::move(rb);
         draw[static_cast<size_t>(loc)] = attachment_point(loc);
       }
-      target.depth_buffer = GlObject(GlKind::kRenderbuffer);
-      glNamedRenderbufferStorage(target.depth_buffer.id(), GL_DEPTH_COMPONENT32F, width, height);
-      glNamedFramebufferRenderbuffer(target.fbo.id(), GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, target.depth_buffer.id());
-      glNamedFramebufferDrawBuffers(target.fbo.id(), shaders::kNumLocations, draw.data());
-      const GLenum status = glCheckNamedFramebufferStatus(target.fbo.id(), GL_FRAMEBUFFER);
+      target->depth_buffer = GlObject(GlKind::kRenderbuffer);
+      glNamedRenderbufferStorage(target->depth_buffer.id(), GL_DEPTH_COMPONENT32F, width, height);
+      glNamedFramebufferRenderbuffer(target->fbo.id(), GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, target->depth_buffer.id());
+      glNamedFramebufferDrawBuffers(target->fbo.id(), shaders::kNumLocations, draw.data());
+      const GLenum status = glCheckNamedFramebufferStatus(target->fbo.id(), GL_FRAMEBUFFER);
       HOST3R_CHECK_MSG(status == GL_FRAMEBUFFER_COMPLETE, "framebuffer incomplete (0x{:x}) for outputs {}", status, single_bits);
     }
     if (separate_color) {
-      target.ms_fbo = GlObject(GlKind::kFramebuffer);
-      target.ms_color = GlObject(GlKind::kRenderbuffer);
-      target.ms_depth = GlObject(GlKind::kRenderbuffer);
-      glNamedRenderbufferStorageMultisample(target.ms_color.id(), samples, GL_RGBA8, width, height);
-      glNamedRenderbufferStorageMultisample(target.ms_depth.id(), samples, GL_DEPTH_COMPONENT32F, width, height);
-      glNamedFramebufferRenderbuffer(target.ms_fbo.id(), GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, target.ms_color.id());
-      glNamedFramebufferRenderbuffer(target.ms_fbo.id(), GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, target.ms_depth.id());
+      target->ms_fbo = GlObject(GlKind::kFramebuffer);
+      target->ms_color = GlObject(GlKind::kRenderbuffer);
+      target->ms_depth = GlObject(GlKind::kRenderbuffer);
+      glNamedRenderbufferStorageMultisample(target->ms_color.id(), samples, GL_RGBA8, width, height);
+      glNamedRenderbufferStorageMultisample(target->ms_depth.id(), samples, GL_DEPTH_COMPONENT32F, width, height);
+      glNamedFramebufferRenderbuffer(target->ms_fbo.id(), GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, target->ms_color.id());
+      glNamedFramebufferRenderbuffer(target->ms_fbo.id(), GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, target->ms_depth.id());
       const GLenum draw = GL_COLOR_ATTACHMENT0;
-      glNamedFramebufferDrawBuffers(target.ms_fbo.id(), 1, &draw);
-      target.resolve_fbo = GlObject(GlKind::kFramebuffer);
-      target.resolve_color = GlObject(GlKind::kRenderbuffer);
-      glNamedRenderbufferStorage(target.resolve_color.id(), GL_RGBA8, width, height);
-      glNamedFramebufferRenderbuffer(target.resolve_fbo.id(), GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, target.resolve_color.id());
-      for (GLuint fbo : {target.ms_fbo.id(), target.resolve_fbo.id()}) {
+      glNamedFramebufferDrawBuffers(target->ms_fbo.id(), 1, &draw);
+      target->resolve_fbo = GlObject(GlKind::kFramebuffer);
+      target->resolve_color = GlObject(GlKind::kRenderbuffer);
+      glNamedRenderbufferStorage(target->resolve_color.id(), GL_RGBA8, width, height);
+      glNamedFramebufferRenderbuffer(target->resolve_fbo.id(), GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, target->resolve_color.id());
+      for (GLuint fbo : {target->ms_fbo.id(), target->resolve_fbo.id()}) {
         const GLenum status = glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER);
         HOST3R_CHECK_MSG(status == GL_FRAMEBUFFER_COMPLETE, "MSAA framebuffer incomplete (0x{:x})", status);
       }
@@ -306,7 +335,7 @@ struct Renderer::Impl {
     const GLuint zero_u[4] = {0, 0, 0, 0};
     for (int loc = 0; loc < shaders::kNumLocations; ++loc) {
       if (!(bits & (1 << loc))) continue;
-      if (loc == shaders::kLocationMask) {
+      if (loc == shaders::kLocationMask || loc == shaders::kLocationCoverage) {
         glClearNamedFramebufferuiv(fbo, GL_COLOR, loc, zero_u);
       } else {
         glClearNamedFramebufferfv(fbo, GL_COLOR, loc, loc == shaders::kLocationRgb ? bg : zero);
@@ -435,14 +464,22 @@ struct Renderer::Impl {
       far = 2 * options.min_near;
     }
     const Eigen::Matrix4d clip = clip_from_camera(view.intrinsics, near, far);
-    const bool separate_color = target.samples > 1 && (bits & kRgbBit);
+    const bool separate_color = target->samples > 1 && (bits & kRgbBit);
     if (separate_color) {
-      draw_pass(target.ms_fbo.id(), kRgbBit, scene, view, clip, filter);
-      glBlitNamedFramebuffer(target.ms_fbo.id(), target.resolve_fbo.id(), 0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT,
+      draw_pass(target->ms_fbo.id(), kRgbBit, scene, view, clip, filter);
+      glBlitNamedFramebuffer(target->ms_fbo.id(), target->resolve_fbo.id(), 0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT,
                              GL_NEAREST);
-      if (bits & kGeometryBits) draw_pass(target.fbo.id(), bits & kGeometryBits, scene, view, clip, filter);
-    } else {
-      draw_pass(target.fbo.id(), bits, scene, view, clip, filter);
+      if (bits & kGeometryBits) draw_pass(target->fbo.id(), bits & kGeometryBits, scene, view, clip, filter);
+    } else if (bits & ~kCoverageBit) {
+      draw_pass(target->fbo.id(), bits & ~kCoverageBit, scene, view, clip, filter);
+    }
+    if (bits & kCoverageBit) {
+      // No depth buffer on this framebuffer (every covering fragment lands) and OR of the
+      // fragments' label bits: each label's alone mask, all in one pass.
+      glEnable(GL_COLOR_LOGIC_OP);
+      glLogicOp(GL_OR);
+      draw_pass(target->coverage_fbo.id(), kCoverageBit, scene, view, clip, filter);
+      glDisable(GL_COLOR_LOGIC_OP);
     }
     return {near, far};
   }
@@ -455,13 +492,14 @@ struct Renderer::Impl {
         return label_format == LabelFormat::kU8 ? ReadSpec{kMaskBit, loc, GL_RED_INTEGER, GL_UNSIGNED_BYTE, 1}
                                                 : ReadSpec{kMaskBit, loc, GL_RED_INTEGER, GL_UNSIGNED_SHORT, 2};
       case shaders::kLocationNormals: return {kNormalsBit, loc, GL_RGB, GL_FLOAT, 12};
+      case shaders::kLocationCoverage: return {kCoverageBit, loc, GL_RED_INTEGER, GL_UNSIGNED_INT, 4};
       default: return {kPointsBit, loc, GL_RGB, GL_FLOAT, 12};
     }
   }
 
   // Queues asynchronous reads of the target into the slot's pixel buffers.
   void start_readback(Slot& slot, int bits) {
-    const int w = target.width, h = target.height;
+    const int w = target->width, h = target->height;
     const size_t pixels = static_cast<size_t>(w) * static_cast<size_t>(h);
     for (int loc = 0; loc < shaders::kNumLocations; ++loc) {
       if (!(bits & (1 << loc))) continue;
@@ -473,8 +511,10 @@ struct Renderer::Impl {
         glNamedBufferData(pbo.id(), static_cast<GLsizeiptr>(bytes), nullptr, GL_STREAM_READ);
         slot.capacity[static_cast<size_t>(loc)] = bytes;
       }
-      const bool from_resolve = loc == shaders::kLocationRgb && target.samples > 1;
-      const GLuint fbo = from_resolve ? target.resolve_fbo.id() : target.fbo.id();
+      const bool from_resolve = loc == shaders::kLocationRgb && target->samples > 1;
+      const GLuint fbo = from_resolve                           ? target->resolve_fbo.id()
+                         : loc == shaders::kLocationCoverage ? target->coverage_fbo.id()
+                                                             : target->fbo.id();
       glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
       glNamedFramebufferReadBuffer(fbo, from_resolve ? GL_COLOR_ATTACHMENT0 : attachment_point(loc));
       glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo.id());
@@ -494,6 +534,7 @@ struct Renderer::Impl {
     for (auto* v : {&out.rgb, &out.mask}) v->clear();
     for (auto* v : {&out.depth, &out.normals, &out.points}) v->clear();
     out.mask16.clear();
+    out.coverage.clear();
     const size_t pixels = static_cast<size_t>(out.width) * static_cast<size_t>(out.height);
     for (int loc = 0; loc < shaders::kNumLocations; ++loc) {
       if (!(slot.bits & (1 << loc))) continue;
@@ -503,8 +544,11 @@ struct Renderer::Impl {
       const void* data = glMapNamedBufferRange(pbo, 0, static_cast<GLsizeiptr>(bytes), GL_MAP_READ_BIT);
       HOST3R_CHECK_MSG(data != nullptr, "glMapNamedBufferRange of {} bytes failed", bytes);
       auto copy = [&](auto& vec, size_t count) {
-        vec.resize(count);  // no reallocation when the capacity is kept from the last view
-        std::memcpy(vec.data(), data, bytes);
+        // assign, not resize + memcpy: no zero-fill pass over the image first (the vector was
+        // cleared); no reallocation when the capacity is kept from the last view.
+        using T = typename std::decay_t<decltype(vec)>::value_type;
+        const T* first = static_cast<const T*>(data);
+        vec.assign(first, first + count);
       };
       switch (loc) {
         case shaders::kLocationRgb: copy(out.rgb, pixels * 3); break;
@@ -513,6 +557,7 @@ struct Renderer::Impl {
           if (options.label_format == LabelFormat::kU8) copy(out.mask, pixels); else copy(out.mask16, pixels);
           break;
         case shaders::kLocationNormals: copy(out.normals, pixels * 3); break;
+        case shaders::kLocationCoverage: copy(out.coverage, pixels); break;
         default: copy(out.points, pixels * 3); break;
       }
       glUnmapNamedBuffer(pbo);
@@ -527,6 +572,15 @@ struct Renderer::Impl {
     context.make_current();
     check_scene(scene);
     HOST3R_CHECK_MSG(bits != 0, "no outputs requested");
+    if (bits & kCoverageBit) {
+      for (size_t i = 0; i < scene.instances.size(); ++i) {
+        const uint16_t label = scene.instances[i].label;
+        if (label < 1 || label > kMaxCoverageLabel) {
+          core::throw_input_error("scene instance {}: label {}, the coverage output needs labels 1..{}", i, label,
+                                  kMaxCoverageLabel);
+        }
+      }
+    }
     for (Slot& s : slots) {  // left over by a sink that threw
       if (s.pending) {
         s.fence.wait();
@@ -709,6 +763,28 @@ std::vector<RenderedView> Renderer::render_batch(const Scene& scene, std::span<c
   return out;
 }
 
+std::vector<LabelVisibility> label_visibility(const RenderedView& image, std::span<const uint16_t> labels) {
+  const size_t pixels = static_cast<size_t>(image.width) * static_cast<size_t>(image.height);
+  HOST3R_CHECK_MSG(image.coverage.size() == pixels && (image.mask.size() == pixels || image.mask16.size() == pixels),
+                   "label_visibility needs an image rendered with mask and coverage");
+  std::array<int64_t, kMaxCoverageLabel + 1> alone{};
+  for (uint32_t bits : image.coverage) {
+    for (; bits != 0; bits &= bits - 1) ++alone[static_cast<size_t>(std::countr_zero(bits))];
+  }
+  std::vector<int64_t> visible(65536, 0);
+  if (!image.mask.empty()) {
+    for (uint8_t l : image.mask) ++visible[l];
+  } else {
+    for (uint16_t l : image.mask16) ++visible[l];
+  }
+  std::vector<LabelVisibility> out;
+  for (uint16_t l : labels) {
+    HOST3R_CHECK_MSG(l >= 1 && l <= kMaxCoverageLabel, "label_visibility: label {} outside 1..{}", l, kMaxCoverageLabel);
+    out.push_back(LabelVisibility{l, visible[l], alone[l]});
+  }
+  return out;
+}
+
 std::vector<LabelVisibility> Renderer::visibility(const Scene& scene, const View& view) {
   std::vector<uint16_t> labels;
   for (const Instance& inst : scene.instances) {
@@ -716,6 +792,16 @@ std::vector<LabelVisibility> Renderer::visibility(const Scene& scene, const View
   }
   std::sort(labels.begin(), labels.end());
   labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+  const auto one = std::span<const View>(&view, 1);
+  const bool bit_masks = std::all_of(scene.instances.begin(), scene.instances.end(), [](const Instance& i) {
+    return i.label >= 1 && i.label <= kMaxCoverageLabel;
+  });
+  if (bit_masks) {
+    std::vector<LabelVisibility> out;
+    impl_->render_views(scene, one, kMaskBit | kCoverageBit, [](const Instance&) { return true; },
+                        [&](size_t, RenderedView&& r) { out = label_visibility(r, labels); });
+    return out;
+  }
   std::vector<LabelVisibility> out;
   for (uint16_t l : labels) out.push_back(LabelVisibility{l, 0, 0});
   auto count = [&](const RenderedView& r, uint16_t label) {
@@ -724,7 +810,6 @@ std::vector<LabelVisibility> Renderer::visibility(const Scene& scene, const View
       for (int u = 0; u < r.width; ++u) n += r.label_at(u, v) == label ? 1 : 0;
     return n;
   };
-  const auto one = std::span<const View>(&view, 1);
   impl_->render_views(scene, one, kMaskBit, [](const Instance&) { return true; }, [&](size_t, RenderedView&& r) {
     for (auto& lv : out) lv.visible_pixels = count(r, lv.label);
   });

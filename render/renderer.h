@@ -18,7 +18,11 @@
 //   normals float32 x3, unit camera-frame normal of the visible surface, facing the camera
 //           (interpolated vertex normals), 0 where no surface;
 //   points  float32 x3, camera-frame XYZ of the visible surface (= unproject(u, v, depth)), 0
-//           where no surface.
+//           where no surface;
+//   coverage uint32, bit l set where any instance of label l covers the pixel, occluded or not
+//           (labels 1..31 only): the "label rendered alone" masks of every label at once, drawn
+//           in one extra pass without depth test; with mask, label_visibility() gives the
+//           occlusion of every label from one render.
 // Depth, mask, normals and points come from a single-sample pass, so they never mix two
 // surfaces. Threading: a Renderer must be used from one thread at a time.
 #include <Eigen/Core>
@@ -64,8 +68,11 @@ struct Outputs {
   bool mask = true;
   bool normals = false;
   bool points = false;
-  bool any() const { return rgb || depth || mask || normals || points; }
-  int bits() const { return (rgb ? 1 : 0) | (depth ? 2 : 0) | (mask ? 4 : 0) | (normals ? 8 : 0) | (points ? 16 : 0); }
+  bool coverage = false;
+  bool any() const { return rgb || depth || mask || normals || points || coverage; }
+  int bits() const {
+    return (rgb ? 1 : 0) | (depth ? 2 : 0) | (mask ? 4 : 0) | (normals ? 8 : 0) | (points ? 16 : 0) | (coverage ? 32 : 0);
+  }
 };
 
 using MeshId = int;
@@ -106,6 +113,7 @@ struct RenderedView {
   std::vector<uint16_t> mask16;  // H*W (LabelFormat::kU16)
   std::vector<float> normals;    // H*W*3
   std::vector<float> points;     // H*W*3
+  std::vector<uint32_t> coverage;  // H*W label bit masks
   double near = 0;               // clip planes used
   double far = 0;
   // Label at pixel (u, v) whatever the label format (0 when no mask was rendered).
@@ -119,7 +127,13 @@ struct LabelVisibility {
   int64_t visible_pixels = 0;
   int64_t alone_pixels = 0;
   double occlusion() const { return alone_pixels > 0 ? 1.0 - double(visible_pixels) / double(alone_pixels) : 0.0; }
+  bool operator==(const LabelVisibility&) const = default;
 };
+
+// Visibility of `labels` (each in 1..31) from one image rendered with mask and coverage:
+// visible = pixels whose mask is the label, alone = pixels whose coverage has its bit. Equal to
+// Renderer::visibility() of the same scene and view.
+std::vector<LabelVisibility> label_visibility(const RenderedView& image, std::span<const uint16_t> labels);
 
 class Renderer {
  public:
@@ -152,6 +166,7 @@ class Renderer {
                                          const Outputs& outputs = {});
 
   // Visibility of each label present among the scene's visible instances (sorted by label).
+  // Labels 1..31: one render with mask + coverage; otherwise one mask render per label more.
   std::vector<LabelVisibility> visibility(const Scene& scene, const View& view);
 
   // Near/far the renderer would use for this view (from the bounds of the visible instances).

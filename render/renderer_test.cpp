@@ -525,6 +525,59 @@ TEST(Renderer, VisibilityCountsAndOcclusion) {
   EXPECT_LT(vis[1].occlusion(), 0.95);
 }
 
+// The coverage output (one pass for all labels) must equal, pixel for pixel, each label
+// rendered alone; label_visibility() must equal the multi-pass counts.
+TEST(Renderer, CoverageEqualsEachLabelRenderedAlone) {
+  auto& f = fixture();
+  Scene scene = f.analytic.scene;
+  // A second instance with label 1 (behind the floor's edge), a back-face-culled sphere.
+  Instance extra = scene.instances[0];
+  extra.world_from_mesh(0, 3) = -0.1;
+  extra.world_from_mesh(2, 3) = -0.05;
+  extra.double_sided = false;
+  scene.instances.push_back(extra);
+  for (const auto& vc : analytic_views()) {
+    const View view{vc.intrinsics, vc.cam_from_world, std::nullopt};
+    Outputs outputs;
+    outputs.rgb = false;
+    outputs.depth = true;
+    outputs.coverage = true;
+    const RenderedView all = f.renderer->render(scene, view, outputs);
+    const size_t pixels = size_t(all.width) * size_t(all.height);
+    ASSERT_EQ(all.coverage.size(), pixels);
+    ASSERT_EQ(all.mask.size(), pixels);
+    std::vector<uint16_t> labels = {1, 2, 3};
+    const auto vis = label_visibility(all, labels);
+    ASSERT_EQ(vis.size(), 3u);
+    for (uint16_t label : labels) {
+      Scene alone = scene;
+      for (auto& inst : alone.instances) inst.visible = inst.label == label;
+      // Same clip planes as the full scene (near/far follow the visible instances' bounds).
+      const View fixed{view.intrinsics, view.cam_from_world, f.renderer->near_far(scene, view)};
+      const RenderedView a = f.renderer->render(alone, fixed, Outputs{false, false, true, false, false});
+      const RenderedView b = f.renderer->render(scene, fixed, outputs);
+      int64_t alone_pixels = 0, visible_pixels = 0, differ = 0;
+      for (size_t p = 0; p < pixels; ++p) {
+        const bool in_alone = a.mask[p] == label;
+        const bool in_coverage = (b.coverage[p] >> label) & 1u;
+        differ += in_alone != in_coverage ? 1 : 0;
+        alone_pixels += in_alone ? 1 : 0;
+        visible_pixels += all.mask[p] == label ? 1 : 0;
+      }
+      EXPECT_EQ(differ, 0) << "label " << label;
+      EXPECT_GT(alone_pixels, 0) << "label " << label;
+      EXPECT_EQ(vis[label - 1u].alone_pixels, alone_pixels) << "label " << label;
+      EXPECT_EQ(vis[label - 1u].visible_pixels, visible_pixels) << "label " << label;
+    }
+    EXPECT_EQ(vis, f.renderer->visibility(scene, view));
+  }
+  Scene big = scene;
+  big.instances[0].label = 32;
+  EXPECT_THROW(f.renderer->render(big, {analytic_views()[0].intrinsics, analytic_views()[0].cam_from_world, std::nullopt},
+                                  Outputs{false, false, true, false, false, true}),
+               core::InputError);
+}
+
 TEST(Renderer, UpdatedVerticesMoveTheSurface) {
   Renderer renderer;
   core::TriangleMesh sphere = make_icosphere(0.1f, 3);

@@ -19,6 +19,7 @@ std::string header(int bits, const MeshKey* key = nullptr) {
   if (bits & 4) s += "#define OUT_MASK\n";
   if (bits & 8) s += "#define OUT_NORMALS\n";
   if (bits & 16) s += "#define OUT_POINTS\n";
+  if (bits & 32) s += "#define OUT_COVERAGE\n";
   return s;
 }
 
@@ -37,6 +38,9 @@ layout(location = 3) out vec4 o_normal;
 #endif
 #ifdef OUT_POINTS
 layout(location = 4) out vec4 o_point;
+#endif
+#ifdef OUT_COVERAGE
+layout(location = 5) out uint o_coverage;
 #endif
 )";
 
@@ -176,6 +180,9 @@ void main() {
 #ifdef OUT_POINTS
   o_point = vec4(v_pos_cam, 1.0);
 #endif
+#ifdef OUT_COVERAGE
+  o_coverage = 1u << u_label;  // OR-ed into the target by the logic op
+#endif
 }
 )";
 
@@ -205,6 +212,9 @@ void main() {
 #ifdef OUT_POINTS
   o_point = vec4(0.0);
 #endif
+#ifdef OUT_COVERAGE
+  o_coverage = 0u;
+#endif
 }
 )";
 
@@ -212,8 +222,8 @@ void main() {
 
 int MeshKey::packed() const {
   if (!(output_bits & 1)) return output_bits;
-  return output_bits | (texture ? 1 << 5 : 0) | (vertex_color ? 1 << 6 : 0) | (procedural << 7) | (num_lights << 9) |
-         (specular ? 1 << 13 : 0);
+  return output_bits | (texture ? 1 << 6 : 0) | (vertex_color ? 1 << 7 : 0) | (procedural << 8) | (num_lights << 10) |
+         (specular ? 1 << 14 : 0);
 }
 
 std::string mesh_vertex(const MeshKey& key) { return header(key.output_bits, &key) + kMeshVertex; }

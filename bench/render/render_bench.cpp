@@ -1,7 +1,7 @@
 // Views per second of the renderer on a ~10k-triangle textured hand + object scene, with the
 // readback the data generator needs (RGB + depth + mask; optionally normals).
 //
-//   bench_render [--views N] [--repeats R] [--msaa S]
+//   bench_render [--views N] [--repeats R] [--msaa S] [--set NAME] [--only-224|--only-512] ...
 //
 // Each repeat renders N orbiting views with one render_batch call (PBO pipelined readback) and
 // times it; the table gives the median, min and max views/s over the repeats per resolution.
@@ -80,6 +80,7 @@ struct Args {
   bool small = true;  // 224x224
   bool large = true;  // 512x384
   bool all_sets = false;
+  std::string only_set;  // --set NAME: just this output set
 };
 
 Args parse(int argc, char** argv) {
@@ -101,8 +102,9 @@ Args parse(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--only-224")) a.large = false;
     else if (!std::strcmp(argv[i], "--only-512")) a.small = false;
     else if (!std::strcmp(argv[i], "--all-outputs")) a.all_sets = true;
+    else if (!std::strcmp(argv[i], "--set") && i + 1 < argc) a.only_set = argv[++i];
     else {
-      std::fprintf(stderr, "usage: bench_render [--views N] [--repeats R] [--msaa S] [--no-texture] [--no-lights] [--double-sided] [--only-224|--only-512] [--all-outputs]\n");
+      std::fprintf(stderr, "usage: bench_render [--views N] [--repeats R] [--msaa S] [--no-texture] [--no-lights] [--double-sided] [--only-224|--only-512] [--all-outputs] [--set NAME]\n");
       std::exit(2);
     }
   }
@@ -167,7 +169,14 @@ int main(int argc, char** argv) {
   std::vector<Size> sizes;
   if (args.small) sizes.push_back({224, 224});
   if (args.large) sizes.push_back({512, 384});
-  const size_t num_sets = args.all_sets ? std::size(sets) : 2;
+  std::vector<Set> chosen;
+  for (const Set& set : std::span(sets).first(args.all_sets || !args.only_set.empty() ? std::size(sets) : 2)) {
+    if (args.only_set.empty() || args.only_set == set.name) chosen.push_back(set);
+  }
+  if (chosen.empty()) {
+    std::fprintf(stderr, "bench_render: unknown --set '%s'\n", args.only_set.c_str());
+    return 2;
+  }
   for (const Size size : sizes) {
     std::vector<render::View> views;
     const double f = 0.9 * size.w;
@@ -185,7 +194,7 @@ int main(int argc, char** argv) {
       views.push_back(render::View{render::Intrinsics{size.w, size.h, f, f * 1.02, 0.5 * size.w - 0.5, 0.5 * size.h - 0.5},
                                    cam_from_world, std::nullopt});
     }
-    for (const Set& set : std::span(sets).first(num_sets)) {
+    for (const Set& set : chosen) {
       double covered = 0;
       renderer.render_batch(scene, std::span(views).first(2), set.outputs);  // warm-up: shader compile, buffers
       std::vector<double> rates, cpu_ms;
