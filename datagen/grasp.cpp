@@ -50,6 +50,7 @@ constexpr double kProbeRange = 0.02;  // m: bounded query radius while closing
 
 Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, const GraspOptions& o) {
   Grasp g;
+  g.shape = o.shape;
   g.attempts = 1;
   GraspSynergy syn;
   for (int f = 0; f < 4; ++f) syn.flexion[f] = rng.uniform(0.0, 0.15);
@@ -86,7 +87,7 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
   place.t = aim - n * (diag + 0.05) - place.r * hand.palm_center();
 
   // Approach by sphere tracing.
-  HandOutput out = hand.forward(pose);
+  HandOutput out = hand.forward(pose, o.shape);
   bool touched = false;
   double travelled = 0.0;
   for (int it = 0; it < 300 && travelled < 2.0 * diag + 0.3; ++it) {
@@ -113,7 +114,7 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
   // Close the fingers.
   const int nv = static_cast<int>(hand.num_vertices());
   for (int f = 0; f < kNumFingers; ++f) {
-    out = hand.forward(pose);
+    out = hand.forward(pose, o.shape);
     FingerProbe probe;
     for (int v = 0; v < nv; ++v) {
       double w = 0;
@@ -158,7 +159,7 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
     auto depth_at = [&](const std::array<double, 3>& angles, int& link) {
       HandPose p = pose;
       set_finger(p, angles);
-      out = hand.forward(p);
+      out = hand.forward(p, o.shape);
       double deepest = -std::numeric_limits<double>::infinity();
       link = -1;
       for (size_t i = 0; i < probe.vertices.size(); ++i) {
@@ -233,7 +234,7 @@ Grasp grasp_attempt(const HandModel& hand, const MeshSdf& sdf, core::Rng& rng, c
   }
 
   // Evaluate exactly.
-  out = hand.forward(pose);
+  out = hand.forward(pose, o.shape);
   std::array<Vector3d, kNumFingers + 1> normal_sum;
   std::array<int, kNumFingers + 1> contact_count{};
   for (auto& s : normal_sum) s.setZero();
@@ -300,7 +301,7 @@ Grasp synthesize_grasp(const HandModel& hand, const MeshSdf& object, uint64_t se
 }
 
 std::vector<Eigen::Vector3d> grasp_vertices(const HandModel& hand, const Grasp& grasp) {
-  const HandOutput out = hand.forward(grasp.pose);
+  const HandOutput out = hand.forward(grasp.pose, grasp.shape);
   std::vector<Eigen::Vector3d> v;
   v.reserve(out.vertices.size());
   const Matrix3d r = grasp.object_from_hand.topLeftCorner<3, 3>();

@@ -45,10 +45,14 @@ struct GraspOptions {
   int min_fingers = 3;
   int max_attempts = 16;
   double wrap_probability = 0.75;
+  // Hand shape of every forward pass (HandModel::forward; empty = neutral). The pre-shape's
+  // palm placement and the joint frames stay the neutral model's (hand_model.h).
+  Eigen::VectorXd shape;
 };
 
 struct Grasp {
   HandPose pose = HandPose::Zero();  // MANO-style 48 numbers; pose[0..2] = 0 (rotation is in object_from_hand)
+  Eigen::VectorXd shape;             // the shape it was synthesised with (GraspOptions::shape)
   Eigen::Matrix4d object_from_hand = Eigen::Matrix4d::Identity();  // hand frame (model output) -> object frame
   double score = 0.0;
   double max_penetration = 0.0;  // m, >= 0 when some vertex is inside
@@ -76,7 +80,7 @@ struct GraspAttemptStats {
 Grasp synthesize_grasp(const HandModel& hand, const MeshSdf& object, uint64_t seed, uint64_t index,
                        const GraspOptions& options = {}, GraspAttemptStats* stats = nullptr);
 
-// Hand vertices of a grasp in the object frame.
+// Hand vertices of a grasp (its pose and shape) in the object frame.
 std::vector<Eigen::Vector3d> grasp_vertices(const HandModel& hand, const Grasp& grasp);
 
 }  // namespace host3r::datagen

@@ -126,6 +126,15 @@ void MvRejectionOptions::check() const {
   if (max_view_attempts < 1 || max_scene_attempts < 1) core::throw_input_error("attempt limits must be >= 1");
 }
 
+void MvHandShapeOptions::check() const {
+  check_range(scale, "hand_shape.scale", 0.5, 2.0);
+  check_range(finger_length, "hand_shape.finger_length", 0.5, 2.0);
+  if (!(mano_beta_std >= 0 && mano_beta_std <= 5))
+    core::throw_input_error("hand_shape.mano_beta_std must be in [0, 5], got {}", mano_beta_std);
+  if (!(mano_beta_max >= 0 && mano_beta_max <= 5))
+    core::throw_input_error("hand_shape.mano_beta_max must be in [0, 5], got {}", mano_beta_max);
+}
+
 void MvObjectSourceOptions::check() const {
   if (source.empty()) core::throw_input_error("source must be 'procedural' or a folder");
   check_range(size_m, "size_m", 0.005, 2);
@@ -148,6 +157,7 @@ void MvSequenceOptions::check() const {
 void MvObmanOptions::check() const {
   if (scenes < 0) core::throw_input_error("scenes must be >= 0, got {}", scenes);
   if (grasp_max_attempts < 1) core::throw_input_error("grasp_max_attempts must be >= 1, got {}", grasp_max_attempts);
+  hand_shape.check();
   objects.check();
   cameras.check();
   intrinsics.check();
@@ -246,12 +256,13 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
     if (s.object.normals.size() != s.object.vertices.size()) core::compute_vertex_normals(s.object);
   }
 
+  s.hand_shape = sample_hand_shape(rng.substream(5));
   const MeshSdf sdf(s.object);
   GraspOptions go;
   go.max_attempts = o.grasp_max_attempts;
+  go.shape = s.hand_shape;
   s.grasp = synthesize_grasp(*hand_, sdf, rng.substream(2).next_u64(), index, go);
   s.hand_pose = s.grasp.pose;
-  s.hand_shape = Eigen::VectorXd::Zero(hand_->num_shape_params());
   const HandOutput posed = hand_->forward(s.hand_pose, s.hand_shape);
 
   core::Rng look = rng.substream(3);
@@ -300,6 +311,19 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
   for (const auto& v : s.hand.vertices) sum += apply(s.world_from_hand, v.cast<double>());
   s.centroid = sum / double(s.object.vertices.size() + s.hand.vertices.size());
   return s;
+}
+
+Eigen::VectorXd MvSceneGenerator::sample_hand_shape(core::Rng rng) const {
+  const MvHandShapeOptions& o = options_.hand_shape;
+  Eigen::VectorXd shape = Eigen::VectorXd::Zero(hand_->num_shape_params());
+  if (hand_->is_mano()) {
+    for (Eigen::Index k = 0; k < shape.size(); ++k)
+      shape[k] = std::clamp(o.mano_beta_std * rng.normal(), -o.mano_beta_max, o.mano_beta_max);
+  } else {
+    shape[0] = std::log(draw(rng, o.scale));
+    for (int f = 0; f < kNumFingers; ++f) shape[1 + f] = std::log(draw(rng, o.finger_length));
+  }
+  return shape;
 }
 
 MvView MvSceneGenerator::sample_view(const MvSceneSpec& spec, int view, int draw_index) const {
@@ -353,6 +377,10 @@ void MvSceneGenerator::release(render::Renderer& renderer, Uploaded& up) {
 
 MvScene MvSceneGenerator::generate(render::Renderer& renderer, uint64_t index) const {
   const MvRejectionOptions& rj = options_.rejection;
+  const int num_views = options_.cameras.views_per_scene;
+  const std::array<uint16_t, 2> labels = {kLabelHand, kLabelObject};
+  render::Outputs outputs;  // rgb, depth, mask
+  outputs.coverage = true;  // + every label's alone mask: visibility from the same render
   std::string last_reason;
   for (int attempt = 0; attempt < rj.max_scene_attempts; ++attempt) {
     MvScene out;
@@ -363,50 +391,52 @@ MvScene MvSceneGenerator::generate(render::Renderer& renderer, uint64_t index) c
     }
     Uploaded up;
     const render::Scene scene = make_render_scene(renderer, out.spec, up);
-    bool ok = true;
-    std::vector<render::View> views;
-    for (int v = 0; v < options_.cameras.views_per_scene && ok; ++v) {
-      bool accepted = false;
-      for (int d = 0; d < rj.max_view_attempts && !accepted; ++d) {
-        MvView mv = sample_view(out.spec, v, d);
-        render::View rv{mv.camera, mv.cam_from_world, std::nullopt};
-        for (const auto& lv : renderer.visibility(scene, rv)) {
+    out.views.resize(size_t(num_views));
+    // Round d renders draw d of every view not yet accepted, in one pipelined batch. A view's
+    // accepted draw is its first passing one, as if the views were drawn one after another.
+    std::vector<int> pending(static_cast<size_t>(num_views));
+    for (int v = 0; v < num_views; ++v) pending[size_t(v)] = v;
+    for (int d = 0; d < rj.max_view_attempts && !pending.empty(); ++d) {
+      std::vector<MvView> draws;
+      std::vector<render::View> views;
+      for (int v : pending) {
+        draws.push_back(sample_view(out.spec, v, d));
+        views.push_back(render::View{draws.back().camera, draws.back().cam_from_world, std::nullopt});
+      }
+      std::vector<int> rejected;
+      renderer.render_batch(scene, views, outputs, [&](size_t i, render::RenderedView&& r) {
+        MvView& mv = draws[i];
+        for (const auto& lv : render::label_visibility(r, labels)) {
           const double ratio = lv.alone_pixels > 0 ? double(lv.visible_pixels) / double(lv.alone_pixels) : 0.0;
           if (lv.label == kLabelHand) {
             mv.hand_pixels = lv.visible_pixels;
             mv.hand_visibility = ratio;
-          } else if (lv.label == kLabelObject) {
+          } else {
             mv.object_pixels = lv.visible_pixels;
             mv.object_visibility = ratio;
           }
         }
-        accepted = mv.hand_pixels >= rj.min_hand_pixels && mv.object_pixels >= rj.min_object_pixels &&
-                   mv.object_visibility >= rj.min_object_visibility;
-        if (accepted) {
-          const Eigen::Vector3d eye = -mv.cam_from_world.topLeftCorner<3, 3>().transpose() * mv.cam_from_world.topRightCorner<3, 1>();
-          mv.distance_m = (eye - out.spec.centroid).norm();
-          out.views.push_back(std::move(mv));
-          views.push_back(rv);
+        const bool accepted = mv.hand_pixels >= rj.min_hand_pixels && mv.object_pixels >= rj.min_object_pixels &&
+                              mv.object_visibility >= rj.min_object_visibility;
+        if (!accepted) {
+          rejected.push_back(pending[i]);
+          return;
         }
-      }
-      if (!accepted) {
-        ok = false;
-        last_reason = fmt::format("attempt {}: view {} failed the rejection rules {} times (min_hand_pixels {}, "
-                                  "min_object_pixels {}, min_object_visibility {})",
-                                  attempt, v, rj.max_view_attempts, rj.min_hand_pixels, rj.min_object_pixels,
-                                  rj.min_object_visibility);
-      }
-    }
-    if (ok) {
-      render::Outputs outputs;
-      renderer.render_batch(scene, views, outputs, [&](size_t i, render::RenderedView&& r) {
-        out.views[i].rgb = std::move(r.rgb);
-        out.views[i].depth = std::move(r.depth);
-        out.views[i].mask = std::move(r.mask);
+        const Eigen::Vector3d eye = -mv.cam_from_world.topLeftCorner<3, 3>().transpose() * mv.cam_from_world.topRightCorner<3, 1>();
+        mv.distance_m = (eye - out.spec.centroid).norm();
+        mv.rgb = std::move(r.rgb);
+        mv.depth = std::move(r.depth);
+        mv.mask = std::move(r.mask);
+        out.views[size_t(pending[i])] = std::move(mv);
       });
+      pending = std::move(rejected);
     }
     release(renderer, up);
-    if (ok) return out;
+    if (pending.empty()) return out;
+    last_reason = fmt::format("attempt {}: view {} failed the rejection rules {} times (min_hand_pixels {}, "
+                              "min_object_pixels {}, min_object_visibility {})",
+                              attempt, pending.front(), rj.max_view_attempts, rj.min_hand_pixels, rj.min_object_pixels,
+                              rj.min_object_visibility);
   }
   core::throw_input_error("scene {} (seed {}): no attempt of {} passed: {}", index, options_.seed, rj.max_scene_attempts,
                           last_reason);

@@ -23,6 +23,7 @@
 
 #include "core/geometry/camera.h"
 #include "core/geometry/triangle_mesh.h"
+#include "core/util/rng.h"
 #include "datagen/grasp.h"
 #include "datagen/hand_model.h"
 #include "datagen/mv_obman_options.h"
@@ -65,7 +66,7 @@ struct MvSceneSpec {
   core::TriangleMesh hand;    // hand frame, with skin vertex colours
   std::vector<Eigen::Vector3d> hand_keypoints;  // 21, hand frame
   HandPose hand_pose = HandPose::Zero();
-  Eigen::VectorXd hand_shape;  // neutral (grasp synthesis works on the neutral shape)
+  Eigen::VectorXd hand_shape;  // HandModel shape parameters (options hand_shape); the grasp uses it
   Grasp grasp;
   Eigen::Matrix4d world_from_object = Eigen::Matrix4d::Identity();
   Eigen::Matrix4d world_from_hand = Eigen::Matrix4d::Identity();
@@ -96,6 +97,8 @@ class MvSceneGenerator {
   // Attempt `attempt` of scene `index`: everything except cameras, from
   // core::Rng(seed, index).substream(attempt).
   MvSceneSpec sample_spec(uint64_t index, int attempt) const;
+  // The scene's hand shape (MvHandShapeOptions) from the spec stream's substream 5.
+  Eigen::VectorXd sample_hand_shape(core::Rng rng) const;
   // View v, draw k of a spec: from the scene attempt's stream, substream 1000 + v, substream k.
   MvView sample_view(const MvSceneSpec& spec, int view, int draw) const;
 

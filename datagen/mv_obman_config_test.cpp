@@ -39,6 +39,8 @@ TEST(MvObmanConfig, InvalidRangesAreErrors) {
   EXPECT_THROW(core::parse_config<MvObmanOptions>("intrinsics:\n  resolutions: []\n", "x"), core::InputError);
   EXPECT_THROW(core::parse_config<MvObmanOptions>("objects:\n  categories: [teapot]\n", "x"), core::InputError);
   EXPECT_THROW(core::parse_config<MvObmanOptions>("storage:\n  deflate_level: 12\n", "x"), core::InputError);
+  EXPECT_THROW(core::parse_config<MvObmanOptions>("hand_shape:\n  scale: [1.2, 0.8]\n", "x"), core::InputError);
+  EXPECT_THROW(core::parse_config<MvObmanOptions>("hand_shape:\n  mano_beta_std: -1\n", "x"), core::InputError);
 }
 
 TEST(MvObmanConfig, ShardSpec) {

@@ -5,8 +5,8 @@
 // ../shared/spec/datasets.md ("What Multi-View ObMan adds").
 //
 // Per scene (index i, drawn from core::Rng(seed, i).substream(attempt)):
-//   object (a procedural category or a mesh of a user folder), hand shape and skin tone,
-//   a grasp (datagen/grasp.h), a random rotation of the rigid hand-object in the world,
+//   object (a procedural category or a mesh of a user folder), hand shape (`hand_shape`) and
+//   skin tone, a grasp synthesised with that shape (datagen/grasp.h), a random rotation of the rigid hand-object in the world,
 //   one resolution from `intrinsics.resolutions` (all views of a scene share it), lighting and
 //   object tint, an optional forearm occluder;
 // per view v (substream v of the scene's view stream):
@@ -114,6 +114,26 @@ struct MvRejectionOptions {
   void check() const;
 };
 
+// Per-scene hand shape (HandModel shape parameters, hand_model.h). Open hand: overall scale
+// factor about the wrist and an independent length factor per finger, each uniform in its
+// range (stored as their logs, the open hand's parameters). MANO: every beta drawn from
+// N(0, mano_beta_std^2), clipped to +-mano_beta_max (the shape space's training range is about
+// +-2-3 standard deviations). Equal bounds / std 0 give the neutral shape.
+struct MvHandShapeOptions {
+  std::pair<double, double> scale = {0.9, 1.1};
+  std::pair<double, double> finger_length = {0.92, 1.08};
+  double mano_beta_std = 1.0;
+  double mano_beta_max = 2.0;
+  template <typename V>
+  void visit(V& v) {
+    v("scale", scale, "open hand: overall size factor range");
+    v("finger_length", finger_length, "open hand: per-finger length factor range");
+    v("mano_beta_std", mano_beta_std, "MANO: standard deviation of each shape beta");
+    v("mano_beta_max", mano_beta_max, "MANO: betas clipped to +- this");
+  }
+  void check() const;
+};
+
 struct MvObjectSourceOptions {
   // "procedural" or a folder of meshes (any format core::load_mesh reads), searched
   // recursively; with a folder, `categories` filters by the first sub-folder name (empty = all).
@@ -170,6 +190,7 @@ struct MvObmanOptions {
   int64_t scenes = 1000;
   std::string hand = "open";  // "open" (shipped asset), a .txt open-hand asset or a MANO .npz
   int grasp_max_attempts = 16;
+  MvHandShapeOptions hand_shape;
   MvObjectSourceOptions objects;
   MvCameraOptions cameras;
   MvIntrinsicsOptions intrinsics;
@@ -184,6 +205,7 @@ struct MvObmanOptions {
     v("scenes", scenes, "number of scenes (grasps)");
     v("hand", hand, "'open', an open-hand asset .txt or a MANO .npz");
     v("grasp_max_attempts", grasp_max_attempts, "grasp synthesis attempts per scene attempt");
+    v("hand_shape", hand_shape);
     v("objects", objects);
     v("cameras", cameras);
     v("intrinsics", intrinsics);

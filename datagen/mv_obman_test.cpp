@@ -164,6 +164,43 @@ TEST(MvObman, SampleSpecTwiceGivesTheSameScene) {
   }
 }
 
+// The hand shape is drawn per scene within the configured ranges, the grasp is synthesised
+// with it (its contacts and penetration are those of the shaped hand), and the rendered mesh
+// is the shaped hand.
+TEST(MvObman, HandShapeIsRandomisedPerSceneAndGraspedWith) {
+  const MvObmanOptions o = small_options();
+  const MvSceneGenerator gen(o);
+  const int n = gen.hand().num_shape_params();
+  std::vector<Eigen::VectorXd> shapes;
+  for (uint64_t i = 0; i < 3; ++i) {
+    const MvSceneSpec s = gen.sample_spec(i, 0);
+    ASSERT_EQ(s.hand_shape.size(), n);
+    EXPECT_EQ(s.grasp.shape, s.hand_shape);
+    EXPECT_GE(std::exp(s.hand_shape[0]), o.hand_shape.scale.first);
+    EXPECT_LE(std::exp(s.hand_shape[0]), o.hand_shape.scale.second);
+    for (int f = 1; f < n; ++f) {
+      EXPECT_GE(std::exp(s.hand_shape[f]), o.hand_shape.finger_length.first);
+      EXPECT_LE(std::exp(s.hand_shape[f]), o.hand_shape.finger_length.second);
+    }
+    const HandOutput posed = gen.hand().forward(s.hand_pose, s.hand_shape);
+    ASSERT_EQ(posed.vertices.size(), s.hand.vertices.size());
+    for (size_t v = 0; v < posed.vertices.size(); v += 97)
+      EXPECT_LT((posed.vertices[v].cast<float>() - s.hand.vertices[v]).norm(), 1e-6f);
+    // Penetration as stored equals the shaped hand's, measured again here.
+    const MeshSdf sdf(s.object);
+    double deepest = 0;
+    for (const auto& p : grasp_vertices(gen.hand(), s.grasp)) deepest = std::max(deepest, -sdf.query(p).distance);
+    EXPECT_NEAR(deepest, s.grasp.max_penetration, 1e-9) << "scene " << i;
+    shapes.push_back(s.hand_shape);
+  }
+  EXPECT_NE(shapes[0], shapes[1]);
+  EXPECT_NE(shapes[1], shapes[2]);
+  MvObmanOptions neutral = o;
+  neutral.hand_shape.scale = {1.0, 1.0};
+  neutral.hand_shape.finger_length = {1.0, 1.0};
+  EXPECT_EQ(MvSceneGenerator(neutral).sample_spec(0, 0).hand_shape, Eigen::VectorXd::Zero(n));
+}
+
 TEST(MvObman, DeterministicAcrossShardsAndWorkersAndRerunsSafe) {
   const MvObmanOptions o = small_options();
   const fs::path a = fresh_dir("a"), b = fresh_dir("b");

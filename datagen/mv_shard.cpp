@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cstring>
+#include <type_traits>
 
 #include "core/io/hdf5.h"
 #include "core/util/check.h"
@@ -60,7 +61,8 @@ struct SceneArrays {
       hand_keypoints;
 };
 
-SceneArrays arrays_of(const MvScene& s) {
+// The images are left out with with_images = false (the writer stores them view by view).
+SceneArrays arrays_of(const MvScene& s, bool with_images = true) {
   SceneArrays a;
   a.views = int64_t(s.views.size());
   a.width = s.spec.resolution[0];
@@ -68,9 +70,11 @@ SceneArrays arrays_of(const MvScene& s) {
   const size_t px = size_t(a.width * a.height);
   for (const auto& v : s.views) {
     HOST3R_CHECK(v.rgb.size() == px * 3 && v.depth.size() == px && v.mask.size() == px);
-    a.rgb.insert(a.rgb.end(), v.rgb.begin(), v.rgb.end());
-    a.depth.insert(a.depth.end(), v.depth.begin(), v.depth.end());
-    a.mask.insert(a.mask.end(), v.mask.begin(), v.mask.end());
+    if (with_images) {
+      a.rgb.insert(a.rgb.end(), v.rgb.begin(), v.rgb.end());
+      a.depth.insert(a.depth.end(), v.depth.begin(), v.depth.end());
+      a.mask.insert(a.mask.end(), v.mask.begin(), v.mask.end());
+    }
     const Eigen::Matrix3d k = v.camera.K();
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) a.k.push_back(k(r, c));
@@ -140,7 +144,7 @@ MvShardInfo write_mv_shard(const std::filesystem::path& path, const std::vector<
   file.set_attr("num_scenes", info.num_scenes);
   file.set_attr("config_hash", config_hash);
   for (const MvScene& s : scenes) {
-    const SceneArrays a = arrays_of(s);
+    const SceneArrays a = arrays_of(s, false);
     h5::Group g = file.create_group(group_name(s.spec.index));
     g.set_attr("index", int64_t(s.spec.index));
     g.set_attr("seed", int64_t(s.spec.seed));
@@ -161,6 +165,28 @@ MvShardInfo write_mv_shard(const std::filesystem::path& path, const std::vector<
       if (shape.size() >= 3) {
         o.chunk = shape;
         o.chunk[0] = 1;
+      }
+      const std::string n = name;
+      if constexpr (std::is_same_v<T, uint8_t> || std::is_same_v<T, float>) {
+        if (n == "rgb" || n == "depth" || n == "mask") {
+          // One slab (= one chunk) per view straight from the view's buffer: no scene-sized
+          // copy. The hash streams over the same bytes in the same order as add_dataset.
+          h5::Dataset d = g.create_dataset(name, core::dtype_of<T>(), shape, o);
+          hash.add(name, std::strlen(name));
+          hash.add(shape.data(), shape.size() * sizeof(int64_t));
+          for (size_t v = 0; v < s.views.size(); ++v) {
+            const MvView& mv = s.views[v];
+            const std::vector<T>* src = nullptr;
+            if constexpr (std::is_same_v<T, float>) {
+              src = &mv.depth;
+            } else {
+              src = n == "rgb" ? &mv.rgb : &mv.mask;
+            }
+            d.write_slab<T>(int64_t(v), std::span<const T>(*src));
+            hash.add(src->data(), src->size() * sizeof(T));
+          }
+          return;
+        }
       }
       g.write<T>(name, std::span<const T>(values), shape, o);
       hash.add_dataset(name, shape, values);

@@ -4,6 +4,11 @@ seed: 1
 scenes: 10000
 hand: open                 # 'open' (shipped CC0 hand), an open-hand asset .txt or a MANO .npz
 grasp_max_attempts: 16
+hand_shape:                # per-scene hand shape; the grasp is synthesised with it
+  scale: [0.9, 1.1]        # open hand: overall size factor
+  finger_length: [0.92, 1.08]  # open hand: per-finger length factor
+  mano_beta_std: 1.0       # MANO: betas ~ N(0, std^2), clipped to +- mano_beta_max
+  mano_beta_max: 2.0
 objects:
   source: procedural       # or a folder of meshes; sub-folder names are categories
   categories: []           # empty = all
