@@ -1,9 +1,12 @@
 // Pointmap network benchmark (host3r side; torch_pointmap_bench.py is the PyTorch side).
 //   bench_nn_model --config configs/model/X.yaml --mode forward|train [--width 512] [--height 384]
 //                  [--batch 1] [--iters 3] [--warmup 1] [--threads N] [--table-out table.json]
+//                  [--profile 1]
 // forward: no-grad inference of `batch` pairs (random ViT initialisation); train: forward +
 // DUSt3R confidence-weighted regression loss + backward + AdamW step. Prints one JSON line:
 // median seconds, peak RSS and peak RSS above the state after setup (weights allocated).
+// --profile 1 (train mode) prints to stderr the time per op kind (forward and backward), the
+// optimiser step and the unattributed rest, averaged over the timed iterations.
 // --table-out writes the weight table (names, shapes) so the PyTorch side builds the same model.
 #include <nlohmann/json.hpp>
 
@@ -18,6 +21,7 @@
 #include "core/io/config.h"
 #include "core/util/rng.h"
 #include "core/util/timer.h"
+#include "nn/autograd/gemm.h"
 #include "nn/autograd/graph.h"
 #include "nn/autograd/threads.h"
 #include "nn/model/pointmap_net.h"
@@ -28,7 +32,7 @@ using nn::Tensor;
 
 int main(int argc, char** argv) {
   std::string config, mode = "forward", table_out;
-  int width = 512, height = 384, batch = 1, iters = 3, warmup = 1, threads = nn::num_threads();
+  int width = 512, height = 384, batch = 1, iters = 3, warmup = 1, threads = nn::num_threads(), profile = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--config") config = v;
@@ -40,6 +44,7 @@ int main(int argc, char** argv) {
     else if (k == "--iters") iters = std::stoi(v);
     else if (k == "--warmup") warmup = std::stoi(v);
     else if (k == "--threads") threads = std::stoi(v);
+    else if (k == "--profile") profile = std::stoi(v);
     else {
       std::fprintf(stderr, "bench_nn_model: unknown option %s\n", k.c_str());
       return 2;
@@ -74,7 +79,14 @@ int main(int argc, char** argv) {
   }
   const double setup_rss = static_cast<double>(core::peak_rss_bytes());
   std::vector<double> times;
+  double fwd_s = 0.0, bwd_s = 0.0, opt_s = 0.0;
   for (int it = 0; it < warmup + iters; ++it) {
+    if (profile && it == warmup) {
+      nn::op_profile_reset();
+      nn::op_profile_enable(true);
+      nn::gemm_stats_reset();
+      nn::gemm_stats_enable(true);
+    }
     core::Timer timer;
     if (mode == "forward") {
       const nn::PairOutput out = net.infer(img1, img2);
@@ -86,11 +98,38 @@ int main(int argc, char** argv) {
         return nn::mean(nn::sub(nn::mul(v.conf, l), nn::mul(nn::log(v.conf), 0.2f)));
       };
       const Tensor loss = nn::add(term(out.view1, gt1), term(out.view2, gt2));
+      const double t_fwd = timer.seconds();
       opt->zero_grad();
       loss.backward();
+      const double t_bwd = timer.seconds();
       opt->step();
+      if (it >= warmup) {
+        fwd_s += t_fwd;
+        bwd_s += t_bwd - t_fwd;
+        opt_s += timer.seconds() - t_bwd;
+      }
     }
     if (it >= warmup) times.push_back(timer.seconds());
+  }
+  if (profile && mode == "train") {
+    const auto prof = nn::op_profile();
+    const double n = iters;
+    double f_sum = 0.0, b_sum = 0.0;
+    std::fprintf(stderr, "%-20s %10s %10s %8s\n", "op (ms per step)", "forward", "backward", "calls");
+    for (size_t k = 0; k < prof.size(); ++k) {
+      if (prof[k].forward_calls == 0 && prof[k].backward_calls == 0) continue;
+      f_sum += prof[k].forward_s;
+      b_sum += prof[k].backward_s;
+      std::fprintf(stderr, "%-20s %10.1f %10.1f %8.0f\n", nn::op_name(static_cast<nn::OpKind>(k)),
+                   1e3 * prof[k].forward_s / n, 1e3 * prof[k].backward_s / n, prof[k].forward_calls / n);
+    }
+    std::fprintf(stderr, "%-20s %10.1f %10.1f\n", "unattributed", 1e3 * (fwd_s - f_sum) / n,
+                 1e3 * (bwd_s - b_sum) / n);
+    std::fprintf(stderr, "%-20s %10.1f %10.1f   adamw %.1f ms\n", "total", 1e3 * fwd_s / n, 1e3 * bwd_s / n,
+                 1e3 * opt_s / n);
+    const nn::GemmStats g = nn::gemm_stats();
+    std::fprintf(stderr, "sgemm: %.1f ms per step, %.0f calls, %.2f GFLOP, %.1f GFLOP/s\n", 1e3 * g.seconds / n,
+                 g.calls / n, 1e-9 * g.flops / n, 1e-9 * g.flops / g.seconds);
   }
   std::sort(times.begin(), times.end());
   const char* core = std::getenv("OPENBLAS_CORETYPE");

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <atomic>
+#include <chrono>
+#include <mutex>
 #include <unordered_map>
 
 #include "core/util/check.h"
@@ -12,6 +15,18 @@ namespace host3r::nn {
 namespace {
 
 thread_local bool t_grad_enabled = true;
+
+std::atomic<bool> g_profile_on{false};
+std::mutex g_profile_mutex;
+std::vector<OpTime> g_profile(static_cast<size_t>(OpKind::kCount));
+thread_local std::chrono::steady_clock::time_point t_last_record;
+
+double profile_now_since(std::chrono::steady_clock::time_point& last) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = last.time_since_epoch().count() == 0 ? 0.0 : std::chrono::duration<double>(now - last).count();
+  last = now;
+  return s;
+}
 
 std::shared_ptr<Node> node_of(const Tensor& t) {
   TensorImpl* impl = t.impl();
@@ -98,8 +113,30 @@ bool needs_graph(const std::vector<Tensor>& inputs) {
   return false;
 }
 
+void op_profile_enable(bool on) {
+  g_profile_on = on;
+  t_last_record = {};
+}
+
+std::vector<OpTime> op_profile() {
+  std::lock_guard lock(g_profile_mutex);
+  return g_profile;
+}
+
+void op_profile_reset() {
+  std::lock_guard lock(g_profile_mutex);
+  g_profile.assign(static_cast<size_t>(OpKind::kCount), OpTime{});
+  t_last_record = {};
+}
+
 void record(Tensor& output, OpKind op, const std::vector<Tensor>& inputs, BackwardFn backward) {
   if (!needs_graph(inputs)) return;
+  if (g_profile_on.load(std::memory_order_relaxed)) {
+    const double s = profile_now_since(t_last_record);
+    std::lock_guard lock(g_profile_mutex);
+    g_profile[static_cast<size_t>(op)].forward_s += s;
+    ++g_profile[static_cast<size_t>(op)].forward_calls;
+  }
   auto node = std::make_shared<Node>();
   node->op = op;
   node->shape = output.shape();
@@ -134,6 +171,8 @@ void run_backward(const Tensor& root, const Tensor& seed) {
   // Keeps the root's node alive while its own tensor may be dropped by a closure.
   const std::shared_ptr<Node> keep = root.impl()->node;
   NoGradGuard no_grad;
+  // The next forward op must not be charged with this backward pass (nor what follows it).
+  t_last_record = {};
   accumulate(*start, seed);
   std::vector<Node*> ready{start};
   while (!ready.empty()) {
@@ -144,7 +183,15 @@ void run_backward(const Tensor& root, const Tensor& seed) {
       std::vector<bool> needed(n->inputs.size());
       for (size_t i = 0; i < n->inputs.size(); ++i) needed[i] = n->inputs[i] != nullptr;
       InputGrads grads(std::move(needed));
+      const bool profiled = g_profile_on.load(std::memory_order_relaxed);
+      const auto t0 = profiled ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
       n->backward(n->grad, grads);
+      if (profiled) {
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::lock_guard lock(g_profile_mutex);
+        g_profile[static_cast<size_t>(n->op)].backward_s += s;
+        ++g_profile[static_cast<size_t>(n->op)].backward_calls;
+      }
       for (size_t i = 0; i < n->inputs.size(); ++i) {
         if (!n->inputs[i] || !grads.grads()[i].defined()) continue;
         const InputGrads::Region r = grads.region(i);

@@ -86,4 +86,19 @@ void record(Tensor& output, OpKind op, const std::vector<Tensor>& inputs, Backwa
 // Runs the reverse pass from `root` with seed gradient `seed` (same shape as root).
 void run_backward(const Tensor& root, const Tensor& seed);
 
+// Time per op kind of recorded (training) passes, for profiles. Forward: the time since the
+// previous record() on this thread is charged to the op being recorded (an op computes, then
+// records, so that is its own work plus any unrecorded glue before it). Backward: each node's
+// closure, timed exactly. Off by default; costs two clock reads per op when on.
+struct OpTime {
+  double forward_s = 0.0;
+  double backward_s = 0.0;
+  int64_t forward_calls = 0;
+  int64_t backward_calls = 0;
+};
+void op_profile_enable(bool on);
+// One entry per OpKind (index = static_cast<int>(kind)).
+std::vector<OpTime> op_profile();
+void op_profile_reset();
+
 }  // namespace host3r::nn

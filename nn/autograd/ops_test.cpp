@@ -272,6 +272,14 @@ TEST(Conv, Conv2dValuesAndGradients) {
   expect_grad("conv2d 1x1", [](auto& v) { return conv2d(v[0], v[1], Tensor()); }, {x, w1});
   expect_grad("conv2d patch", [](auto& v) { return conv2d(v[0], v[1], v[2], 2, 0); },
               {rand({1, 2, 4, 6}, 39), rand({3, 2, 2, 2}, 40), rand({3}, 41)});
+  // Stride 1 (data gradient by the flipped-kernel convolution), pads 0..k-1, several row blocks.
+  for (int64_t pad = 0; pad <= 2; ++pad) {
+    expect_values(conv2d(x, w, b, 1, pad), naive_conv(x, w, b, 1, pad).to_vector(), 1e-5f);
+    expect_grad("conv2d stride 1", [pad](auto& v) { return conv2d(v[0], v[1], v[2], 1, pad); }, {x, w, b});
+  }
+  const Tensor xl = rand({3, 4, 37, 29}, 48), wl = rand({5, 4, 3, 3}, 49), bl = rand({5}, 50);
+  expect_values(conv2d(xl, wl, bl, 1, 1), naive_conv(xl, wl, bl, 1, 1).to_vector(), 1e-4f);
+  expect_values(conv2d(xl, wl, bl, 2, 1), naive_conv(xl, wl, bl, 2, 1).to_vector(), 1e-4f);
 }
 
 TEST(Conv, ConvTranspose2dIsTheAdjointOfConv2d) {

@@ -1,5 +1,6 @@
 #include "nn/autograd/ops/im2col.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "nn/autograd/kernels.h"
@@ -35,6 +36,35 @@ void im2col(const float* image, const ConvGeometry& g, float* col) {
       }
     }
   });
+}
+
+void im2col_rows(const float* image, const ConvGeometry& g, int64_t oy0, int64_t oy1, float* col) {
+  const int64_t n = (oy1 - oy0) * g.out_w;
+  for (int64_t r = 0; r < g.rows(); ++r) {
+    const int64_t j = r % g.kw, i = (r / g.kw) % g.kh, c = r / (g.kw * g.kh);
+    const float* plane = image + c * g.height * g.width;
+    float* out = col + r * n;
+    // Output columns whose input x lies inside the image: [ox_lo, ox_hi).
+    const int64_t x0 = j - g.pad;
+    const int64_t ox_lo = std::min(g.out_w, x0 >= 0 ? int64_t{0} : (-x0 + g.stride - 1) / g.stride);
+    const int64_t ox_hi = std::max(ox_lo, std::min(g.out_w, (g.width - x0 + g.stride - 1) / g.stride));
+    for (int64_t oy = oy0; oy < oy1; ++oy) {
+      const int64_t y = oy * g.stride - g.pad + i;
+      float* o = out + (oy - oy0) * g.out_w;
+      if (y < 0 || y >= g.height) {
+        std::memset(o, 0, sizeof(float) * g.out_w);
+        continue;
+      }
+      const float* row = plane + y * g.width;
+      for (int64_t ox = 0; ox < ox_lo; ++ox) o[ox] = 0.0f;
+      if (g.stride == 1) {
+        if (ox_hi > ox_lo) std::memcpy(o + ox_lo, row + x0 + ox_lo, sizeof(float) * (ox_hi - ox_lo));
+      } else {
+        for (int64_t ox = ox_lo; ox < ox_hi; ++ox) o[ox] = row[x0 + ox * g.stride];
+      }
+      for (int64_t ox = ox_hi; ox < g.out_w; ++ox) o[ox] = 0.0f;
+    }
+  }
 }
 
 void col2im_add(const float* col, const ConvGeometry& g, float* image) {

@@ -17,6 +17,8 @@ struct ConvGeometry {
 };
 
 void im2col(const float* image, const ConvGeometry& g, float* col);
+// The columns of output rows [oy0, oy1) only, serially: col is [C * kh * kw, (oy1 - oy0) * Wo].
+void im2col_rows(const float* image, const ConvGeometry& g, int64_t oy0, int64_t oy1, float* col);
 // Adds the columns back into the image (image must be initialised).
 void col2im_add(const float* col, const ConvGeometry& g, float* image);
 // Per-channel sums of a contiguous [B, C, H, W] tensor: the bias gradient, shape [C].
