@@ -9,6 +9,7 @@
 // optimiser step and the unattributed rest, averaged over the timed iterations.
 // --table-out writes the weight table (names, shapes) so the PyTorch side builds the same model.
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -29,6 +30,16 @@
 
 using namespace host3r;
 using nn::Tensor;
+
+namespace {
+// CPU seconds of all threads of the process: on a shared, overloaded machine a steadier
+// measure of the work than wall time.
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   std::string config, mode = "forward", table_out;
@@ -78,7 +89,7 @@ int main(int argc, char** argv) {
     opt = std::make_unique<nn::AdamW>(net.parameters(), nn::AdamWOptions{1e-4f, 0.9f, 0.95f, 1e-8f, 0.05f});
   }
   const double setup_rss = static_cast<double>(core::peak_rss_bytes());
-  std::vector<double> times;
+  std::vector<double> times, cpu_times;
   double fwd_s = 0.0, bwd_s = 0.0, opt_s = 0.0;
   for (int it = 0; it < warmup + iters; ++it) {
     if (profile && it == warmup) {
@@ -88,6 +99,7 @@ int main(int argc, char** argv) {
       nn::gemm_stats_enable(true);
     }
     core::Timer timer;
+    const double cpu0 = cpu_seconds();
     if (mode == "forward") {
       const nn::PairOutput out = net.infer(img1, img2);
       (void)out;
@@ -109,7 +121,10 @@ int main(int argc, char** argv) {
         opt_s += timer.seconds() - t_bwd;
       }
     }
-    if (it >= warmup) times.push_back(timer.seconds());
+    if (it >= warmup) {
+      times.push_back(timer.seconds());
+      cpu_times.push_back(cpu_seconds() - cpu0);
+    }
   }
   if (profile && mode == "train") {
     const auto prof = nn::op_profile();
@@ -132,6 +147,7 @@ int main(int argc, char** argv) {
                  g.calls / n, 1e-9 * g.flops / n, 1e-9 * g.flops / g.seconds);
   }
   std::sort(times.begin(), times.end());
+  std::sort(cpu_times.begin(), cpu_times.end());
   const char* core = std::getenv("OPENBLAS_CORETYPE");
   nlohmann::json j = {{"impl", "host3r"},
                       {"mode", mode},
@@ -142,6 +158,7 @@ int main(int argc, char** argv) {
                       {"parameters", net.num_parameters()},
                       {"median_s", times[times.size() / 2]},
                       {"times_s", times},
+                      {"median_cpu_s", cpu_times[cpu_times.size() / 2]},
                       {"peak_rss_mb", core::peak_rss_bytes() / 1048576.0},
                       {"peak_over_setup_mb", (core::peak_rss_bytes() - setup_rss) / 1048576.0},
                       {"openblas_coretype", core != nullptr ? core : "(unset)"}};

@@ -99,6 +99,9 @@ bool grad_enabled() { return t_grad_enabled; }
 NoGradGuard::NoGradGuard() : previous_(t_grad_enabled) { t_grad_enabled = false; }
 NoGradGuard::~NoGradGuard() { t_grad_enabled = previous_; }
 
+GradModeGuard::GradModeGuard(bool enabled) : previous_(t_grad_enabled) { t_grad_enabled = enabled; }
+GradModeGuard::~GradModeGuard() { t_grad_enabled = previous_; }
+
 bool needs_graph(std::initializer_list<const Tensor*> inputs) {
   if (!t_grad_enabled) return false;
   for (const Tensor* t : inputs)
@@ -207,6 +210,44 @@ void run_backward(const Tensor& root, const Tensor& seed) {
     for (const auto& in : n->inputs)
       if (in && --pending[in.get()] == 0) ready.push_back(in.get());
   }
+}
+
+}  // namespace host3r::nn
+
+namespace host3r::nn {
+
+Tensor checkpoint(const CheckpointFn& fn, const std::vector<Tensor>& inputs, const std::vector<Tensor>& params) {
+  std::vector<Tensor> all = inputs;
+  all.insert(all.end(), params.begin(), params.end());
+  if (!needs_graph(all)) return fn(inputs);
+  std::vector<Tensor> detached;
+  detached.reserve(inputs.size());
+  for (const Tensor& t : inputs) detached.push_back(t.detach());
+  Tensor out;
+  {
+    NoGradGuard no_grad;
+    out = fn(detached);
+  }
+  // The recomputation starts from the inputs' buffers: they are alive as long as the node is.
+  record(out, OpKind::kCheckpoint, all, [fn, detached](const Tensor& g, InputGrads& grads) {
+    std::vector<Tensor> leaves;
+    leaves.reserve(detached.size());
+    for (size_t i = 0; i < detached.size(); ++i) {
+      Tensor leaf = detached[i].detach();
+      if (grads.needed(i)) leaf.set_requires_grad(true);
+      leaves.push_back(std::move(leaf));
+    }
+    Tensor again;
+    {
+      GradModeGuard grad_on(true);
+      again = fn(leaves);
+    }
+    if (!again.requires_grad()) return;
+    run_backward(again, g);
+    for (size_t i = 0; i < leaves.size(); ++i)
+      if (grads.needed(i) && leaves[i].grad().defined()) grads.set(i, leaves[i].grad());
+  });
+  return out;
 }
 
 }  // namespace host3r::nn

@@ -75,6 +75,18 @@ class NoGradGuard {
   bool previous_;
 };
 
+// Sets grad mode (on or off) for its scope, restoring the previous mode at exit.
+class GradModeGuard {
+ public:
+  explicit GradModeGuard(bool enabled);
+  ~GradModeGuard();
+  GradModeGuard(const GradModeGuard&) = delete;
+  GradModeGuard& operator=(const GradModeGuard&) = delete;
+
+ private:
+  bool previous_;
+};
+
 // True when grad mode is on and any input requires grad: an op should then prepare to record.
 bool needs_graph(std::initializer_list<const Tensor*> inputs);
 bool needs_graph(const std::vector<Tensor>& inputs);
@@ -85,6 +97,17 @@ void record(Tensor& output, OpKind op, const std::vector<Tensor>& inputs, Backwa
 
 // Runs the reverse pass from `root` with seed gradient `seed` (same shape as root).
 void run_backward(const Tensor& root, const Tensor& seed);
+
+// Activation recomputation (gradient checkpointing, Chen et al. 2016, "Training Deep Nets
+// with Sublinear Memory Cost"): runs fn(inputs) without recording, so none of its
+// intermediate activations is kept, and records one kCheckpoint node. Its backward runs fn
+// again with grad on, from fresh leaves holding the inputs' values, and backpropagates through
+// that recomputed graph: gradients reach the inputs through the node and every tensor fn
+// captured (parameters) directly, as in a plain forward pass. `params` lists the captured
+// tensors that may require grad: they decide whether the node is recorded. fn must be
+// deterministic (same values when run again). Costs one extra forward pass of fn.
+using CheckpointFn = std::function<Tensor(const std::vector<Tensor>& inputs)>;
+Tensor checkpoint(const CheckpointFn& fn, const std::vector<Tensor>& inputs, const std::vector<Tensor>& params);
 
 // Time per op kind of recorded (training) passes, for profiles. Forward: the time since the
 // previous record() on this thread is charged to the op being recorded (an op computes, then

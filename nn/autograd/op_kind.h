@@ -45,6 +45,7 @@ enum class OpKind : int32_t {
   kUpsampleBilinear,
   kWhere,
   kMaskedSelect,
+  kCheckpoint,
   kCount
 };
 

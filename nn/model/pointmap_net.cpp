@@ -225,6 +225,14 @@ Tensor PointmapNet::decoder_block(const std::string& b, const Tensor& x, const T
   return add(h, mlp(b + ".mlp", layer_norm(h, p(b + ".norm3.weight"), p(b + ".norm3.bias"), eps)));
 }
 
+std::vector<Tensor> PointmapNet::block_params(const std::string& prefix) const {
+  std::vector<Tensor> out;
+  const std::string p = prefix + ".";
+  for (const auto& w : table_)
+    if (w.name.compare(0, p.size(), p) == 0) out.push_back(params_.at(w.name));
+  return out;
+}
+
 Tensor PointmapNet::encode(const Tensor& img, int64_t& grid_h, int64_t& grid_w) const {
   const int64_t ps = config_.patch_size;
   if (img.ndim() != 4 || img.size(1) != 3 || img.size(2) % ps != 0 || img.size(3) % ps != 0) {
@@ -240,7 +248,15 @@ Tensor PointmapNet::encode(const Tensor& img, int64_t& grid_h, int64_t& grid_w) 
   const Tensor& w = p("patch_embed.proj.weight");
   Tensor x = linear(patches, reshape(w, {config_.enc_dim, 3 * ps * ps}), p("patch_embed.proj.bias"));
   const RopePositions pos = RopePositions::grid(grid_h, grid_w);
-  for (int64_t i = 0; i < config_.enc_depth; ++i) x = encoder_block(i, x, pos);
+  const bool ckpt = recompute_ && grad_enabled();
+  for (int64_t i = 0; i < config_.enc_depth; ++i) {
+    if (ckpt) {
+      x = checkpoint([this, i, pos](const std::vector<Tensor>& in) { return encoder_block(i, in[0], pos); }, {x},
+                     block_params(idx("enc_blocks", i)));
+    } else {
+      x = encoder_block(i, x, pos);
+    }
+  }
   return layer_norm(x, p("enc_norm.weight"), p("enc_norm.bias"), 1e-6f);
 }
 
@@ -340,9 +356,18 @@ PairOutput PointmapNet::forward(const Tensor& img1, const Tensor& img2, PairTrac
   Tensor x2 = linear(e2, p("decoder_embed.weight"), p("decoder_embed.bias"));
   e1 = Tensor();
   e2 = Tensor();
+  const bool ckpt = recompute_ && grad_enabled();
+  auto block = [&](const std::string& name, const Tensor& x, const Tensor& y, const RopePositions& xpos,
+                   const RopePositions& ypos) {
+    if (!ckpt) return decoder_block(name, x, y, xpos, ypos);
+    return checkpoint([this, name, xpos, ypos](const std::vector<Tensor>& in) {
+                        return decoder_block(name, in[0], in[1], xpos, ypos);
+                      },
+                      {x, y}, block_params(name));
+  };
   for (int64_t i = 1; i <= depth; ++i) {
-    Tensor n1 = decoder_block(idx("dec_blocks", i - 1), x1, x2, pos1, pos2);
-    Tensor n2 = decoder_block(idx("dec_blocks2", i - 1), x2, x1, pos2, pos1);
+    Tensor n1 = block(idx("dec_blocks", i - 1), x1, x2, pos1, pos2);
+    Tensor n2 = block(idx("dec_blocks2", i - 1), x2, x1, pos2, pos1);
     x1 = std::move(n1);
     x2 = std::move(n2);
     if (i < depth && wanted(i)) {

@@ -70,6 +70,14 @@ class PointmapNet {
   // mask_token normal(0, 0.02); DPT convolutions PyTorch's default uniform(+-1/sqrt(fan_in)).
   void init_vit(core::Rng& rng);
 
+  // Activation recomputation per transformer block (off by default): when on, a recorded
+  // forward keeps only each encoder/decoder block's inputs and recomputes the block's
+  // activations during backward (graph.h checkpoint()), which lets ViT-Large configurations
+  // train in far less memory for about one extra forward pass of the blocks. Results and
+  // gradients are the same. The network must outlive the backward pass of a forward it ran.
+  void set_recompute(bool on) { recompute_ = on; }
+  bool recompute() const { return recompute_; }
+
   // Full forward pass, recorded for backward when parameters require grad.
   PairOutput forward(const Tensor& img1, const Tensor& img2, PairTrace* trace = nullptr) const;
   // No-grad forward pass for inference.
@@ -90,12 +98,15 @@ class PointmapNet {
   Tensor encoder_block(int64_t i, const Tensor& x, const RopePositions& pos) const;
   Tensor decoder_block(const std::string& prefix, const Tensor& x, const Tensor& y, const RopePositions& xpos,
                        const RopePositions& ypos) const;
+  // The parameters whose names start with prefix + "." (one block's).
+  std::vector<Tensor> block_params(const std::string& prefix) const;
   Tensor dpt_head(const std::string& prefix, const std::vector<Tensor>& token_maps, int64_t grid_h,
                   int64_t grid_w) const;
 
   PointmapNetConfig config_;
   std::vector<WeightSpec> table_;
   std::unordered_map<std::string, Tensor> params_;
+  bool recompute_ = false;
 };
 
 }  // namespace host3r::nn

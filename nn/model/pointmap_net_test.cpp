@@ -9,6 +9,7 @@
 #include "core/io/config.h"
 #include "core/io/safetensors.h"
 #include "core/util/rng.h"
+#include "nn/autograd/buffer_pool.h"
 #include "nn/autograd/graph.h"
 #include "nn/model/preprocess.h"
 #include "nn/model/weight_io.h"
@@ -126,6 +127,64 @@ TEST(PointmapNet, PostprocessExpm1DistanceAndConf) {
   EXPECT_EQ(p[3], 0.0f);  // zero vector stays zero
   EXPECT_NEAR(v.conf.to_vector()[0], 1 + std::exp(0.5), 1e-5);
   EXPECT_NEAR(v.conf.to_vector()[1], 1 + std::exp(-2.0), 1e-6);
+}
+
+// Loss and parameter gradients of one training step, and the peak of pool bytes in use.
+struct StepResult {
+  float loss = 0.0f;
+  std::vector<std::vector<float>> grads;
+  int64_t peak_bytes = 0;
+};
+StepResult train_step(PointmapNet& net, const Tensor& img1, const Tensor& img2) {
+  for (Tensor t : net.parameters()) t.zero_grad();
+  BufferPool::instance().reset_peak();
+  const int64_t before = BufferPool::instance().stats().bytes_in_use;
+  const PairOutput out = net.forward(img1, img2);
+  const Tensor loss = add(mean(mul(out.view1.conf, norm(out.view1.pts3d, {3}))), mean(out.view2.pts3d));
+  loss.backward();
+  StepResult r;
+  r.loss = loss.item();
+  r.peak_bytes = BufferPool::instance().stats().peak_bytes_in_use - before;
+  for (const Tensor& t : net.parameters()) r.grads.push_back(t.grad().defined() ? t.grad().to_vector() : std::vector<float>{});
+  return r;
+}
+
+TEST(PointmapNet, ActivationRecomputationGivesTheSameGradientsInLessMemory) {
+  PointmapNet net(load("tiny"));
+  core::Rng rng(21);
+  net.init_vit(rng);
+  net.set_requires_grad(true);
+  const Tensor img1 = Tensor::uniform({2, 3, 64, 96}, rng, -1.0f, 1.0f);
+  const Tensor img2 = Tensor::uniform({2, 3, 64, 96}, rng, -1.0f, 1.0f);
+  const StepResult plain = train_step(net, img1, img2);
+  net.set_recompute(true);
+  const StepResult again = train_step(net, img1, img2);
+  EXPECT_EQ(again.loss, plain.loss);
+  ASSERT_EQ(again.grads.size(), plain.grads.size());
+  size_t with_grad = 0;
+  for (size_t i = 0; i < plain.grads.size(); ++i) {
+    ASSERT_EQ(again.grads[i].size(), plain.grads[i].size()) << net.table()[i].name;
+    with_grad += plain.grads[i].empty() ? 0 : 1;
+    for (size_t k = 0; k < plain.grads[i].size(); ++k)
+      ASSERT_NEAR(again.grads[i][k], plain.grads[i][k], 1e-6f * (1.0f + std::fabs(plain.grads[i][k])))
+          << net.table()[i].name << " element " << k;
+  }
+  EXPECT_GT(with_grad, plain.grads.size() / 2);
+  EXPECT_LT(again.peak_bytes, plain.peak_bytes) << plain.peak_bytes << " vs " << again.peak_bytes;
+
+  // With the linear head the blocks' activations dominate: recomputation keeps far fewer.
+  PointmapNetConfig lc = load("tiny");
+  lc.head = HeadKind::kLinear;
+  PointmapNet lin(lc);
+  lin.init_vit(rng);
+  lin.set_requires_grad(true);
+  const Tensor big1 = Tensor::uniform({1, 3, 192, 256}, rng, -1.0f, 1.0f);
+  const Tensor big2 = Tensor::uniform({1, 3, 192, 256}, rng, -1.0f, 1.0f);
+  const StepResult lplain = train_step(lin, big1, big2);
+  lin.set_recompute(true);
+  const StepResult lagain = train_step(lin, big1, big2);
+  EXPECT_EQ(lagain.loss, lplain.loss);
+  EXPECT_LT(lagain.peak_bytes, lplain.peak_bytes * 13 / 20) << lplain.peak_bytes << " vs " << lagain.peak_bytes;
 }
 
 TEST(PointmapNet, SafetensorsRoundTripAndAliases) {

@@ -1,5 +1,7 @@
 // Bilinear resampling of NCHW images with torch.nn.functional.interpolate's source-index
-// rules for align_corners true and false. The backward scatters into each input plane.
+// rules for align_corners true and false. Separable: a horizontal pass into a per-thread buffer
+// of H x out_w, then a vectorised vertical blend of its rows; the backward runs the two passes'
+// adjoints in the opposite order (vertical scatter of whole rows, then a horizontal scatter).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -46,19 +48,26 @@ Tensor upsample_bilinear(const Tensor& x, int64_t out_h, int64_t out_w, bool ali
   const float* pi = xc.data();
   float* po = out.data();
   kernels::parallel_for(planes, out_h * out_w * 4, [&](int64_t begin, int64_t end) {
+    std::vector<float> rows(static_cast<size_t>(H * out_w));
     for (int64_t p = begin; p < end; ++p) {
       const float* in = pi + p * H * W;
       float* o = po + p * out_h * out_w;
-      for (int64_t y = 0; y < out_h; ++y) {
-        const Tap a = (*ty)[y];
-        const float* r0 = in + a.i0 * W;
-        const float* r1 = in + a.i1 * W;
+      for (int64_t y = 0; y < H; ++y) {
+        const float* r = in + y * W;
+        float* t = rows.data() + y * out_w;
         for (int64_t xx = 0; xx < out_w; ++xx) {
           const Tap b = (*tx)[xx];
-          const float top = r0[b.i0] + b.w1 * (r0[b.i1] - r0[b.i0]);
-          const float bot = r1[b.i0] + b.w1 * (r1[b.i1] - r1[b.i0]);
-          o[y * out_w + xx] = top + a.w1 * (bot - top);
+          t[xx] = r[b.i0] + b.w1 * (r[b.i1] - r[b.i0]);
         }
+      }
+      for (int64_t y = 0; y < out_h; ++y) {
+        const Tap a = (*ty)[y];
+        const float* t0 = rows.data() + a.i0 * out_w;
+        const float* t1 = rows.data() + a.i1 * out_w;
+        float* oy = o + y * out_w;
+        const float w1 = a.w1;
+#pragma omp simd
+        for (int64_t xx = 0; xx < out_w; ++xx) oy[xx] = t0[xx] + w1 * (t1[xx] - t0[xx]);
       }
     }
   });
@@ -70,18 +79,29 @@ Tensor upsample_bilinear(const Tensor& x, int64_t out_h, int64_t out_w, bool ali
     const float* pg = gc.data();
     float* px = gx.data();
     kernels::parallel_for(planes, oh * ow * 4, [&](int64_t begin, int64_t end) {
+      std::vector<float> rows(static_cast<size_t>(H * ow));
       for (int64_t p = begin; p < end; ++p) {
         const float* gp = pg + p * oh * ow;
         float* d = px + p * H * W;
+        std::fill(rows.begin(), rows.end(), 0.0f);
         for (int64_t y = 0; y < oh; ++y) {
           const Tap a = (*ty)[y];
+          float* t0 = rows.data() + a.i0 * ow;
+          float* t1 = rows.data() + a.i1 * ow;
+          const float* gy = gp + y * ow;
+          const float w1 = a.w1, w0 = 1.0f - a.w1;
+#pragma omp simd
+          for (int64_t xx = 0; xx < ow; ++xx) t0[xx] += w0 * gy[xx];
+#pragma omp simd
+          for (int64_t xx = 0; xx < ow; ++xx) t1[xx] += w1 * gy[xx];
+        }
+        for (int64_t y = 0; y < H; ++y) {
+          const float* t = rows.data() + y * ow;
+          float* dy = d + y * W;
           for (int64_t xx = 0; xx < ow; ++xx) {
             const Tap b = (*tx)[xx];
-            const float v = gp[y * ow + xx];
-            d[a.i0 * W + b.i0] += (1.0f - a.w1) * (1.0f - b.w1) * v;
-            d[a.i0 * W + b.i1] += (1.0f - a.w1) * b.w1 * v;
-            d[a.i1 * W + b.i0] += a.w1 * (1.0f - b.w1) * v;
-            d[a.i1 * W + b.i1] += a.w1 * b.w1 * v;
+            dy[b.i0] += (1.0f - b.w1) * t[xx];
+            dy[b.i1] += b.w1 * t[xx];
           }
         }
       }
