@@ -149,25 +149,33 @@ StepResult train_step(PointmapNet& net, const Tensor& img1, const Tensor& img2) 
   return r;
 }
 
-TEST(PointmapNet, ActivationRecomputationGivesTheSameGradientsInLessMemory) {
-  PointmapNet net(load("tiny"));
-  core::Rng rng(21);
+// One step without, then one with activation recomputation, on a freshly initialised net.
+std::pair<StepResult, StepResult> without_and_with_recompute(const PointmapNetConfig& config, const Dims& image,
+                                                             core::Rng& rng) {
+  PointmapNet net(config);
   net.init_vit(rng);
   net.set_requires_grad(true);
-  const Tensor img1 = Tensor::uniform({2, 3, 64, 96}, rng, -1.0f, 1.0f);
-  const Tensor img2 = Tensor::uniform({2, 3, 64, 96}, rng, -1.0f, 1.0f);
+  const Tensor img1 = Tensor::uniform(image, rng, -1.0f, 1.0f);
+  const Tensor img2 = Tensor::uniform(image, rng, -1.0f, 1.0f);
   const StepResult plain = train_step(net, img1, img2);
   net.set_recompute(true);
-  const StepResult again = train_step(net, img1, img2);
+  StepResult again = train_step(net, img1, img2);
   EXPECT_EQ(again.loss, plain.loss);
+  return {plain, std::move(again)};
+}
+
+TEST(PointmapNet, ActivationRecomputationGivesTheSameGradientsInLessMemory) {
+  core::Rng rng(21);
+  const std::vector<WeightSpec> table = weight_table(load("tiny"));
+  const auto [plain, again] = without_and_with_recompute(load("tiny"), {2, 3, 64, 96}, rng);
   ASSERT_EQ(again.grads.size(), plain.grads.size());
   size_t with_grad = 0;
   for (size_t i = 0; i < plain.grads.size(); ++i) {
-    ASSERT_EQ(again.grads[i].size(), plain.grads[i].size()) << net.table()[i].name;
+    ASSERT_EQ(again.grads[i].size(), plain.grads[i].size()) << table[i].name;
     with_grad += plain.grads[i].empty() ? 0 : 1;
     for (size_t k = 0; k < plain.grads[i].size(); ++k)
       ASSERT_NEAR(again.grads[i][k], plain.grads[i][k], 1e-6f * (1.0f + std::fabs(plain.grads[i][k])))
-          << net.table()[i].name << " element " << k;
+          << table[i].name << " element " << k;
   }
   EXPECT_GT(with_grad, plain.grads.size() / 2);
   EXPECT_LT(again.peak_bytes, plain.peak_bytes) << plain.peak_bytes << " vs " << again.peak_bytes;
@@ -175,15 +183,7 @@ TEST(PointmapNet, ActivationRecomputationGivesTheSameGradientsInLessMemory) {
   // With the linear head the blocks' activations dominate: recomputation keeps far fewer.
   PointmapNetConfig lc = load("tiny");
   lc.head = HeadKind::kLinear;
-  PointmapNet lin(lc);
-  lin.init_vit(rng);
-  lin.set_requires_grad(true);
-  const Tensor big1 = Tensor::uniform({1, 3, 192, 256}, rng, -1.0f, 1.0f);
-  const Tensor big2 = Tensor::uniform({1, 3, 192, 256}, rng, -1.0f, 1.0f);
-  const StepResult lplain = train_step(lin, big1, big2);
-  lin.set_recompute(true);
-  const StepResult lagain = train_step(lin, big1, big2);
-  EXPECT_EQ(lagain.loss, lplain.loss);
+  const auto [lplain, lagain] = without_and_with_recompute(lc, {1, 3, 192, 256}, rng);
   EXPECT_LT(lagain.peak_bytes, lplain.peak_bytes * 13 / 20) << lplain.peak_bytes << " vs " << lagain.peak_bytes;
 }
 
