@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <atomic>
+#include <chrono>
+#include <mutex>
 #include <unordered_map>
 
 #include "core/util/check.h"
@@ -12,6 +15,18 @@ namespace host3r::nn {
 namespace {
 
 thread_local bool t_grad_enabled = true;
+
+std::atomic<bool> g_profile_on{false};
+std::mutex g_profile_mutex;
+std::vector<OpTime> g_profile(static_cast<size_t>(OpKind::kCount));
+thread_local std::chrono::steady_clock::time_point t_last_record;
+
+double profile_now_since(std::chrono::steady_clock::time_point& last) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = last.time_since_epoch().count() == 0 ? 0.0 : std::chrono::duration<double>(now - last).count();
+  last = now;
+  return s;
+}
 
 std::shared_ptr<Node> node_of(const Tensor& t) {
   TensorImpl* impl = t.impl();
@@ -84,6 +99,9 @@ bool grad_enabled() { return t_grad_enabled; }
 NoGradGuard::NoGradGuard() : previous_(t_grad_enabled) { t_grad_enabled = false; }
 NoGradGuard::~NoGradGuard() { t_grad_enabled = previous_; }
 
+GradModeGuard::GradModeGuard(bool enabled) : previous_(t_grad_enabled) { t_grad_enabled = enabled; }
+GradModeGuard::~GradModeGuard() { t_grad_enabled = previous_; }
+
 bool needs_graph(std::initializer_list<const Tensor*> inputs) {
   if (!t_grad_enabled) return false;
   for (const Tensor* t : inputs)
@@ -98,8 +116,30 @@ bool needs_graph(const std::vector<Tensor>& inputs) {
   return false;
 }
 
+void op_profile_enable(bool on) {
+  g_profile_on = on;
+  t_last_record = {};
+}
+
+std::vector<OpTime> op_profile() {
+  std::lock_guard lock(g_profile_mutex);
+  return g_profile;
+}
+
+void op_profile_reset() {
+  std::lock_guard lock(g_profile_mutex);
+  g_profile.assign(static_cast<size_t>(OpKind::kCount), OpTime{});
+  t_last_record = {};
+}
+
 void record(Tensor& output, OpKind op, const std::vector<Tensor>& inputs, BackwardFn backward) {
   if (!needs_graph(inputs)) return;
+  if (g_profile_on.load(std::memory_order_relaxed)) {
+    const double s = profile_now_since(t_last_record);
+    std::lock_guard lock(g_profile_mutex);
+    g_profile[static_cast<size_t>(op)].forward_s += s;
+    ++g_profile[static_cast<size_t>(op)].forward_calls;
+  }
   auto node = std::make_shared<Node>();
   node->op = op;
   node->shape = output.shape();
@@ -134,6 +174,8 @@ void run_backward(const Tensor& root, const Tensor& seed) {
   // Keeps the root's node alive while its own tensor may be dropped by a closure.
   const std::shared_ptr<Node> keep = root.impl()->node;
   NoGradGuard no_grad;
+  // The next forward op must not be charged with this backward pass (nor what follows it).
+  t_last_record = {};
   accumulate(*start, seed);
   std::vector<Node*> ready{start};
   while (!ready.empty()) {
@@ -144,7 +186,15 @@ void run_backward(const Tensor& root, const Tensor& seed) {
       std::vector<bool> needed(n->inputs.size());
       for (size_t i = 0; i < n->inputs.size(); ++i) needed[i] = n->inputs[i] != nullptr;
       InputGrads grads(std::move(needed));
+      const bool profiled = g_profile_on.load(std::memory_order_relaxed);
+      const auto t0 = profiled ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
       n->backward(n->grad, grads);
+      if (profiled) {
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::lock_guard lock(g_profile_mutex);
+        g_profile[static_cast<size_t>(n->op)].backward_s += s;
+        ++g_profile[static_cast<size_t>(n->op)].backward_calls;
+      }
       for (size_t i = 0; i < n->inputs.size(); ++i) {
         if (!n->inputs[i] || !grads.grads()[i].defined()) continue;
         const InputGrads::Region r = grads.region(i);
@@ -160,6 +210,44 @@ void run_backward(const Tensor& root, const Tensor& seed) {
     for (const auto& in : n->inputs)
       if (in && --pending[in.get()] == 0) ready.push_back(in.get());
   }
+}
+
+}  // namespace host3r::nn
+
+namespace host3r::nn {
+
+Tensor checkpoint(const CheckpointFn& fn, const std::vector<Tensor>& inputs, const std::vector<Tensor>& params) {
+  std::vector<Tensor> all = inputs;
+  all.insert(all.end(), params.begin(), params.end());
+  if (!needs_graph(all)) return fn(inputs);
+  std::vector<Tensor> detached;
+  detached.reserve(inputs.size());
+  for (const Tensor& t : inputs) detached.push_back(t.detach());
+  Tensor out;
+  {
+    NoGradGuard no_grad;
+    out = fn(detached);
+  }
+  // The recomputation starts from the inputs' buffers: they are alive as long as the node is.
+  record(out, OpKind::kCheckpoint, all, [fn, detached](const Tensor& g, InputGrads& grads) {
+    std::vector<Tensor> leaves;
+    leaves.reserve(detached.size());
+    for (size_t i = 0; i < detached.size(); ++i) {
+      Tensor leaf = detached[i].detach();
+      if (grads.needed(i)) leaf.set_requires_grad(true);
+      leaves.push_back(std::move(leaf));
+    }
+    Tensor again;
+    {
+      GradModeGuard grad_on(true);
+      again = fn(leaves);
+    }
+    if (!again.requires_grad()) return;
+    run_backward(again, g);
+    for (size_t i = 0; i < leaves.size(); ++i)
+      if (grads.needed(i) && leaves[i].grad().defined()) grads.set(i, leaves[i].grad());
+  });
+  return out;
 }
 
 }  // namespace host3r::nn
