@@ -47,3 +47,16 @@ host3r_add_test(train_torch
 if(TARGET test_train_torch)
   target_compile_definitions(test_train_torch PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# mpirun -np 2 training == one process with the doubled batch (label "mpi", a few seconds).
+if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY AND MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
+  add_executable(test_train_mpi dist_mpi_test.cpp)
+  target_compile_options(test_train_mpi PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
+  target_link_libraries(test_train_mpi PRIVATE host3r::train host3r::train_testing GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_train_mpi PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME train_mpi
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe ${MPIEXEC_PREFLAGS}
+                   $<TARGET_FILE:test_train_mpi> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(train_mpi PROPERTIES LABELS "mpi" TIMEOUT 120
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+endif()

@@ -102,7 +102,7 @@ void Communicator::broadcast_tensors(const std::vector<nn::Tensor>& tensors) con
   }
 }
 
-void Communicator::allreduce_mean_grads(const std::vector<nn::Tensor>& params, size_t bucket_floats) const {
+void Communicator::allreduce_sum_grads(const std::vector<nn::Tensor>& params, size_t bucket_floats) const {
   if (size_ == 1) return;
   // Which parameters have a gradient anywhere (ranks that skipped backward have none).
   std::vector<double> has(params.size(), 0.0);
@@ -121,7 +121,6 @@ void Communicator::allreduce_mean_grads(const std::vector<nn::Tensor>& params, s
     HOST3R_CHECK(g.is_contiguous());
     grads.push_back(g);
   }
-  const float inv = 1.0f / float(size_);
   std::vector<float> bucket;
   bucket.reserve(bucket_floats);
   size_t first = 0;
@@ -130,7 +129,7 @@ void Communicator::allreduce_mean_grads(const std::vector<nn::Tensor>& params, s
     size_t off = 0;
     for (size_t k = first; k < end; ++k) {
       float* d = grads[k].data();
-      for (int64_t j = 0; j < grads[k].numel(); ++j) d[j] = bucket[off++] * inv;
+      for (int64_t j = 0; j < grads[k].numel(); ++j) d[j] = bucket[off++];
     }
     bucket.clear();
     first = end;

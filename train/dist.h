@@ -36,10 +36,10 @@ class Communicator {
 
   // Every tensor's values from rank 0 (contiguous tensors).
   void broadcast_tensors(const std::vector<nn::Tensor>& tensors) const;
-  // Average of the gradients of `params` over the ranks, in buckets of bucket_floats; a
+  // Sum of the gradients of `params` over the ranks, in buckets of bucket_floats; a
   // parameter without a gradient contributes zeros (its gradient is created when any rank
   // has one).
-  void allreduce_mean_grads(const std::vector<nn::Tensor>& params, size_t bucket_floats = size_t(1) << 20) const;
+  void allreduce_sum_grads(const std::vector<nn::Tensor>& params, size_t bucket_floats = size_t(1) << 20) const;
 
  private:
   Communicator(int rank, int size, bool mpi) : rank_(rank), size_(size), mpi_(mpi) {}

@@ -19,7 +19,7 @@ Tensor avg_distance(const Tensor& p1, const Tensor& p2, const Tensor& count) {
 
 LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, const Tensor& pts2, const Tensor& conf2,
                                       const Tensor& gt1, const Tensor& gt2, const Tensor& mask1, const Tensor& mask2,
-                                      float alpha) {
+                                      float alpha, const LossDenominators* denominators) {
   HOST3R_CHECK(pts1.ndim() == 4 && pts1.size(3) == 3 && pts2.ndim() == 4 && pts2.size(3) == 3);
   HOST3R_CHECK(mask1.ndim() == 3 && mask2.ndim() == 3);
   const Tensor zero = Tensor::zeros({1});
@@ -36,11 +36,13 @@ LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, c
   LossOutput out;
   out.valid1 = int64_t(nn::sum(mask1).item() + 0.5f);
   out.valid2 = int64_t(nn::sum(mask2).item() + 0.5f);
-  auto term = [alpha](const Tensor& c, const Tensor& l, int64_t n) {
+  auto term = [alpha](const Tensor& c, const Tensor& l, double n) {
     const Tensor t = nn::sum(nn::sub(nn::mul(c, l), nn::mul(nn::log(c), alpha)));
-    return nn::mul(t, 1.0f / float(std::max<int64_t>(n, 1)));
+    return nn::mul(t, float(1.0 / std::max(n, 1.0)));
   };
-  const Tensor t1 = term(c1, l1, out.valid1), t2 = term(c2, l2, out.valid2);
+  const double n1 = denominators ? denominators->view1 : double(out.valid1);
+  const double n2 = denominators ? denominators->view2 : double(out.valid2);
+  const Tensor t1 = term(c1, l1, n1), t2 = term(c2, l2, n2);
   out.loss = nn::add(t1, t2);
   out.value = out.loss.item();
   out.term1 = t1.item();

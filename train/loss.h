@@ -25,14 +25,23 @@ struct LossOutput {
 
 // pts [B, H, W, 3] (view 1: own frame; view 2: view 1's frame), conf [B, H, W] (>= 1),
 // gt [B, H, W, 3] in view 1's frame, mask [B, H, W] with 1 = valid, 0 = ignored.
+// denominators: the valid-pixel counts that divide each view's sum (default: this batch's,
+// i.e. sum_b |V_v|). Data-parallel training passes the counts of the whole global batch, so
+// that the ranks' losses add up to the loss of the global batch and summed gradients are
+// exactly its gradient.
+struct LossDenominators {
+  double view1 = 0, view2 = 0;
+};
 LossOutput confidence_regression_loss(const nn::Tensor& pts1, const nn::Tensor& conf1, const nn::Tensor& pts2,
                                       const nn::Tensor& conf2, const nn::Tensor& gt1, const nn::Tensor& gt2,
-                                      const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha);
+                                      const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha,
+                                      const LossDenominators* denominators = nullptr);
 
 inline LossOutput confidence_regression_loss(const nn::PairOutput& out, const nn::Tensor& gt1, const nn::Tensor& gt2,
-                                             const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha) {
+                                             const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha,
+                                             const LossDenominators* denominators = nullptr) {
   return confidence_regression_loss(out.view1.pts3d, out.view1.conf, out.view2.pts3d, out.view2.conf, gt1, gt2, mask1,
-                                    mask2, alpha);
+                                    mask2, alpha, denominators);
 }
 
 }  // namespace host3r::train

@@ -286,8 +286,11 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
       Batch b = loader.next();
       if (inputs.on_batch) inputs.on_batch(b);
       HOST3R_CHECK(b.step == step && b.micro == m);
+      double counts[2] = {nn::sum(b.mask1).item(), nn::sum(b.mask2).item()};
+      comm.allreduce_sum(counts, 2);
+      const LossDenominators denominators{counts[0], counts[1]};
       const nn::PairOutput o = net.forward(b.img1, b.img2);
-      const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha);
+      const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators);
       if (!std::isfinite(l.value)) {
         finite = false;
         continue;
@@ -299,9 +302,9 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
     double shared[3] = {finite ? 0.0 : 1.0, step_loss, step_reg};
     comm.allreduce_sum(shared, 3);
     finite = shared[0] == 0.0;
-    step_loss = shared[1] / comm.size();
+    step_loss = shared[1];
     step_reg = shared[2] / comm.size();
-    if (finite) comm.allreduce_mean_grads(trainable);
+    if (finite) comm.allreduce_sum_grads(trainable);
     const double gn = finite ? opt.grad_norm() : NAN;
     state.pairs_seen += items_per_step;
     interval_items += items_per_step;
