@@ -9,7 +9,9 @@
 #include <limits>
 #include <sstream>
 
+#include "core/io/config.h"
 #include "core/io/safetensors.h"
+#include "core/util/rng.h"
 #include "core/util/check.h"
 #include "train/checkpoint.h"
 #include "train/testing/synthetic_shards.h"
@@ -166,6 +168,24 @@ TEST_F(TrainerTest, ValidationReportsPoseMetrics) {
   EXPECT_EQ(r.pairs, 2);
   EXPECT_DOUBLE_EQ(r.loss, s.validation->loss);
   EXPECT_TRUE(fs::exists(in.out_dir / "curves_val.svg"));
+}
+
+TEST_F(TrainerTest, FrozenPrefixesKeepTheirInitialWeights) {
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  c.optim.freeze = {"enc_blocks.0.", "patch_embed"};
+  const TrainInputs in = inputs("freeze");
+  run_training(c, in);
+  nn::PointmapNet init(core::load_config<nn::PointmapNetConfig>(c.model));
+  core::Rng rng(c.seed, 7);  // the trainer's initialisation stream
+  init.init_vit(rng);
+  const core::SafetensorsFile f = core::SafetensorsFile::open(in.out_dir / "model.safetensors");
+  EXPECT_EQ(f.read_f32("enc_blocks.0.attn.qkv.weight"), init.param("enc_blocks.0.attn.qkv.weight").to_vector());
+  EXPECT_EQ(f.read_f32("patch_embed.proj.weight"), init.param("patch_embed.proj.weight").to_vector());
+  EXPECT_NE(f.read_f32("enc_blocks.1.attn.qkv.weight"), init.param("enc_blocks.1.attn.qkv.weight").to_vector());
+  TrainConfig bad = c;
+  bad.optim.freeze = {"no_such_layer"};
+  EXPECT_THROW(run_training(bad, inputs("freeze_bad")), core::InputError);
 }
 
 TEST_F(TrainerTest, RefusesToOverwriteARunWithoutResume) {

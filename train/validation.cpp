@@ -39,51 +39,48 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     const LossOutput loss = confidence_regression_loss(out, b.gt1, b.gt2, b.mask1, b.mask2, alpha);
     r.loss += loss.value;
     const int w = p.width, h = p.height, n = w * h;
-    const float* pr1 = out.view1.pts3d.data();
-    const float* pr2 = out.view2.pts3d.data();
-    // Scale-aligned pointmap error of order (A, B).
-    double num = 0, den = 0;
-    for (int pass = 0; pass < 2; ++pass) {
-      const float* pr = pass == 0 ? pr1 : pr2;
-      const auto& gt = pass == 0 ? p.pts1 : p.pts2;
-      const auto& valid = pass == 0 ? p.valid1 : p.valid2;
-      for (int i = 0; i < n; ++i) {
-        if (!valid[size_t(i)]) continue;
-        for (int c = 0; c < 3; ++c) {
-          num += double(pr[3 * i + c]) * gt[size_t(3 * i + c)];
-          den += double(pr[3 * i + c]) * pr[3 * i + c];
-        }
+    const nn::Tensor pts1 = out.view1.pts3d.contiguous(), pts2 = out.view2.pts3d.contiguous();
+    const float* pr1 = pts1.data();
+    const float* pr2 = pts2.data();
+    // Scale-aligned pointmap error of order (A, B), over both views' valid pixels.
+    auto for_each_valid = [&](auto&& f) {
+      for (int pass = 0; pass < 2; ++pass) {
+        const float* pr = pass == 0 ? pr1 : pr2;
+        const auto& gt = pass == 0 ? p.pts1 : p.pts2;
+        const auto& valid = pass == 0 ? p.valid1 : p.valid2;
+        for (int i = 0; i < n; ++i)
+          if (valid[size_t(i)])
+            f(Eigen::Vector3d(pr[3 * i], pr[3 * i + 1], pr[3 * i + 2]),
+              Eigen::Vector3d(gt[size_t(3 * i)], gt[size_t(3 * i + 1)], gt[size_t(3 * i + 2)]));
       }
-    }
+    };
+    double num = 0, den = 0;
+    for_each_valid([&](const Eigen::Vector3d& a, const Eigen::Vector3d& g) {
+      num += a.dot(g);
+      den += a.squaredNorm();
+    });
     const double s = den > 0 ? num / den : 0;
     double err = 0, mag = 0;
     int64_t cnt = 0;
-    for (int pass = 0; pass < 2; ++pass) {
-      const float* pr = pass == 0 ? pr1 : pr2;
-      const auto& gt = pass == 0 ? p.pts1 : p.pts2;
-      const auto& valid = pass == 0 ? p.valid1 : p.valid2;
-      for (int i = 0; i < n; ++i) {
-        if (!valid[size_t(i)]) continue;
-        const Eigen::Vector3d a(pr[3 * i], pr[3 * i + 1], pr[3 * i + 2]);
-        const Eigen::Vector3d g(gt[size_t(3 * i)], gt[size_t(3 * i + 1)], gt[size_t(3 * i + 2)]);
-        err += (s * a - g).norm();
-        mag += g.norm();
-        ++cnt;
-      }
-    }
+    for_each_valid([&](const Eigen::Vector3d& a, const Eigen::Vector3d& g) {
+      err += (s * a - g).norm();
+      mag += g.norm();
+      ++cnt;
+    });
     if (cnt > 0 && mag > 0) {
       r.pointmap_rel_error += err / mag;
       r.pointmap_error_mm += err / double(cnt) * 1000.0;
     }
     // Relative pose: focal of view B from the swapped order's first view (B's own frame).
     core::Pointmap own_b(w, h), b_in_a(w, h);
-    std::copy(out.view1.pts3d.data() + 3 * n, out.view1.pts3d.data() + 6 * n, own_b.xyz.begin());
+    std::copy(pr1 + 3 * n, pr1 + 6 * n, own_b.xyz.begin());
     std::copy(pr2, pr2 + 3 * n, b_in_a.xyz.begin());
     const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(own_b, p.valid2);
     bool ok = false;
     if (f.ok()) {
       std::vector<float> conf(size_t(n), 0.0f), masked;
-      const float* c2 = out.view2.conf.data();
+      const nn::Tensor conf2 = out.view2.conf.contiguous();
+      const float* c2 = conf2.data();
       for (int i = 0; i < n; ++i)
         if (p.valid2[size_t(i)]) masked.push_back(c2[i]);
       if (!masked.empty()) {
