@@ -22,7 +22,7 @@ constexpr std::array kCommands = {
     Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
     Command{"datagen", "Synthetic data: hand asset, objects, grasps, Multi-View ObMan shards, sequences (see --help)", cmd_datagen},
     Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
-    Command{"recon", "Reconstruct a coloured mesh (PLY/OBJ/GLB) from frames, masks, depth and poses: --method vh|tsdf", cmd_recon},
+    Command{"recon", "Reconstruct a coloured mesh (PLY/OBJ/GLB) from frames, masks, depth and poses: --method vh|tsdf|neural", cmd_recon},
     Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
 };
 

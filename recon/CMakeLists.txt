@@ -3,11 +3,12 @@ host3r_add_library(recon
     frame_ops.cpp
     marching_cubes.cpp
     mesh_export.cpp
+    neural_sdf.cpp
     recon_input.cpp
     recon_run.cpp
     tsdf.cpp
     visual_hull.cpp
-  DEPS host3r::core_util host3r::core_geometry host3r::core_io host3r::eval Eigen3::Eigen
+  DEPS host3r::core_util host3r::core_geometry host3r::core_io host3r::eval host3r::nn Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_options(host3r_recon PRIVATE -O3)
 
@@ -32,3 +33,9 @@ if(TARGET test_recon_sequence)
   target_compile_definitions(test_recon_sequence PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
+# Neural SDF with pose refinement on the sphere scene (about a minute: label "slow").
+host3r_add_test(recon_neural
+  SOURCES neural_sdf_test.cpp
+  DEPS host3r_recon_testing
+  LABELS slow
+  TIMEOUT 600)

@@ -9,12 +9,13 @@ namespace host3r::cli {
 
 int cmd_recon(int argc, char** argv) {
   CLI::App app{"Reconstruct a hand-object mesh from a sequence / inference folder (rgb/, mask/, depth/, "
-               "poses.json, intrinsics.json): visual hull (vh) or TSDF fusion of the depth (tsdf)"};
+               "poses.json, intrinsics.json): visual hull (vh), TSDF fusion of the depth (tsdf) or a neural implicit "
+               "surface with pose refinement (neural, writes the refined poses.json)"};
   recon::ReconRunOptions o;
   std::string input, out, method = "tsdf", log_level = "info";
   app.add_option("--input", input, "Sequence or `host3r infer` output folder")->required();
   app.add_option("--out", out, "Output folder (mesh.ply/.obj/.glb, recon.json)")->required();
-  app.add_option("--method", method, "vh | tsdf")->check(CLI::IsMember({"vh", "tsdf"}))->capture_default_str();
+  app.add_option("--method", method, "vh | tsdf | neural")->check(CLI::IsMember({"vh", "tsdf", "neural"}))->capture_default_str();
   app.add_option("--max-frames", o.max_frames, "Use this many frames, evenly spaced (0 = all)")->capture_default_str();
   app.add_option("--resolution", o.vh.resolution, "Cells along the longest side of the volume (vh and tsdf)")
       ->capture_default_str();
@@ -29,6 +30,30 @@ int cmd_recon(int argc, char** argv) {
   app.add_option("--min-component", o.vh.min_component_fraction,
                  "Drop surface components smaller than this fraction of the largest")
       ->capture_default_str();
+  auto& n = o.neural;
+  app.add_option("--neural-init", o.neural_init, "neural: field to pretrain to: auto (tsdf with depth, else vh) | tsdf | vh")
+      ->check(CLI::IsMember({"auto", "tsdf", "vh"}))
+      ->capture_default_str();
+  app.add_option("--init-resolution", o.init_resolution, "neural: resolution of the initial field")->capture_default_str();
+  app.add_option("--iterations", n.iterations, "neural: training steps")->capture_default_str();
+  app.add_option("--rays", n.rays, "neural: rays per step")->capture_default_str();
+  app.add_option("--coarse-samples", n.coarse_samples, "neural: stratified samples per ray")->capture_default_str();
+  app.add_option("--fine-samples", n.fine_samples, "neural: importance samples per ray")->capture_default_str();
+  app.add_option("--hidden", n.hidden, "neural: SDF network width")->capture_default_str();
+  app.add_option("--frequencies", n.frequencies, "neural: positional-encoding frequencies")->capture_default_str();
+  app.add_option("--pretrain-iterations", n.pretrain_iterations, "neural: steps fitting the initial field")
+      ->capture_default_str();
+  app.add_option("--lr", n.lr, "neural: network learning rate")->capture_default_str();
+  app.add_option("--pose-lr", n.pose_lr, "neural: rotation-correction learning rate (rad)")->capture_default_str();
+  app.add_option("--pose-translation-lr", n.pose_translation_lr,
+                 "neural: translation-correction learning rate (box half sizes)")
+      ->capture_default_str();
+  bool no_pose_refinement = false;
+  app.add_flag("--no-pose-refinement", no_pose_refinement, "neural: keep the input poses fixed");
+  app.add_option("--mesh-resolution", n.mesh_resolution, "neural: grid of the extracted surface")->capture_default_str();
+  app.add_option("--seed", n.seed, "neural: random seed")->capture_default_str();
+  bool no_progress = false;
+  app.add_flag("--no-progress", no_progress, "no progress line");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   core::set_log_level(core::parse_log_level(log_level));
@@ -38,6 +63,9 @@ int cmd_recon(int argc, char** argv) {
   o.tsdf.resolution = o.vh.resolution;
   o.tsdf.min_component_fraction = o.vh.min_component_fraction;
   o.tsdf.use_confidence = !no_confidence;
+  o.neural.refine_poses = !no_pose_refinement;
+  o.neural.min_component_fraction = o.vh.min_component_fraction;
+  o.progress = !no_progress;
   const recon::ReconRunReport r = recon::run_recon(o);
   fmt::print("wrote {}: {} mesh of {} vertices, {} faces from {} frames in {:.1f} s\n", out, method,
              r.mesh.vertices.size(), r.mesh.faces.size(), r.frames, r.seconds);

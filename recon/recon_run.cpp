@@ -5,10 +5,15 @@
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/log.h"
+#include "core/util/progress.h"
 #include "core/util/timer.h"
 #include "recon/frame_ops.h"
 #include "recon/mesh_export.h"
 #include "recon/recon_input.h"
+#include "eval/pose_file.h"
+
+#include <cmath>
+#include <memory>
 
 namespace host3r::recon {
 
@@ -17,7 +22,8 @@ using nlohmann::json;
 ReconMethod parse_recon_method(const std::string& name) {
   if (name == "vh") return ReconMethod::kVisualHull;
   if (name == "tsdf") return ReconMethod::kTsdf;
-  core::throw_input_error("reconstruction method must be vh or tsdf, got '{}'", name);
+  if (name == "neural") return ReconMethod::kNeural;
+  core::throw_input_error("reconstruction method must be vh, tsdf or neural, got '{}'", name);
 }
 
 std::string recon_method_name(ReconMethod method) {
@@ -26,6 +32,8 @@ std::string recon_method_name(ReconMethod method) {
       return "vh";
     case ReconMethod::kTsdf:
       return "tsdf";
+    case ReconMethod::kNeural:
+      return "neural";
   }
   return "?";
 }
@@ -67,10 +75,69 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
                {"total_voxels", st.total_voxels}, {"confidence_used", st.confidence_used}};
       break;
     }
+    case ReconMethod::kNeural: {
+      std::string init = options.neural_init;
+      if (init == "auto") init = input.has_depth() ? "tsdf" : "vh";
+      if (init != "tsdf" && init != "vh")
+        core::throw_input_error("neural init must be auto, tsdf or vh, got '{}'", options.neural_init);
+      VoxelGrid field;
+      if (init == "tsdf") {
+        TsdfOptions o = options.tsdf;
+        o.resolution = options.init_resolution;
+        field = tsdf_field(input, o);
+      } else {
+        VisualHullOptions o = options.vh;
+        o.resolution = options.init_resolution;
+        o.coarse_resolution = std::min(o.coarse_resolution, o.resolution);
+        field = visual_hull_field(input, o);
+      }
+      timings["init_field"] = t.seconds();
+      Box3d box;
+      box.min = field.origin;
+      box.max = field.origin + field.voxel * (field.dims.cast<double>() - Eigen::Vector3d::Ones());
+      const NeuralOptions& n = options.neural;
+      std::unique_ptr<core::Progress> bar;
+      if (options.progress) bar = std::make_unique<core::Progress>("neural", n.iterations);
+      const NeuralResult r = neural_reconstruction(input, field, box, n, [&](int, double) {
+        if (bar) bar->advance();
+      });
+      if (bar) bar->finish();
+      mesh = r.mesh;
+      std::vector<eval::FramePose> poses;
+      double max_rot = 0, max_trans = 0;
+      for (size_t i = 0; i < input.frames.size(); ++i) {
+        poses.push_back({input.frames[i].id, r.world_from_cam[i].matrix()});
+        max_rot = std::max(max_rot, core::rotation_distance(r.world_from_cam[i], input.frames[i].world_from_cam));
+        max_trans = std::max(max_trans, (r.world_from_cam[i].translation - input.frames[i].world_from_cam.translation).norm());
+      }
+      core::ensure_directory(options.out);
+      eval::write_poses_json(options.out / "poses.json", poses);
+      opts = {{"init", init}, {"init_resolution", options.init_resolution}, {"iterations", n.iterations},
+              {"rays", n.rays}, {"coarse_samples", n.coarse_samples}, {"fine_samples", n.fine_samples},
+              {"frequencies", n.frequencies}, {"hidden", n.hidden}, {"sdf_layers", n.sdf_layers},
+              {"feature", n.feature}, {"color_hidden", n.color_hidden},
+              {"pretrain_iterations", n.pretrain_iterations}, {"pretrain_points", n.pretrain_points},
+              {"init_band", n.init_band}, {"lr", n.lr}, {"pose_lr", n.pose_lr},
+              {"pose_translation_lr", n.pose_translation_lr}, {"pose_warmup", n.pose_warmup},
+              {"refine_poses", n.refine_poses}, {"mask_weight", n.mask_weight},
+              {"eikonal_weight", n.eikonal_weight}, {"eikonal_points", n.eikonal_points}, {"fd_step", n.fd_step},
+              {"initial_sharpness", n.initial_sharpness}, {"mesh_resolution", n.mesh_resolution},
+              {"min_component_fraction", n.min_component_fraction}, {"seed", n.seed}};
+      stats = {{"final_loss", r.stats.loss.empty() ? 0.0 : r.stats.loss.back()},
+               {"first_loss", r.stats.loss.empty() ? 0.0 : r.stats.loss.front()},
+               {"final_color_loss", r.stats.color_loss.empty() ? 0.0 : r.stats.color_loss.back()},
+               {"pretrain_fit", r.stats.pretrain_loss}, {"sharpness", r.stats.sharpness},
+               {"max_pose_change_deg", max_rot * 180 / M_PI}, {"max_pose_change_m", max_trans}};
+      timings["pretrain"] = r.stats.seconds_pretrain;
+      timings["train"] = r.stats.seconds_train;
+      timings["mesh"] = r.stats.seconds_mesh;
+      break;
+    }
   }
   timings["reconstruct"] = t.seconds();
   t.reset();
-  colorize_from_frames(mesh, input);
+  // The neural mesh is already coloured in its refined poses.
+  if (options.method != ReconMethod::kNeural) colorize_from_frames(mesh, input);
   timings["colorize"] = t.seconds();
   t.reset();
   write_recon_meshes(options.out, mesh);

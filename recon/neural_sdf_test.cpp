@@ -1,0 +1,75 @@
+// The neural implicit surface on the exactly known sphere scene with perturbed poses (3 deg,
+// 5 mm per frame): pose refinement must reduce the rotation error (RRE, by 30 %), keep the
+// translation error (RTE) about where it was and improve the F-score over the same training
+// with the poses held fixed. About 70 s on 2 cores (label "slow").
+#include <gtest/gtest.h>
+
+#include "core/geometry/so3.h"
+#include "core/util/rng.h"
+#include "eval/pose_metrics.h"
+#include "eval/recon_metrics.h"
+#include "recon/neural_sdf.h"
+#include "recon/testing/sphere_scene.h"
+#include "recon/tsdf.h"
+
+namespace host3r::recon {
+namespace {
+
+std::vector<eval::FramePose> frame_poses(const ReconInput& in, const std::vector<core::Rigid3d>* poses = nullptr) {
+  std::vector<eval::FramePose> out;
+  for (size_t i = 0; i < in.frames.size(); ++i)
+    out.push_back({in.frames[i].id, (poses ? (*poses)[i] : in.frames[i].world_from_cam).matrix()});
+  return out;
+}
+
+TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
+  testing::SphereScene scene;
+  const ReconInput gt_input = testing::make_sphere_input(scene);
+  ReconInput input = gt_input;
+  core::Rng rng(11, 0);
+  for (auto& f : input.frames) {
+    Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal()), dir(rng.normal(), rng.normal(), rng.normal());
+    const core::Rigid3d delta(core::so3::exp(axis.normalized() * (3.0 * M_PI / 180)), dir.normalized() * 0.005);
+    f.world_from_cam = f.world_from_cam * delta;
+  }
+  const auto gt_poses = frame_poses(gt_input);
+  const auto before = eval::evaluate_poses(gt_poses, frame_poses(input));
+
+  TsdfOptions topt;
+  topt.resolution = 48;
+  TsdfStats tst;
+  const VoxelGrid init = tsdf_field(input, topt, &tst);
+  Box3d box;
+  box.min = init.origin;
+  box.max = init.origin + init.voxel * (init.dims.cast<double>() - Eigen::Vector3d::Ones());
+
+  NeuralOptions opt;
+  opt.iterations = 300;
+  opt.mesh_resolution = 64;
+  const NeuralResult refined = neural_reconstruction(input, init, box, opt);
+  opt.refine_poses = false;
+  const NeuralResult fixed = neural_reconstruction(input, init, box, opt);
+
+  const auto after = eval::evaluate_poses(gt_poses, frame_poses(input, &refined.world_from_cam));
+  const auto gt_mesh = testing::sphere_mesh(scene);
+  eval::ReconEvalOptions eopt;
+  eopt.num_samples = 20000;
+  eopt.normal_consistency = false;
+  eopt.pred_to_gt = after.est_to_gt;
+  const auto f_refined = eval::evaluate_reconstruction(refined.mesh, gt_mesh, eopt);
+  eopt.pred_to_gt = before.est_to_gt;
+  const auto f_fixed = eval::evaluate_reconstruction(fixed.mesh, gt_mesh, eopt);
+  std::printf("RRE %.2f -> %.2f deg, RTE %.2f -> %.2f mm; F-score fixed %.1f%%, refined %.1f%%; train %.1f s\n",
+              before.rre_mean_deg, after.rre_mean_deg, before.rte_mean_m * 1e3, after.rte_mean_m * 1e3,
+              f_fixed.fscore_percent, f_refined.fscore_percent, refined.stats.seconds_train);
+  EXPECT_LT(after.rre_mean_deg, 0.7 * before.rre_mean_deg);
+  // The sphere's colours make rotations observable; a camera translation is nearly equivalent to
+  // a rotation about the sphere, so the translation error is only required not to grow much
+  // (measured: 5.64 mm -> 5.59 .. 5.88 mm over runs with different settings).
+  EXPECT_LT(after.rte_mean_m, 1.15 * before.rte_mean_m);
+  EXPECT_GT(f_refined.fscore_percent, f_fixed.fscore_percent);
+  EXPECT_LT(refined.stats.color_loss.back(), refined.stats.color_loss.front());
+}
+
+}  // namespace
+}  // namespace host3r::recon
