@@ -52,7 +52,7 @@ struct NeuralOptions {
   double init_band = 0.1;  // pretraining target truncation, units of the box half size
   double lr = 3e-3;
   double pose_lr = 1e-3;              // rotation corrections, radians per step (Adam)
-  double pose_translation_lr = 1e-3;  // translation corrections, units of the box half size
+  double pose_translation_lr = 3e-4;  // translation corrections, units of the box half size
   int pose_warmup = 50;
   bool refine_poses = true;
   double mask_weight = 0.3;

@@ -1,7 +1,7 @@
 // The neural implicit surface on the exactly known sphere scene with perturbed poses (3 deg,
-// 5 mm per frame): pose refinement must reduce the rotation error (RRE, by 30 %), keep the
-// translation error (RTE) about where it was and improve the F-score over the same training
-// with the poses held fixed. About 70 s on 2 cores (label "slow").
+// 5 mm per frame): pose refinement must reduce the rotation error (RRE, by 30 %) and the
+// translation error (RTE) and improve the F-score over the same training with the poses held
+// fixed. About 60-90 s on 2 cores (label "slow").
 #include <gtest/gtest.h>
 
 #include "core/geometry/so3.h"
@@ -63,10 +63,9 @@ TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
               before.rre_mean_deg, after.rre_mean_deg, before.rte_mean_m * 1e3, after.rte_mean_m * 1e3,
               f_fixed.fscore_percent, f_refined.fscore_percent, refined.stats.seconds_train);
   EXPECT_LT(after.rre_mean_deg, 0.7 * before.rre_mean_deg);
-  // The sphere's colours make rotations observable; a camera translation is nearly equivalent to
-  // a rotation about the sphere, so the translation error is only required not to grow much
-  // (measured: 5.64 mm -> 5.59 .. 5.88 mm over runs with different settings).
-  EXPECT_LT(after.rte_mean_m, 1.15 * before.rte_mean_m);
+  // Measured: RRE 3.75 -> 1.72 deg, RTE 5.64 -> 5.35 mm, F-score 43.6 % -> 70.2 %. A camera
+  // translation is nearly a rotation about the sphere, so the translation gain is small.
+  EXPECT_LT(after.rte_mean_m, before.rte_mean_m);
   EXPECT_GT(f_refined.fscore_percent, f_fixed.fscore_percent);
   EXPECT_LT(refined.stats.color_loss.back(), refined.stats.color_loss.front());
 }
