@@ -7,4 +7,5 @@ int cmd_eval(int argc, char** argv);
 int cmd_datagen(int argc, char** argv);
 int cmd_render(int argc, char** argv);
 int cmd_convert(int argc, char** argv);
+int cmd_infer(int argc, char** argv);
 }  // namespace host3r::cli

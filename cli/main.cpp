@@ -23,6 +23,7 @@ constexpr std::array kCommands = {
     Command{"datagen", "Synthetic data: hand asset, objects, grasps, Multi-View ObMan shards, sequences (see --help)", cmd_datagen},
     Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
     Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
+    Command{"infer", "Global hand-object poses from frames: pairwise pointmaps, PnP, Shonan + translation averaging", cmd_infer},
 };
 
 void print_help(std::FILE* out) {

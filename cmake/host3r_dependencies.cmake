@@ -42,3 +42,5 @@ endif()
 # infer/: PnP RANSAC (OpenCV calib3d) and the Shonan certificate's eigenvalue (Spectra).
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(Spectra 1.0 REQUIRED NO_MODULE)
+# infer/: video input through Debian's FFmpeg libraries.
+pkg_check_modules(HOST3R_LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)

@@ -11,6 +11,18 @@ host3r_add_library(infer
   DEPS host3r::core_geometry Eigen3::Eigen
   PRIVATE_DEPS opencv_core opencv_calib3d Spectra::Spectra)
 
+# The `host3r infer` pipeline: frames (images / video), pointmap sources (network, GT depth),
+# PnP per directed pair, averaging, output folder.
+host3r_add_library(infer_run
+  SOURCES
+    frame_source.cpp
+    infer_outputs.cpp
+    pipeline.cpp
+    pointmap_source.cpp
+    run_infer.cpp
+  DEPS host3r::infer host3r::nn_model host3r::core_io
+  PRIVATE_DEPS host3r::eval nlohmann_json::nlohmann_json PkgConfig::HOST3R_LIBAV)
+
 host3r_add_test(infer
   SOURCES
     focal_test.cpp
@@ -22,12 +34,22 @@ host3r_add_test(infer
   DEPS host3r::infer
   TIMEOUT 120)
 
+host3r_add_test(infer_run
+  SOURCES run_infer_test.cpp
+  DEPS host3r::infer_run host3r::eval nlohmann_json::nlohmann_json
+  TIMEOUT 120)
+if(TARGET test_infer_run)
+  target_compile_definitions(test_infer_run PRIVATE HOST3R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # GCC 12 reports false (maybe-)uninitialized warnings inside Eigen's AVX-512 kernels
 # (_mm512_undefined_pd, GCC bug 105593, fixed in GCC 13) for dynamic-size products and
 # reductions, which this folder uses throughout.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(host3r_infer PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+  target_compile_options(host3r_infer_run PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
   if(TARGET test_infer)
     target_compile_options(test_infer PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+    target_compile_options(test_infer_run PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
   endif()
 endif()

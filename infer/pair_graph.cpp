@@ -4,14 +4,26 @@
 
 #include <algorithm>
 #include <numeric>
+#include <set>
 
 namespace host3r::infer {
 
 std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection selection, int window) {
   HOST3R_CHECK(num_frames >= 0);
-  if (selection == PairSelection::kWindow && window < 1)
+  if (selection != PairSelection::kComplete && window < 1)
     core::throw_input_error("pairs: window must be >= 1, got {}", window);
   std::vector<std::pair<int, int>> pairs;
+  if (selection == PairSelection::kNearest) {
+    std::set<std::pair<int, int>> set;
+    for (int i = 0; i < num_frames; ++i) {
+      int taken = 0;
+      for (int d = 1; d < num_frames && taken < window; ++d) {
+        if (i - d >= 0 && taken < window) set.emplace(i - d, i), ++taken;
+        if (i + d < num_frames && taken < window) set.emplace(i, i + d), ++taken;
+      }
+    }
+    return {set.begin(), set.end()};
+  }
   for (int i = 0; i < num_frames; ++i) {
     const int last = selection == PairSelection::kComplete ? num_frames - 1 : std::min(num_frames - 1, i + window);
     for (int j = i + 1; j <= last; ++j) pairs.emplace_back(i, j);

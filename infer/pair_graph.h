@@ -17,9 +17,11 @@ namespace host3r::infer {
 enum class PairSelection {
   kComplete,  // all N (N - 1) / 2 pairs
   kWindow,    // |i - j| <= window (k nearest in time on each side)
+  kNearest,   // each frame with its `window` nearest frames in time (|i - j| ascending, the
+              // earlier frame first on ties), union over frames; differs from kWindow at the ends
 };
 
-// Pairs (i, j) with i < j, sorted. window is used by kWindow (>= 1).
+// Pairs (i, j) with i < j, sorted. window is used by kWindow and kNearest (>= 1).
 std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection selection, int window = 0);
 
 struct PairEdge {

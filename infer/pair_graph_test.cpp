@@ -25,6 +25,10 @@ TEST(PairGraph, SelectPairs) {
   EXPECT_EQ(w.front(), std::make_pair(0, 1));
   EXPECT_EQ(w.back(), std::make_pair(3, 4));
   EXPECT_THROW(select_pairs(5, PairSelection::kWindow, 0), core::InputError);
+  // Nearest 2 in time: the end frames reach two frames on their one side.
+  const auto k = select_pairs(5, PairSelection::kNearest, 2);
+  const std::vector<std::pair<int, int>> expected = {{0, 1}, {0, 2}, {1, 2}, {2, 3}, {2, 4}, {3, 4}};
+  EXPECT_EQ(k, expected);
 }
 
 TEST(PairGraph, FilterGivesReasons) {

@@ -1,12 +1,18 @@
 #include "infer/pnp.h"
 
+#include "core/geometry/so3.h"
 #include "core/util/check.h"
+#include "core/util/rng.h"
 
+#include <Eigen/Cholesky>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numeric>
 
 namespace host3r::infer {
 
@@ -19,6 +25,12 @@ void PnpOptions::check() const {
     core::throw_input_error("pnp.ransac_confidence: expected in (0, 1), got {}", ransac_confidence);
   if (min_correspondences < 4)
     core::throw_input_error("pnp.min_correspondences: expected >= 4, got {}", min_correspondences);
+  if (ransac_sample < 0 || (ransac_sample > 0 && ransac_sample < min_correspondences))
+    core::throw_input_error("pnp.ransac_sample: expected 0 or >= min_correspondences ({}), got {}", min_correspondences,
+                            ransac_sample);
+  if (refine_rounds < 0 || refine_iterations < 0)
+    core::throw_input_error("pnp.refine_rounds / refine_iterations: expected >= 0, got {} / {}", refine_rounds,
+                            refine_iterations);
   if (max_correspondences < 0)
     core::throw_input_error("pnp.max_correspondences: expected >= 0, got {}", max_correspondences);
 }
@@ -32,6 +44,73 @@ core::Rigid3d from_rvec_tvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::cv2eigen(r_cv, r);
   cv::cv2eigen(tvec, t);
   return {r, t};
+}
+
+// Squared reprojection error, or +inf behind the camera.
+double reprojection_sq(const core::Rigid3d& pose, const Eigen::Vector3d& x, const Eigen::Vector2d& uv,
+                       const core::PinholeCamera& cam) {
+  const Eigen::Vector3d q = pose * x;
+  if (!(q.z() > 0.0)) return std::numeric_limits<double>::infinity();
+  return (cam.project(q) - uv).squaredNorm();
+}
+
+double inlier_cost(const core::Rigid3d& pose, const std::vector<Eigen::Vector3d>& points,
+                   const std::vector<Eigen::Vector2d>& pixels, const std::vector<int>& inliers,
+                   const core::PinholeCamera& cam) {
+  double c = 0.0;
+  for (int i : inliers) c += reprojection_sq(pose, points[i], pixels[i], cam);
+  return c;
+}
+
+// Gauss-Newton on sum |project(T x) - uv|^2 over the inliers, T <- (exp(w) R, exp(w) t + v).
+core::Rigid3d refine_gauss_newton(core::Rigid3d pose, const std::vector<Eigen::Vector3d>& points,
+                                  const std::vector<Eigen::Vector2d>& pixels, const std::vector<int>& inliers,
+                                  const core::PinholeCamera& cam, int iterations) {
+  double cost = inlier_cost(pose, points, pixels, inliers, cam);
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> jtj = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> jtr = Eigen::Matrix<double, 6, 1>::Zero();
+    for (int i : inliers) {
+      const Eigen::Vector3d q = pose * points[i];
+      if (!(q.z() > 0.0)) continue;
+      const double iz = 1.0 / q.z();
+      const Eigen::Vector2d r(cam.fx * q.x() * iz + cam.cx - pixels[i].x(), cam.fy * q.y() * iz + cam.cy - pixels[i].y());
+      Eigen::Matrix<double, 2, 3> jp;
+      jp << cam.fx * iz, 0.0, -cam.fx * q.x() * iz * iz, 0.0, cam.fy * iz, -cam.fy * q.y() * iz * iz;
+      Eigen::Matrix<double, 2, 6> j;
+      j.leftCols<3>() = -jp * core::so3::hat(q);
+      j.rightCols<3>() = jp;
+      jtj.selfadjointView<Eigen::Lower>().rankUpdate(j.transpose());
+      jtr.noalias() += j.transpose() * r;
+    }
+    const Eigen::Matrix<double, 6, 6> full = jtj.selfadjointView<Eigen::Lower>();
+    const Eigen::Matrix<double, 6, 1> step = -full.ldlt().solve(jtr);
+    if (!step.allFinite()) break;
+    double scale = 1.0;
+    bool improved = false;
+    for (int half = 0; half < 8; ++half, scale *= 0.5) {
+      const Eigen::Matrix3d dr = core::so3::exp(Eigen::Vector3d(scale * step.head<3>()));
+      const core::Rigid3d trial(dr * pose.rotation, dr * pose.translation + scale * step.tail<3>());
+      const double c = inlier_cost(trial, points, pixels, inliers, cam);
+      if (c <= cost) {
+        improved = c < cost;
+        pose = trial;
+        cost = c;
+        break;
+      }
+    }
+    if (!improved || step.norm() < 1e-14) break;
+  }
+  return pose;
+}
+
+std::vector<int> select_inliers(const core::Rigid3d& pose, const std::vector<Eigen::Vector3d>& points,
+                                const std::vector<Eigen::Vector2d>& pixels, const core::PinholeCamera& cam,
+                                double thr2) {
+  std::vector<int> in;
+  for (size_t i = 0; i < points.size(); ++i)
+    if (reprojection_sq(pose, points[i], pixels[i], cam) <= thr2) in.push_back(static_cast<int>(i));
+  return in;
 }
 }  // namespace
 
@@ -48,11 +127,22 @@ PnpResult solve_pnp_ransac(const std::vector<Eigen::Vector3d>& points,
     result.failure = fmt::format("{} correspondences, need {}", points.size(), options.min_correspondences);
     return result;
   }
-  std::vector<cv::Point3d> object(points.size());
-  std::vector<cv::Point2d> image(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
-    object[i] = {points[i].x(), points[i].y(), points[i].z()};
-    image[i] = {pixels[i].x(), pixels[i].y()};
+  // RANSAC sample: a seeded partial Fisher-Yates shuffle, so a run is reproducible.
+  std::vector<int> sample(points.size());
+  std::iota(sample.begin(), sample.end(), 0);
+  if (options.ransac_sample > 0 && static_cast<int>(sample.size()) > options.ransac_sample) {
+    core::Rng rng(static_cast<uint64_t>(options.seed), 0x706e70);
+    for (int k = 0; k < options.ransac_sample; ++k)
+      std::swap(sample[k], sample[rng.uniform_int(k, static_cast<int64_t>(sample.size()) - 1)]);
+    sample.resize(options.ransac_sample);
+    std::sort(sample.begin(), sample.end());
+  }
+  std::vector<cv::Point3d> object(sample.size());
+  std::vector<cv::Point2d> image(sample.size());
+  for (size_t k = 0; k < sample.size(); ++k) {
+    const int i = sample[k];
+    object[k] = {points[i].x(), points[i].y(), points[i].z()};
+    image[k] = {pixels[i].x(), pixels[i].y()};
   }
   cv::Mat k;
   cv::eigen2cv(camera2.K(), k);
@@ -68,44 +158,38 @@ PnpResult solve_pnp_ransac(const std::vector<Eigen::Vector3d>& points,
   params.score = cv::SCORE_METHOD_MSAC;
   params.threshold = options.reprojection_px;
   cv::Mat rvec, tvec;
-  std::vector<int> inliers;
+  std::vector<int> sample_inliers;
   bool found = false;
   try {
-    found = cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, inliers, params);
+    found = cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, sample_inliers, params);
   } catch (const cv::Exception& e) {
     result.failure = std::string("OpenCV solvePnPRansac: ") + e.what();
     return result;
   }
-  if (!found || static_cast<int>(inliers.size()) < options.min_inliers) {
-    result.failure = fmt::format("RANSAC found {} inliers of {}, need {}", inliers.size(), points.size(),
-                                 options.min_inliers);
+  const int min_sample_inliers =
+      static_cast<int>(std::ceil(static_cast<double>(options.min_inliers) * sample.size() / points.size()));
+  if (!found || static_cast<int>(sample_inliers.size()) < std::max(4, min_sample_inliers)) {
+    result.failure = fmt::format("RANSAC found {} inliers of {} sampled ({} in all), need {}", sample_inliers.size(),
+                                 sample.size(), points.size(), options.min_inliers);
     return result;
   }
+  core::Rigid3d cam2_from_cam1 = from_rvec_tvec(rvec, tvec);
+  const double thr2 = options.reprojection_px * options.reprojection_px;
+  std::vector<int> inliers = select_inliers(cam2_from_cam1, points, pixels, camera2, thr2);
   if (options.refine) {
-    std::vector<cv::Point3d> in_obj;
-    std::vector<cv::Point2d> in_img;
-    for (int i : inliers) {
-      in_obj.push_back(object[i]);
-      in_img.push_back(image[i]);
+    for (int round = 0; round < options.refine_rounds && static_cast<int>(inliers.size()) >= 3; ++round) {
+      cam2_from_cam1 = refine_gauss_newton(cam2_from_cam1, points, pixels, inliers, camera2, options.refine_iterations);
+      inliers = select_inliers(cam2_from_cam1, points, pixels, camera2, thr2);
     }
-    cv::solvePnPRefineLM(in_obj, in_img, k, cv::noArray(), rvec, tvec,
-                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-12));
   }
-  const core::Rigid3d cam2_from_cam1 = from_rvec_tvec(rvec, tvec);
-  // Inliers re-counted with the final pose, so the statistics describe the returned pose.
+  // Statistics describe the returned pose.
   result.inlier_pixels.clear();
   double sum_err = 0.0;
-  int count = 0;
-  const double thr2 = options.reprojection_px * options.reprojection_px;
-  for (size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3d p = cam2_from_cam1 * points[i];
-    if (!(p.z() > 0.0)) continue;
-    const double e2 = (camera2.project(p) - pixels[i]).squaredNorm();
-    if (!(e2 <= thr2)) continue;
-    sum_err += std::sqrt(e2);
-    ++count;
-    result.inlier_pixels.push_back(pixel_ids.empty() ? static_cast<int>(i) : pixel_ids[i]);
+  for (int i : inliers) {
+    sum_err += std::sqrt(reprojection_sq(cam2_from_cam1, points[i], pixels[i], camera2));
+    result.inlier_pixels.push_back(pixel_ids.empty() ? i : pixel_ids[i]);
   }
+  const int count = static_cast<int>(inliers.size());
   result.num_inliers = count;
   result.inlier_ratio = static_cast<double>(count) / result.num_correspondences;
   result.mean_reprojection_px = count > 0 ? sum_err / count : 0.0;

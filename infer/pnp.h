@@ -4,7 +4,12 @@
 // in view 1's camera frame); PnP with RANSAC on the confident pixels gives cam2_from_cam1, and
 // its inverse cam1_from_cam2 is "view 2's camera pose in view 1's frame".
 // Solver: OpenCV calib3d USAC (LO-RANSAC with MSAC scoring, seeded, so a run is reproducible),
-// minimal samples by P3P, then Levenberg-Marquardt refinement on all inliers.
+// minimal samples by P3P, run on a random subsample of at most ransac_sample correspondences
+// (a pointmap pair has tens of thousands, all near-equally informative; scoring every
+// hypothesis on all of them is what made 50k correspondences take > 1 s); then the pose is
+// refined by Gauss-Newton on the reprojection error of ALL inliers of the full set
+// (left-multiplied se(3) steps, step halving when the cost rises), re-selecting the inliers
+// after each of refine_rounds rounds.
 #include "core/geometry/camera.h"
 #include "core/geometry/pointmap.h"
 #include "core/geometry/rigid3.h"
@@ -29,7 +34,12 @@ struct PnpOptions {
   // Subsample the correspondences to at most this many (evenly over the confident pixels;
   // 0 = all). Keeps a 512x384 pair at a bounded cost.
   int max_correspondences = 0;
-  bool refine = true;                 // LM on the inliers after RANSAC
+  // RANSAC runs on at most this many correspondences, drawn uniformly at random (seeded);
+  // 0 = all. Inliers and refinement always use every correspondence.
+  int ransac_sample = 2000;
+  bool refine = true;                 // Gauss-Newton on all inliers after RANSAC
+  int refine_rounds = 2;              // refine, re-select inliers, repeat
+  int refine_iterations = 10;         // Gauss-Newton iterations per round
   void check() const;                 // throws InputError on out-of-range values
 };
 

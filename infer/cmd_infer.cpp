@@ -1,0 +1,56 @@
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+#include "core/util/check.h"
+#include "infer/run_infer.h"
+#include "nn/autograd/threads.h"
+
+namespace host3r::cli {
+
+int cmd_infer(int argc, char** argv) {
+  CLI::App app{"Global hand-object poses for the frames of a video: pairwise pointmaps -> Weiszfeld focal -> "
+               "PnP RANSAC -> edge filter -> Shonan rotation + translation averaging. Writes OUT/{rgb,mask,depth}/, "
+               "poses.json, intrinsics.json, edges.json, colmap/, points.ply, scene.glb, infer.json.",
+               "host3r infer"};
+  infer::InferCommand c;
+  std::string robust = "none";
+  int threads = 0;
+  app.add_option("--frames", c.frames, "image folder (numbered files) or video file")->required();
+  app.add_option("--masks", c.masks, "mask folder (same frame numbers, non-zero = hand-object)");
+  app.add_option("--weights", c.weights, "network weights (.safetensors with metadata host3r.model_config)");
+  app.add_option("--model-config", c.model_config, "model config YAML (overrides the weights' metadata)");
+  app.add_option("--pointmaps-from-depth", c.depth_dir,
+                 "ground-truth mode: a sequence folder (depth/, intrinsics.json, poses.json) or its depth/ folder; "
+                 "pointmaps from GT depth and poses instead of the network");
+  app.add_option("--out", c.out, "output folder")->required();
+  app.add_option("--num-frames", c.num_frames, "evenly spaced frames to use (<= 0: all)")->capture_default_str();
+  app.add_option("--pairs", c.pairs, "all | window:K | knn:K")->capture_default_str();
+  app.add_flag("--shared-focal", c.options.shared_focal, "one focal (the median) for every frame");
+  app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
+  app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
+      ->capture_default_str();
+  app.add_option("--reproj-px", c.options.pnp.reprojection_px, "PnP inlier threshold, pixels")->capture_default_str();
+  app.add_option("--min-inliers", c.options.filter.min_inliers, "edge filter: minimum PnP inliers")->capture_default_str();
+  app.add_option("--min-inlier-ratio", c.options.filter.min_inlier_ratio, "edge filter: minimum PnP inlier ratio")
+      ->capture_default_str();
+  app.add_option("--relative-confidence", c.options.relative_confidence,
+                 "edge filter: drop edges whose mean mask confidence is below this x the median")
+      ->capture_default_str();
+  app.add_option("--robust", robust, "robust IRLS kernel for rotation and translation averaging: none | huber | gm")
+      ->check(CLI::IsMember({"none", "huber", "gm"}))
+      ->capture_default_str();
+  app.add_option("--threads", threads, "network threads (0 = default)");
+  CLI11_PARSE(app, argc, argv);
+  if (c.weights.empty() && c.depth_dir.empty())
+    core::throw_input_error("host3r infer: give --weights FILE (or --pointmaps-from-depth DIR)");
+  const infer::RobustKernel kernel = robust == "huber" ? infer::RobustKernel::kHuber
+                                     : robust == "gm"  ? infer::RobustKernel::kGemanMcClure
+                                                       : infer::RobustKernel::kNone;
+  c.options.global.rotation.robust = kernel;
+  c.options.global.translation.robust = kernel;
+  if (threads > 0) nn::set_num_threads(threads);
+  infer::run_infer_command(c);
+  return 0;
+}
+
+}  // namespace host3r::cli

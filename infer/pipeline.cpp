@@ -1,0 +1,304 @@
+#include "infer/pipeline.h"
+
+#include "core/util/check.h"
+#include "core/util/log.h"
+#include "core/util/progress.h"
+#include "core/util/timer.h"
+#include "infer/focal.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace host3r::infer {
+
+void InferOptions::check() const {
+  if (batch_size < 1) core::throw_input_error("batch_size: expected >= 1, got {}", batch_size);
+  if (pairs != PairSelection::kComplete && pair_k < 1)
+    core::throw_input_error("pairs: K must be >= 1, got {}", pair_k);
+  if (!(relative_confidence >= 0.0 && relative_confidence < 1.0))
+    core::throw_input_error("relative_confidence: expected in [0, 1), got {}", relative_confidence);
+  pnp.check();
+  filter.check();
+  global.rotation.check();
+  global.translation.check();
+}
+
+void parse_pair_selection(const std::string& text, PairSelection& selection, int& k) {
+  if (text == "all") {
+    selection = PairSelection::kComplete;
+    k = 0;
+    return;
+  }
+  const auto colon = text.find(':');
+  const std::string kind = text.substr(0, colon);
+  if (colon != std::string::npos && (kind == "window" || kind == "knn")) {
+    const std::string num = text.substr(colon + 1);
+    char* end = nullptr;
+    const long v = std::strtol(num.c_str(), &end, 10);
+    if (!num.empty() && end && *end == '\0' && v >= 1 && v < 1000000) {
+      selection = kind == "window" ? PairSelection::kWindow : PairSelection::kNearest;
+      k = static_cast<int>(v);
+      return;
+    }
+  }
+  core::throw_input_error("--pairs: expected all, window:K or knn:K (K >= 1), got '{}'", text);
+}
+
+core::PinholeCamera InferResult::camera(int frame) const {
+  core::PinholeCamera c;
+  c.width = width;
+  c.height = height;
+  c.fx = c.fy = frames.at(frame).focal;
+  c.cx = principal_point.x();
+  c.cy = principal_point.y();
+  return c;
+}
+
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double mean_over_mask(const std::vector<float>& conf, const std::vector<uint8_t>& mask) {
+  double s = 0.0;
+  int64_t n = 0;
+  for (size_t p = 0; p < conf.size(); ++p) {
+    if (!mask.empty() && !mask[p]) continue;
+    s += conf[p];
+    ++n;
+  }
+  return n > 0 ? s / n : 0.0;
+}
+
+DirectedPnp directed_pnp(const PairPointmaps& pm, const core::PinholeCamera& camera_b,
+                         const std::vector<uint8_t>& mask_a, const std::vector<uint8_t>& mask_b,
+                         const PnpOptions& options) {
+  std::vector<float> conf = pm.conf_b;
+  if (!mask_b.empty())
+    for (size_t p = 0; p < conf.size(); ++p)
+      if (!mask_b[p]) conf[p] = 0.0f;
+  const PnpResult r = relative_pose_from_pointmap(pm.pts_b_in_a, conf, camera_b, options);
+  DirectedPnp d;
+  d.ok = r.ok;
+  d.failure = r.failure;
+  d.cam_b_from_cam_a = r.cam2_from_cam1;
+  d.num_correspondences = r.num_correspondences;
+  d.num_inliers = r.num_inliers;
+  d.mean_confidence = 0.5 * (mean_over_mask(pm.conf_a, mask_a) + mean_over_mask(pm.conf_b, mask_b));
+  return d;
+}
+
+struct StageTimer {
+  std::vector<std::pair<std::string, double>>& out;
+  std::string name;
+  core::Timer timer;
+  ~StageTimer() { out.emplace_back(name, timer.seconds()); }
+};
+}  // namespace
+
+InferResult run_inference(PointmapSource& source, const std::vector<std::vector<uint8_t>>& masks,
+                          const InferOptions& options) {
+  options.check();
+  InferResult result;
+  const int n = static_cast<int>(masks.size());
+  HOST3R_CHECK(n >= 1);
+  const int w = source.width(), h = source.height();
+  result.width = w;
+  result.height = h;
+  result.principal_point = source.principal_point();
+  result.frames.resize(n);
+  for (const auto& m : masks) HOST3R_CHECK(m.empty() || m.size() == static_cast<size_t>(w) * h);
+  core::ProgressOptions progress_options;
+  progress_options.enabled = options.progress;
+
+  // Stage 1: adjacent pairs -> focal per frame.
+  std::map<std::pair<int, int>, PairPointmaps> adjacent;
+  {
+    StageTimer t{result.timings, "focal"};
+    std::vector<std::pair<int, int>> dirs;
+    for (int f = 0; f + 1 < n; ++f) {
+      dirs.emplace_back(f, f + 1);
+      dirs.emplace_back(f + 1, f);
+    }
+    core::Progress progress("adjacent pairs", static_cast<int64_t>(dirs.size()), progress_options);
+    for (size_t b = 0; b < dirs.size(); b += options.batch_size) {
+      const std::vector<std::pair<int, int>> batch(dirs.begin() + b,
+                                                   dirs.begin() + std::min(dirs.size(), b + options.batch_size));
+      std::vector<PairPointmaps> out = source.predict(batch);
+      for (size_t k = 0; k < batch.size(); ++k) adjacent.emplace(batch[k], std::move(out[k]));
+      progress.advance(static_cast<int64_t>(batch.size()));
+    }
+    progress.finish();
+    std::vector<double> all;
+    for (int f = 0; f < n; ++f) {
+      std::vector<double> est;
+      for (int g : {f - 1, f + 1}) {
+        auto it = adjacent.find({f, g});
+        if (it == adjacent.end()) continue;
+        const FocalEstimate e = estimate_focal_weiszfeld(it->second.pts_a, result.principal_point, source.focal_mask(f));
+        if (e.ok() && std::isfinite(e.focal)) est.push_back(e.focal);
+      }
+      if (n == 1) {
+        const PairPointmaps self = std::move(source.predict({{0, 0}}).front());
+        const FocalEstimate e = estimate_focal_weiszfeld(self.pts_a, result.principal_point, source.focal_mask(0));
+        if (e.ok()) est.push_back(e.focal);
+      }
+      result.frames[f].focal = median(est);
+      if (result.frames[f].focal > 0.0) all.push_back(result.frames[f].focal);
+    }
+    if (all.empty()) {
+      HOST3R_LOG_WARN("infer: no frame gave a positive focal from its own pointmap; every frame failed");
+      for (int f = 0; f < n; ++f) result.failed.push_back(f);
+      return result;
+    }
+    const double shared = median(all);
+    for (FrameResult& fr : result.frames)
+      if (options.shared_focal || !(fr.focal > 0.0)) fr.focal = shared;
+  }
+
+  // Stage 2: every selected pair in both directions, PnP per direction.
+  std::map<std::pair<int, int>, DirectedPnp> pnp;
+  {
+    StageTimer t{result.timings, "pairs_pnp"};
+    const auto pairs = select_pairs(n, options.pairs, options.pair_k);
+    std::vector<std::pair<int, int>> todo;
+    for (auto [i, j] : pairs) {
+      todo.emplace_back(i, j);
+      todo.emplace_back(j, i);
+    }
+    core::Progress progress("pairs (network + PnP)", static_cast<int64_t>(todo.size()), progress_options);
+    std::vector<std::pair<int, int>> batch;
+    auto handle = [&](const std::pair<int, int>& d, const PairPointmaps& pm) {
+      pnp[d] = directed_pnp(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
+      progress.advance();
+    };
+    auto flush = [&]() {
+      if (batch.empty()) return;
+      const std::vector<PairPointmaps> out = source.predict(batch);
+      for (size_t k = 0; k < batch.size(); ++k) handle(batch[k], out[k]);
+      batch.clear();
+    };
+    for (const auto& d : todo) {
+      if (auto it = adjacent.find(d); it != adjacent.end()) {
+        handle(d, it->second);
+        continue;
+      }
+      batch.push_back(d);
+      if (static_cast<int>(batch.size()) == options.batch_size) flush();
+    }
+    flush();
+    progress.finish();
+    for (auto [i, j] : pairs) {
+      EdgeRecord rec;
+      rec.i = i;
+      rec.j = j;
+      rec.forward = pnp[{i, j}];
+      rec.backward = pnp[{j, i}];
+      rec.used_backward = rec.backward.ok && (!rec.forward.ok || rec.backward.num_inliers > rec.forward.num_inliers);
+      const DirectedPnp& d = rec.used_backward ? rec.backward : rec.forward;
+      PairEdge& e = rec.edge;
+      e.i = i;
+      e.j = j;
+      // Forward (a = i, b = j) gives cam_j_from_cam_i; backward (a = j, b = i) gives cam_i_from_cam_j.
+      e.cam_i_from_cam_j = rec.used_backward ? d.cam_b_from_cam_a : d.cam_b_from_cam_a.inverse();
+      e.num_correspondences = d.num_correspondences;
+      e.num_inliers = d.ok ? d.num_inliers : 0;
+      e.inlier_ratio = d.num_correspondences > 0 ? static_cast<double>(e.num_inliers) / d.num_correspondences : 0.0;
+      e.mean_confidence = d.mean_confidence;
+      if (!d.ok) rec.drop_reason = "PnP failed both ways: " + rec.forward.failure;
+      result.edges.push_back(std::move(rec));
+    }
+  }
+
+  // Stage 3: edge filter.
+  {
+    StageTimer t{result.timings, "edge_filter"};
+    std::vector<double> confs;
+    for (const EdgeRecord& r : result.edges)
+      if (r.drop_reason.empty()) confs.push_back(r.edge.mean_confidence);
+    const double med = median(confs);
+    EdgeFilterOptions filter = options.filter;
+    filter.min_mean_confidence = std::max(filter.min_mean_confidence, options.relative_confidence * med);
+    for (EdgeRecord& r : result.edges) {
+      if (!r.drop_reason.empty()) continue;
+      r.edge.weight = r.edge.inlier_ratio * (med > 0.0 ? r.edge.mean_confidence / med : 1.0);
+      const EdgeFilterResult f = filter_edges({r.edge}, filter);
+      if (f.kept.empty())
+        r.drop_reason = f.dropped.front().reason;
+      else
+        r.kept = true;
+    }
+  }
+
+  // Stage 4: global poses.
+  {
+    StageTimer t{result.timings, "averaging"};
+    std::vector<PairEdge> kept;
+    std::vector<int> kept_index;
+    for (size_t k = 0; k < result.edges.size(); ++k) {
+      if (!result.edges[k].kept) continue;
+      kept.push_back(result.edges[k].edge);
+      kept_index.push_back(static_cast<int>(k));
+    }
+    result.global = estimate_global_poses(n, kept, options.global);
+    const GlobalPoseResult& g = result.global;
+    int m = 0;
+    for (size_t q = 0; q < kept.size(); ++q) {
+      EdgeRecord& r = result.edges[kept_index[q]];
+      if (g.graph.index_of_frame[r.i] < 0) {
+        r.kept = false;
+        r.drop_reason = "outside the largest connected component";
+        continue;
+      }
+      if (g.ok && g.graph.edges.size() > 1) {
+        r.scale = g.translation.edge_scales.at(m);
+        r.translation_residual = g.translation.residuals.at(m);
+        r.rotation_residual_deg = g.rotation.residual_deg.at(m);
+      }
+      ++m;
+    }
+    for (int f = 0; f < n; ++f) result.frames[f].cam_from_world = g.cam_from_world[f];
+    for (int f = 0; f < n; ++f)
+      if (!g.cam_from_world[f]) result.failed.push_back(f);
+  }
+
+  // Stage 5: depth maps in the poses' scale.
+  {
+    StageTimer t{result.timings, "depth"};
+    for (int f = 0; f < n; ++f) {
+      FrameResult& fr = result.frames[f];
+      if (!fr.cam_from_world) continue;
+      for (int g : {f + 1, f - 1}) {
+        auto it = adjacent.find({f, g});
+        if (it == adjacent.end() || !result.frames[g].cam_from_world) continue;
+        auto known = pnp.find({f, g});
+        const DirectedPnp d = known != pnp.end()
+                                  ? known->second
+                                  : directed_pnp(it->second, result.camera(g), masks[f], masks[g], options.pnp);
+        const double t_pair = d.cam_b_from_cam_a.translation.norm();
+        if (!d.ok || !(t_pair > 0.0)) continue;
+        const Eigen::Vector3d cf = fr.cam_from_world->inverse().translation;
+        const Eigen::Vector3d cg = result.frames[g].cam_from_world->inverse().translation;
+        const double scale = (cg - cf).norm() / t_pair;
+        const PairPointmaps& pm = it->second;
+        fr.depth.assign(static_cast<size_t>(w) * h, 0.0f);
+        fr.confidence.assign(static_cast<size_t>(w) * h, 0.0f);
+        for (size_t p = 0; p < fr.depth.size(); ++p) {
+          if (!masks[f].empty() && !masks[f][p]) continue;
+          const float z = pm.pts_a.xyz[3 * p + 2];
+          if (!(z > 0.0f && std::isfinite(z))) continue;
+          fr.depth[p] = static_cast<float>(z * scale);
+          fr.confidence[p] = pm.conf_a[p];
+        }
+        break;
+      }
+    }
+  }
+  return result;
+}
+
+}  // namespace host3r::infer

@@ -1,0 +1,107 @@
+#pragma once
+// The inference pipeline of `host3r infer` (shared/spec/pose-averaging.md,
+// pointmap-network.md): pairwise pointmaps -> per-frame focal -> PnP RANSAC per directed pair
+// -> edge filter -> largest connected component -> rotation + translation averaging -> per-frame
+// depth in the poses' scale.
+//
+// Stages:
+//  1. Focal: every frame's own pointmap from its adjacent pairs (f, f-1) and (f, f+1) (frame
+//     order), Weiszfeld (infer/focal.h) on each, the frame's focal = their median; with
+//     shared_focal the median over all frames. A frame without a positive estimate takes the
+//     median of the others; when no frame has one, every frame fails (nothing else runs). Those adjacent predictions are kept for stage 2
+//     and for the depth maps (not recomputed).
+//  2. Edges: each selected pair (i, j) goes through the source in both directions (batched).
+//     Direction (a, b): PnP RANSAC (infer/pnp.h) of view b's points (in camera a) against view
+//     b's pixels with camera b's focal, on the pixels whose confidence exceeds
+//     pnp.confidence_threshold and, with masks, inside b's mask. The edge keeps the direction
+//     with more inliers (both give cam_i_from_cam_j, one directly, one inverted).
+//  3. Edge filter (replaces the paper's learned pair classifier; the network's own outputs):
+//     drop an edge when PnP failed, when it has < filter.min_inliers inliers or an inlier
+//     ratio < filter.min_inlier_ratio, or when its mean confidence over the masks (view a's
+//     and view b's confidence averaged over the hand-object pixels, all pixels without masks)
+//     is below filter.min_mean_confidence or below relative_confidence x the median of all
+//     edges' mean confidences. Edge weight (kappa) = inlier ratio x mean confidence / median
+//     mean confidence.
+//  4. Largest connected component; other frames are failed. Rotation averaging (consistent
+//     tree init + certified Shonan) and translation averaging with a per-edge scale (pairwise
+//     pointmaps are only defined up to scale), world = the component's first frame's camera.
+//  5. Depth of frame f: its own pointmap z from an adjacent pair (f, g) with g also posed, in
+//     the poses' scale: z x |c_g - c_f| / |t_fg| (t_fg the PnP translation of that direction,
+//     in the pair's scale). 0 outside the mask; confidence = view a's confidence.
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "core/io/image.h"
+#include "infer/global_poses.h"
+#include "infer/pair_graph.h"
+#include "infer/pnp.h"
+#include "infer/pointmap_source.h"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace host3r::infer {
+
+struct InferOptions {
+  InferOptions() { global.translation.scale = TranslationScale::kPerEdge; }
+  PairSelection pairs = PairSelection::kComplete;
+  int pair_k = 0;              // window / nearest count
+  bool shared_focal = false;
+  int batch_size = 8;          // directed pairs per forward pass
+  PnpOptions pnp;
+  EdgeFilterOptions filter;
+  double relative_confidence = 0.5;  // see stage 3; 0 = off
+  GlobalPoseOptions global;
+  bool progress = true;
+  void check() const;
+};
+
+struct DirectedPnp {
+  bool ok = false;
+  core::Rigid3d cam_b_from_cam_a;
+  int num_correspondences = 0;
+  int num_inliers = 0;
+  double mean_confidence = 0.0;
+  std::string failure;
+};
+
+struct EdgeRecord {
+  int i = 0, j = 0;               // frame indices, i < j
+  DirectedPnp forward;            // direction (i, j)
+  DirectedPnp backward;           // direction (j, i)
+  bool used_backward = false;
+  PairEdge edge;                  // the measurement (cam_i_from_cam_j, weight, statistics)
+  bool kept = false;
+  std::string drop_reason;
+  double scale = 0.0;             // per-edge scale from translation averaging (kept edges)
+  double rotation_residual_deg = 0.0;
+  double translation_residual = 0.0;
+};
+
+struct FrameResult {
+  double focal = 0.0;                          // pixels
+  std::optional<core::Rigid3d> cam_from_world; // nullopt = failed
+  std::vector<float> depth;                    // H * W in the poses' scale (empty when unknown)
+  std::vector<float> confidence;               // H * W
+};
+
+struct InferResult {
+  int width = 0, height = 0;
+  Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
+  std::vector<FrameResult> frames;
+  std::vector<EdgeRecord> edges;
+  std::vector<int> failed;                     // frame indices
+  GlobalPoseResult global;
+  std::vector<std::pair<std::string, double>> timings;  // stage -> seconds
+  core::PinholeCamera camera(int frame) const;
+};
+
+// masks: per frame (H x W, non-zero = hand-object) or empty.
+InferResult run_inference(PointmapSource& source, const std::vector<std::vector<uint8_t>>& masks,
+                          const InferOptions& options);
+
+// "all", "window:K", "knn:K" -> selection and K; throws InputError otherwise.
+void parse_pair_selection(const std::string& text, PairSelection& selection, int& k);
+
+}  // namespace host3r::infer

@@ -1,0 +1,82 @@
+#include "infer/pointmap_source.h"
+
+#include "core/util/check.h"
+#include "nn/autograd/graph.h"
+#include "nn/model/preprocess.h"
+
+#include <algorithm>
+
+namespace host3r::infer {
+
+NetworkPointmaps::NetworkPointmaps(const nn::PointmapNet& net, const std::vector<core::ImageU8>& images) : net_(net) {
+  HOST3R_CHECK(!images.empty());
+  width_ = images.front().width;
+  height_ = images.front().height;
+  for (const core::ImageU8& img : images) {
+    HOST3R_CHECK_MSG(img.width == width_ && img.height == height_, "frames differ in size: {}x{} vs {}x{}",
+                     img.width, img.height, width_, height_);
+    tensors_.push_back(nn::image_to_tensor(img));
+  }
+}
+
+namespace {
+core::Pointmap pointmap_of(const nn::Tensor& pts, int64_t b, int w, int h) {
+  core::Pointmap pm(w, h);
+  const float* src = pts.data() + b * static_cast<int64_t>(w) * h * 3;
+  std::copy(src, src + pm.xyz.size(), pm.xyz.begin());
+  return pm;
+}
+std::vector<float> conf_of(const nn::Tensor& conf, int64_t b, int w, int h) {
+  const float* src = conf.data() + b * static_cast<int64_t>(w) * h;
+  return {src, src + static_cast<size_t>(w) * h};
+}
+}  // namespace
+
+std::vector<PairPointmaps> NetworkPointmaps::predict(const std::vector<std::pair<int, int>>& pairs) {
+  std::vector<PairPointmaps> out;
+  if (pairs.empty()) return out;
+  nn::NoGradGuard no_grad;
+  std::vector<nn::Tensor> a, b;
+  for (auto [i, j] : pairs) {
+    a.push_back(tensors_.at(i));
+    b.push_back(tensors_.at(j));
+  }
+  const nn::PairOutput res = net_.infer(nn::concat(a, 0), nn::concat(b, 0));
+  const nn::Tensor p1 = res.view1.pts3d.contiguous(), c1 = res.view1.conf.contiguous();
+  const nn::Tensor p2 = res.view2.pts3d.contiguous(), c2 = res.view2.conf.contiguous();
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    const auto kb = static_cast<int64_t>(k);
+    out.push_back({pointmap_of(p1, kb, width_, height_), conf_of(c1, kb, width_, height_),
+                   pointmap_of(p2, kb, width_, height_), conf_of(c2, kb, width_, height_)});
+  }
+  return out;
+}
+
+DepthPointmaps::DepthPointmaps(std::vector<std::vector<float>> depths, std::vector<core::PinholeCamera> cameras,
+                               std::vector<core::Rigid3d> cam_from_world)
+    : cameras_(std::move(cameras)), cam_from_world_(std::move(cam_from_world)) {
+  HOST3R_CHECK(!depths.empty() && depths.size() == cameras_.size() && depths.size() == cam_from_world_.size());
+  for (size_t f = 0; f < depths.size(); ++f) {
+    const core::PinholeCamera& c = cameras_[f];
+    HOST3R_CHECK(c.width == cameras_.front().width && c.height == cameras_.front().height);
+    own_.push_back(core::depth_to_pointmap(depths[f], c.width, c.height, c));
+    valid_.push_back(core::depth_valid_mask(depths[f], c.width, c.height));
+  }
+}
+
+std::vector<PairPointmaps> DepthPointmaps::predict(const std::vector<std::pair<int, int>>& pairs) {
+  std::vector<PairPointmaps> out;
+  auto conf = [](const std::vector<uint8_t>& valid) {
+    std::vector<float> c(valid.size());
+    for (size_t i = 0; i < valid.size(); ++i) c[i] = valid[i] ? 10.0f : 1.0f;
+    return c;
+  };
+  for (auto [a, b] : pairs) {
+    out.push_back({own_[a], conf(valid_[a]),
+                   core::pointmap_in_other_view(own_[b], cam_from_world_[b], cam_from_world_[a], valid_[b]),
+                   conf(valid_[b])});
+  }
+  return out;
+}
+
+}  // namespace host3r::infer

@@ -1,0 +1,80 @@
+#pragma once
+// Where the pairwise pointmaps of `host3r infer` come from:
+//  - NetworkPointmaps: the pointmap network (nn::PointmapNet::infer), directed pairs batched;
+//  - DepthPointmaps: ground truth (a datagen sequence's depth + intrinsics + poses), the
+//    "upper bound of the geometry": the same pipeline fed exact pointmaps.
+// A directed pair (a, b) gives view a's points in camera a and view b's points in camera a,
+// each with a per-pixel confidence (>= 1, the network's 1 + exp(raw)).
+#include "core/geometry/camera.h"
+#include "core/geometry/pointmap.h"
+#include "core/geometry/rigid3.h"
+#include "core/io/image.h"
+#include "nn/model/pointmap_net.h"
+
+#include <Eigen/Core>
+
+#include <optional>
+#include <utility>
+#include <vector>
+
+namespace host3r::infer {
+
+struct PairPointmaps {
+  core::Pointmap pts_a;        // view a in camera a
+  std::vector<float> conf_a;   // H * W
+  core::Pointmap pts_b_in_a;   // view b in camera a
+  std::vector<float> conf_b;   // H * W
+};
+
+class PointmapSource {
+ public:
+  virtual ~PointmapSource() = default;
+  virtual int width() const = 0;
+  virtual int height() const = 0;
+  // One result per directed pair (frame indices).
+  virtual std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) = 0;
+  // Principal point used for focal estimation and PnP: the network's convention is the image
+  // centre (W/2, H/2) (infer/focal.h); ground truth supplies its own.
+  virtual Eigen::Vector2d principal_point() const { return {0.5 * width(), 0.5 * height()}; }
+  // Mask of the pixels a view's own pointmap may use for focal estimation (empty = all).
+  virtual std::vector<uint8_t> focal_mask(int /*frame*/) const { return {}; }
+  virtual const char* name() const = 0;
+};
+
+// Network pointmaps. `images` are the preprocessed frames (nn::prepare_image), all one size.
+class NetworkPointmaps final : public PointmapSource {
+ public:
+  NetworkPointmaps(const nn::PointmapNet& net, const std::vector<core::ImageU8>& images);
+  int width() const override { return width_; }
+  int height() const override { return height_; }
+  std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override;
+  const char* name() const override { return "network"; }
+
+ private:
+  const nn::PointmapNet& net_;
+  std::vector<nn::Tensor> tensors_;  // [1, 3, H, W] per frame
+  int width_ = 0, height_ = 0;
+};
+
+// Ground-truth pointmaps from depth (metres, 0 = none), one camera and cam_from_world per
+// frame: pts_a = depth_to_pointmap(a), pts_b_in_a = view b's points moved into camera a.
+// Confidence: 10 where the depth is valid, 1 elsewhere (below any sensible threshold).
+class DepthPointmaps final : public PointmapSource {
+ public:
+  DepthPointmaps(std::vector<std::vector<float>> depths, std::vector<core::PinholeCamera> cameras,
+                 std::vector<core::Rigid3d> cam_from_world);
+  int width() const override { return cameras_.front().width; }
+  int height() const override { return cameras_.front().height; }
+  std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override;
+  Eigen::Vector2d principal_point() const override { return {cameras_.front().cx, cameras_.front().cy}; }
+  std::vector<uint8_t> focal_mask(int frame) const override { return valid_[frame]; }
+  const char* name() const override { return "ground-truth depth"; }
+
+ private:
+  std::vector<core::Pointmap> own_;
+  std::vector<std::vector<uint8_t>> valid_;
+  std::vector<core::PinholeCamera> cameras_;
+  std::vector<core::Rigid3d> cam_from_world_;
+};
+
+}  // namespace host3r::infer

@@ -1,0 +1,244 @@
+#include "infer/run_infer.h"
+
+#include "core/io/config.h"
+#include "core/io/exr.h"
+#include "core/io/safetensors.h"
+#include "core/util/check.h"
+#include "core/util/log.h"
+#include "core/util/timer.h"
+#include "eval/pose_file.h"
+#include "infer/frame_source.h"
+#include "infer/infer_outputs.h"
+#include "nn/model/preprocess.h"
+#include "nn/model/weight_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <map>
+
+namespace host3r::infer {
+
+namespace fs = core::fs;
+
+using nlohmann::json;
+
+std::optional<nn::PointmapNetConfig> read_model_config_metadata(const fs::path& weights) {
+  const core::SafetensorsFile file = core::SafetensorsFile::open(weights);
+  const auto it = file.metadata().find("host3r.model_config");
+  if (it == file.metadata().end()) return std::nullopt;
+  return core::parse_config<nn::PointmapNetConfig>(it->second, weights.string() + " metadata 'host3r.model_config'");
+}
+
+namespace {
+// The mask through the geometry of nn::prepare_image (resize so the long/short side fits, centre
+// crop), sampled nearest so it stays binary.
+core::ImageU8 prepare_mask(const core::ImageU8& mask, const nn::PointmapNetConfig& config, int out_w, int out_h) {
+  const int size = config.image_size;
+  const int S = std::max(mask.width, mask.height);
+  int long_edge = size;
+  if (config.resize == nn::ResizeMode::kShortSide) {
+    const double ratio = std::max(double(mask.width) / mask.height, double(mask.height) / mask.width);
+    long_edge = static_cast<int>(std::lround(size * ratio));
+  }
+  const int rw = static_cast<int>(std::lround(static_cast<double>(mask.width) * long_edge / S));
+  const int rh = static_cast<int>(std::lround(static_cast<double>(mask.height) * long_edge / S));
+  const int left = rw / 2 - out_w / 2, top = rh / 2 - out_h / 2;
+  core::ImageU8 out(out_w, out_h, 1);
+  for (int y = 0; y < out_h; ++y) {
+    const int sy = std::min(mask.height - 1, static_cast<int>((y + top + 0.5) * mask.height / rh));
+    for (int x = 0; x < out_w; ++x) {
+      const int sx = std::min(mask.width - 1, static_cast<int>((x + left + 0.5) * mask.width / rw));
+      out.at(x, y) = mask.at(sx, sy) ? 255 : 0;
+    }
+  }
+  return out;
+}
+
+struct GroundTruth {
+  std::vector<std::vector<float>> depths;
+  std::vector<core::PinholeCamera> cameras;
+  std::vector<core::Rigid3d> cam_from_world;
+};
+
+GroundTruth load_ground_truth(const fs::path& dir_in, const std::vector<InputFrame>& frames) {
+  fs::path depth_dir = dir_in, root = dir_in;
+  if (fs::is_directory(dir_in / "depth")) depth_dir = dir_in / "depth";
+  else root = dir_in.parent_path();
+  const fs::path intr_path = root / "intrinsics.json", poses_path = root / "poses.json";
+  if (!fs::exists(intr_path)) core::throw_input_error("{}: missing (needed by --pointmaps-from-depth)", intr_path.string());
+  if (!fs::exists(poses_path)) core::throw_input_error("{}: missing (needed by --pointmaps-from-depth)", poses_path.string());
+  json intr;
+  try {
+    intr = json::parse(core::read_file_text(intr_path));
+  } catch (const json::exception& e) {
+    core::throw_input_error("{}: {}", intr_path.string(), e.what());
+  }
+  core::PinholeCamera cam;
+  try {
+    cam.width = intr.at("width").get<int>();
+    cam.height = intr.at("height").get<int>();
+    cam.fx = intr.at("fx").get<double>();
+    cam.fy = intr.at("fy").get<double>();
+    cam.cx = intr.at("cx").get<double>();
+    cam.cy = intr.at("cy").get<double>();
+  } catch (const json::exception& e) {
+    core::throw_input_error("{}: expected width, height, fx, fy, cx, cy: {}", intr_path.string(), e.what());
+  }
+  cam.check(intr_path.string());
+  std::map<int64_t, Eigen::Matrix4d> poses;
+  for (const eval::FramePose& p : eval::read_poses_json(poses_path)) poses[p.id] = p.world_from_cam;
+  std::map<int64_t, fs::path> depth_files;
+  for (auto& [id, p] : list_numbered_files(depth_dir)) depth_files.emplace(id, p);
+  GroundTruth gt;
+  for (const InputFrame& f : frames) {
+    auto d = depth_files.find(f.id);
+    if (d == depth_files.end()) core::throw_input_error("{}: no depth for frame {}", depth_dir.string(), f.id);
+    auto p = poses.find(f.id);
+    if (p == poses.end()) core::throw_input_error("{}: no pose for frame {}", poses_path.string(), f.id);
+    int w = 0, h = 0;
+    gt.depths.push_back(core::read_depth_exr(d->second, &w, &h));
+    if (w != cam.width || h != cam.height || f.rgb.width != w || f.rgb.height != h)
+      core::throw_input_error("{}: depth is {}x{}, intrinsics {}x{}, frame {} is {}x{}", d->second.string(), w, h,
+                              cam.width, cam.height, f.id, f.rgb.width, f.rgb.height);
+    gt.cameras.push_back(cam);
+    const Eigen::Matrix4d wc = p->second;
+    gt.cam_from_world.push_back(core::Rigid3d(wc.topLeftCorner<3, 3>(), wc.topRightCorner<3, 1>()).inverse());
+  }
+  return gt;
+}
+
+const char* selection_name(PairSelection s) {
+  switch (s) {
+    case PairSelection::kComplete: return "all";
+    case PairSelection::kWindow: return "window";
+    case PairSelection::kNearest: return "knn";
+  }
+  return "?";
+}
+}  // namespace
+
+InferResult run_infer_command(const InferCommand& command) {
+  core::Timer total;
+  InferOptions options = command.options;
+  parse_pair_selection(command.pairs, options.pairs, options.pair_k);
+  options.check();
+  std::vector<std::pair<std::string, double>> timings;
+  core::Timer t;
+  std::vector<InputFrame> frames = load_frames(command.frames, command.masks, command.num_frames);
+  if (frames.empty()) core::throw_input_error("{}: no frames", command.frames.string());
+  timings.emplace_back("load_frames", t.seconds());
+  HOST3R_LOG_INFO("infer: {} frames from {}", frames.size(), command.frames.string());
+
+  std::vector<int64_t> ids;
+  std::vector<core::ImageU8> images, masks_img;
+  std::vector<std::vector<uint8_t>> masks(frames.size());
+  std::unique_ptr<nn::PointmapNet> net;
+  std::unique_ptr<PointmapSource> source;
+  json source_json;
+  t.reset();
+  if (!command.depth_dir.empty()) {
+    GroundTruth gt = load_ground_truth(command.depth_dir, frames);
+    for (InputFrame& f : frames) {
+      ids.push_back(f.id);
+      images.push_back(f.rgb);
+      masks_img.push_back(f.mask);
+    }
+    source = std::make_unique<DepthPointmaps>(std::move(gt.depths), std::move(gt.cameras), std::move(gt.cam_from_world));
+    source_json = {{"kind", "ground-truth depth"}, {"dir", command.depth_dir.string()}};
+  } else {
+    if (command.weights.empty()) core::throw_input_error("--weights is required (or --pointmaps-from-depth)");
+    nn::PointmapNetConfig config;
+    std::string config_from;
+    if (!command.model_config.empty()) {
+      config = core::load_config<nn::PointmapNetConfig>(command.model_config);
+      config_from = command.model_config.string();
+    } else if (auto meta = read_model_config_metadata(command.weights)) {
+      config = *meta;
+      config_from = command.weights.string() + " (metadata host3r.model_config)";
+    } else {
+      core::throw_input_error("{}: no 'host3r.model_config' metadata; pass --model-config YAML",
+                              command.weights.string());
+    }
+    net = std::make_unique<nn::PointmapNet>(config);
+    nn::load_weights(*net, command.weights);
+    for (InputFrame& f : frames) {
+      ids.push_back(f.id);
+      images.push_back(nn::prepare_image(f.rgb, config));
+      if (images.back().width != images.front().width || images.back().height != images.front().height)
+        core::throw_input_error("frame {} is {}x{} after preprocessing, frame {} {}x{}: frames must share one size",
+                                f.id, images.back().width, images.back().height, ids.front(), images.front().width,
+                                images.front().height);
+      masks_img.push_back(f.mask.empty() ? core::ImageU8()
+                                         : prepare_mask(f.mask, config, images.back().width, images.back().height));
+    }
+    source = std::make_unique<NetworkPointmaps>(*net, images);
+    source_json = {{"kind", "network"}, {"weights", command.weights.string()}, {"model_config", config_from},
+                   {"model", core::config_to_yaml(config)}};
+  }
+  for (size_t f = 0; f < frames.size(); ++f)
+    if (!masks_img[f].empty()) masks[f] = masks_img[f].data;
+  frames.clear();
+  timings.emplace_back("prepare", t.seconds());
+
+  InferResult result = run_inference(*source, masks, options);
+  timings.insert(timings.end(), result.timings.begin(), result.timings.end());
+  t.reset();
+  bool any_mask = false;
+  for (const auto& m : masks_img) any_mask = any_mask || !m.empty();
+  write_infer_outputs(command.out, ids, images, any_mask ? masks_img : std::vector<core::ImageU8>{}, result);
+  timings.emplace_back("write_outputs", t.seconds());
+  timings.emplace_back("total", total.seconds());
+
+  json timing = json::object();
+  for (auto& [name, s] : timings) timing[name] = s;
+  json failed = json::array();
+  for (int f : result.failed) failed.push_back(ids[f]);
+  int kept = 0;
+  for (const EdgeRecord& e : result.edges) kept += e.kept;
+  const GlobalPoseResult& g = result.global;
+  json info = {
+      {"format", "host3r.infer"},
+      {"options",
+       {{"frames", command.frames.string()},
+        {"masks", command.masks.string()},
+        {"num_frames", command.num_frames},
+        {"pairs", command.pairs},
+        {"pair_selection", selection_name(options.pairs)},
+        {"pair_k", options.pair_k},
+        {"shared_focal", options.shared_focal},
+        {"batch_size", options.batch_size},
+        {"pnp", {{"confidence_threshold", options.pnp.confidence_threshold},
+                 {"reprojection_px", options.pnp.reprojection_px},
+                 {"max_iterations", options.pnp.max_iterations},
+                 {"ransac_confidence", options.pnp.ransac_confidence},
+                 {"max_correspondences", options.pnp.max_correspondences},
+                 {"seed", options.pnp.seed}}},
+        {"edge_filter", {{"min_inliers", options.filter.min_inliers},
+                         {"min_inlier_ratio", options.filter.min_inlier_ratio},
+                         {"min_mean_confidence", options.filter.min_mean_confidence},
+                         {"relative_confidence", options.relative_confidence}}},
+        {"rotation", {{"robust", robust_kernel_name(options.global.rotation.robust)},
+                      {"shonan", options.global.rotation.shonan}}},
+        {"translation", {{"scale", translation_scale_name(options.global.translation.scale)},
+                         {"robust", robust_kernel_name(options.global.translation.robust)}}}}},
+      {"source", source_json},
+      {"size", {result.width, result.height}},
+      {"frames", ids.size()},
+      {"posed_frames", ids.size() - result.failed.size()},
+      {"failed", failed},
+      {"edges", {{"measured", result.edges.size()}, {"kept", kept}}},
+      {"rotation_certificate",
+       {{"run", g.rotation.shonan_run},
+        {"certified", g.rotation.shonan.certified},
+        {"lambda_min", g.rotation.shonan.lambda_min},
+        {"p", g.rotation.shonan.p}}},
+      {"timings_s", timing},
+      {"peak_rss_bytes", core::peak_rss_bytes()}};
+  core::write_file_atomic(command.out / "infer.json", std::string_view(info.dump(2)));
+  HOST3R_LOG_INFO("infer: {} of {} frames posed, {} of {} edges kept, {:.1f} s -> {}", ids.size() - result.failed.size(),
+                  ids.size(), kept, result.edges.size(), total.seconds(), command.out.string());
+  return result;
+}
+
+}  // namespace host3r::infer

@@ -1,0 +1,263 @@
+#include "infer/run_infer.h"
+
+#include "core/io/config.h"
+#include "core/io/exr.h"
+#include "core/io/image.h"
+#include "core/io/safetensors.h"
+#include "core/util/rng.h"
+#include "eval/pose_file.h"
+#include "eval/pose_metrics.h"
+#include "infer/focal.h"
+#include "infer/frame_source.h"
+#include "nn/model/preprocess.h"
+#include "infer/synthetic_scene.h"
+#include "nn/model/weight_io.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+
+namespace host3r::infer {
+namespace {
+
+namespace fs = core::fs;
+using nlohmann::json;
+
+class TempDir {
+ public:
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() / ("host3r_infer_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  fs::path operator/(const std::string& n) const { return path_ / n; }
+
+ private:
+  fs::path path_;
+};
+
+std::string name(int id) { return fmt::format("{:010d}", id); }
+
+// A sequence folder as datagen writes it: an object (two overlapping spheres) seen by cameras
+// orbiting it; rgb, mask, depth, poses.json (world_from_cam), intrinsics.json.
+std::vector<core::Rigid3d> write_sequence(const fs::path& dir, int frames, int width, int height, double fov_deg) {
+  core::Rng rng(11);
+  OrbitSceneOptions orbit;
+  orbit.num_frames = frames;
+  const std::vector<core::Rigid3d> cam_from_world = make_orbit_cameras(orbit, rng);
+  core::PinholeCamera cam = core::PinholeCamera::from_fov_x(width, height, fov_deg * M_PI / 180.0);
+  for (const char* sub : {"rgb", "mask", "depth"}) fs::create_directories(dir / sub);
+  json poses = {{"format", "host3r.poses"}, {"frames", json::array()}};
+  for (int f = 0; f < frames; ++f) {
+    const core::Pointmap a = sphere_pointmap(cam, cam_from_world[f], Eigen::Vector3d(0, 0, 0), 0.12);
+    const core::Pointmap b = sphere_pointmap(cam, cam_from_world[f], Eigen::Vector3d(0.08, 0.05, 0.02), 0.07);
+    std::vector<float> depth(static_cast<size_t>(width) * height, 0.0f);
+    core::ImageU8 rgb(width, height, 3, 30), mask(width, height, 1, 0);
+    for (size_t p = 0; p < depth.size(); ++p) {
+      const float za = a.xyz[3 * p + 2], zb = b.xyz[3 * p + 2];
+      float z = za > 0 ? za : 0.0f;
+      if (zb > 0 && (z == 0.0f || zb < z)) z = zb;
+      depth[p] = z;
+      if (z > 0) {
+        mask.data[p] = 255;
+        for (int c = 0; c < 3; ++c) rgb.data[3 * p + c] = static_cast<uint8_t>((p * (7 + 13 * c)) % 200 + 40);
+      }
+    }
+    core::write_depth_exr(dir / "depth" / (name(f) + ".exr"), width, height, depth);
+    core::write_image(dir / "rgb" / (name(f) + ".png"), rgb);
+    core::write_image(dir / "mask" / (name(f) + ".png"), mask);
+    const core::Rigid3d wc = cam_from_world[f].inverse();
+    json m = json::array();
+    for (int r = 0; r < 3; ++r) m.push_back({wc.rotation(r, 0), wc.rotation(r, 1), wc.rotation(r, 2), wc.translation(r)});
+    m.push_back({0, 0, 0, 1});
+    poses["frames"].push_back({{"id", f}, {"world_from_cam", m}});
+  }
+  std::ofstream(dir / "poses.json") << poses.dump();
+  std::ofstream(dir / "intrinsics.json") << json({{"width", width}, {"height", height}, {"fx", cam.fx}, {"fy", cam.fy},
+                                                  {"cx", cam.cx}, {"cy", cam.cy}})
+                                                .dump();
+  return cam_from_world;
+}
+
+TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
+  TempDir tmp;
+  const int frames = 8, width = 96, height = 72;
+  write_sequence(tmp / "seq", frames, width, height, 60.0);
+  InferCommand c;
+  c.frames = tmp / "seq" / "rgb";
+  c.masks = tmp / "seq" / "mask";
+  c.depth_dir = tmp / "seq";
+  c.out = tmp / "out";
+  c.options.progress = false;
+  const InferResult r = run_infer_command(c);
+  EXPECT_TRUE(r.failed.empty());
+  EXPECT_TRUE(r.global.rotation.shonan.certified);
+  // Focal recovered from the pointmaps (Weiszfeld) within a fraction of a pixel.
+  const double fx = core::PinholeCamera::from_fov_x(width, height, M_PI / 3).fx;
+  for (const FrameResult& f : r.frames) EXPECT_NEAR(f.focal, fx, 0.05 * 1.0) << "focal";
+
+  const auto gt = eval::read_poses_json(tmp / "seq" / "poses.json");
+  const auto est = eval::read_poses_json(tmp / "out" / "poses.json");
+  ASSERT_EQ(est.size(), static_cast<size_t>(frames));
+  const eval::SequencePoseResult m = eval::evaluate_poses(gt, est);
+  EXPECT_LT(m.rre_mean_deg, 0.05);
+  EXPECT_LT(m.abs_trans_mean_m, 1e-4);  // scene ~0.6 m: < 0.02% after similarity alignment
+  EXPECT_DOUBLE_EQ(m.detection_rate_percent, 100.0);
+
+  // Depth in the poses' scale: after the similarity alignment it is the GT depth.
+  const double s = m.est_to_gt.scale;
+  int w = 0, h = 0;
+  const std::vector<float> gt_depth = core::read_depth_exr(tmp / "seq" / "depth" / (name(3) + ".exr"), &w, &h);
+  const core::ExrImage est_depth = core::read_exr(tmp / "out" / "depth" / (name(3) + ".exr"), {"Z", "confidence"});
+  double worst = 0.0;
+  for (size_t p = 0; p < gt_depth.size(); ++p) {
+    if (gt_depth[p] > 0) {
+      worst = std::max(worst, std::abs(s * est_depth.channel("Z")[p] - gt_depth[p]));
+      EXPECT_GE(est_depth.channel("confidence")[p], 1.0f);
+    } else {
+      EXPECT_EQ(est_depth.channel("Z")[p], 0.0f);
+    }
+  }
+  EXPECT_LT(worst, 1e-4);
+
+  // The other outputs exist and parse.
+  const json info = json::parse(core::read_file_text(tmp / "out" / "infer.json"));
+  EXPECT_EQ(info["posed_frames"], frames);
+  EXPECT_TRUE(info["timings_s"].contains("averaging"));
+  EXPECT_GT(info["peak_rss_bytes"].get<int64_t>(), 0);
+  const json edges = json::parse(core::read_file_text(tmp / "out" / "edges.json"));
+  EXPECT_EQ(edges["edges"].size(), static_cast<size_t>(frames * (frames - 1) / 2));
+  const json intr = json::parse(core::read_file_text(tmp / "out" / "intrinsics.json"));
+  EXPECT_EQ(intr["frames"].size(), static_cast<size_t>(frames));
+  const std::string images = core::read_file_text(tmp / "out" / "colmap" / "images.txt");
+  EXPECT_NE(images.find("rgb/0000000007.png"), std::string::npos);
+  const std::string ply = core::read_file_text(tmp / "out" / "points.ply");
+  EXPECT_EQ(ply.rfind("ply\nformat binary_little_endian 1.0", 0), 0u);
+  const std::string glb = core::read_file_text(tmp / "out" / "scene.glb");
+  ASSERT_GT(glb.size(), 20u);
+  EXPECT_EQ(glb.substr(0, 4), "glTF");
+  uint32_t total = 0, json_len = 0;
+  std::memcpy(&total, glb.data() + 8, 4);
+  std::memcpy(&json_len, glb.data() + 12, 4);
+  EXPECT_EQ(total, glb.size());
+  const json gltf = json::parse(glb.substr(20, json_len));
+  EXPECT_EQ(gltf["cameras"].size(), static_cast<size_t>(frames));
+  EXPECT_TRUE(fs::exists(tmp / "out" / "rgb" / (name(0) + ".png")));
+  EXPECT_TRUE(fs::exists(tmp / "out" / "mask" / (name(0) + ".png")));
+}
+
+TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
+  TempDir tmp;
+  write_sequence(tmp / "seq", 4, 96, 72, 60.0);
+  const fs::path cfg_path = fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / "tiny.yaml";
+  const nn::PointmapNetConfig config = core::load_config<nn::PointmapNetConfig>(cfg_path);
+  nn::PointmapNet net(config);
+  core::Rng rng(5);
+  net.init_vit(rng);
+  // A random network's pointmaps may be mirrored (negative Weiszfeld focal: every frame would
+  // fail before PnP). Negating the x and y output channels of both heads flips the focal's
+  // sign, so the plumbing below reaches PnP and the averaging whatever the seed.
+  {
+    std::vector<core::ImageU8> imgs;
+    for (int f : {0, 1})
+      imgs.push_back(nn::prepare_image(core::read_image_u8(tmp / "seq" / "rgb" / (name(f) + ".png"), 3), config));
+    NetworkPointmaps src(net, imgs);
+    const PairPointmaps pm = src.predict({{0, 1}}).front();
+    if (estimate_focal_weiszfeld(pm.pts_a).focal < 0.0) {
+      for (const char* h : {"downstream_head1", "downstream_head2"}) {
+        for (const char* part : {".dpt.head.4.weight", ".dpt.head.4.bias"}) {
+          const nn::Tensor& t = net.param(std::string(h) + part);
+          const int64_t per = t.numel() / 4;  // output channel first: x, y, z, conf
+          for (int64_t k = 0; k < 2 * per; ++k) t.data()[k] = -t.data()[k];
+        }
+      }
+    }
+  }
+  // A checkpoint carrying its config as metadata, as the trainer writes it.
+  core::SafetensorsWriter writer;
+  for (const nn::WeightSpec& s : net.table()) {
+    const std::vector<float> v = net.param(s.name).to_vector();
+    writer.add(s.name, std::vector<int64_t>(s.shape.begin(), s.shape.end()), std::span<const float>(v));
+  }
+  writer.set_metadata("host3r.model_config", core::config_to_yaml(config));
+  writer.write(tmp / "tiny.safetensors");
+  const auto meta = read_model_config_metadata(tmp / "tiny.safetensors");
+  ASSERT_TRUE(meta.has_value());
+  EXPECT_EQ(core::config_to_yaml(*meta), core::config_to_yaml(config));
+
+  InferCommand c;
+  c.frames = tmp / "seq" / "rgb";
+  c.masks = tmp / "seq" / "mask";
+  c.weights = tmp / "tiny.safetensors";
+  c.out = tmp / "out";
+  c.num_frames = 3;
+  c.pairs = "window:2";
+  c.options.progress = false;
+  c.options.filter.min_inliers = 0;
+  c.options.filter.min_inlier_ratio = 0.0;
+  const InferResult r = run_infer_command(c);
+  EXPECT_EQ(r.width, 128);
+  EXPECT_EQ(r.height, 96);
+  EXPECT_EQ(r.edges.size(), 3u);
+  const core::ImageU8 rgb = core::read_image_u8(tmp / "out" / "rgb" / (name(0) + ".png"));
+  EXPECT_EQ(rgb.width, 128);
+  const core::ImageU8 mask = core::read_image_u8(tmp / "out" / "mask" / (name(3) + ".png"), 1);
+  EXPECT_EQ(mask.height, 96);
+  for (uint8_t v : mask.data) ASSERT_TRUE(v == 0 || v == 255);
+  const json info = json::parse(core::read_file_text(tmp / "out" / "infer.json"));
+  EXPECT_EQ(info["frames"], 3);  // ids 0, 2, 3 (evenly spaced from 4)
+  EXPECT_EQ(info["source"]["kind"], "network");
+  // poses.json is readable whatever the random network made of the frames.
+  const auto est = eval::read_poses_json(tmp / "out" / "poses.json");
+  const json poses = json::parse(core::read_file_text(tmp / "out" / "poses.json"));
+  EXPECT_EQ(est.size() + poses["failed"].size(), 3u);
+  // Without metadata the config must be given.
+  nn::save_safetensors(net, tmp / "plain.safetensors");
+  c.weights = tmp / "plain.safetensors";
+  EXPECT_THROW(run_infer_command(c), core::InputError);
+  c.model_config = cfg_path;
+  EXPECT_NO_THROW(run_infer_command(c));
+}
+
+TEST(FrameSource, EvenlySpacedAndNumberedFiles) {
+  EXPECT_EQ(evenly_spaced_indices(4, 3), (std::vector<int>{0, 2, 3}));
+  EXPECT_EQ(evenly_spaced_indices(100, 1), (std::vector<int>{0}));
+  EXPECT_EQ(evenly_spaced_indices(5, 60).size(), 5u);
+  EXPECT_EQ(evenly_spaced_indices(101, 5), (std::vector<int>{0, 25, 50, 75, 100}));
+  TempDir tmp;
+  fs::create_directories(tmp / "f");
+  core::write_image(tmp / "f" / "frame_12.png", core::ImageU8(4, 4, 3, 1));
+  core::write_image(tmp / "f" / "frame_3.jpg", core::ImageU8(4, 4, 3, 1));
+  core::write_image(tmp / "f" / "notes.png", core::ImageU8(4, 4, 3, 1));
+  const auto files = list_numbered_files(tmp / "f");
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_EQ(files[0].first, 3);
+  EXPECT_EQ(files[1].first, 12);
+  core::write_image(tmp / "f" / "other_12.png", core::ImageU8(4, 4, 3, 1));
+  EXPECT_THROW(list_numbered_files(tmp / "f"), core::InputError);
+}
+
+TEST(PairSelection, Parse) {
+  PairSelection s;
+  int k = 0;
+  parse_pair_selection("window:3", s, k);
+  EXPECT_EQ(s, PairSelection::kWindow);
+  EXPECT_EQ(k, 3);
+  parse_pair_selection("knn:5", s, k);
+  EXPECT_EQ(s, PairSelection::kNearest);
+  parse_pair_selection("all", s, k);
+  EXPECT_EQ(s, PairSelection::kComplete);
+  EXPECT_THROW(parse_pair_selection("window:0", s, k), core::InputError);
+  EXPECT_THROW(parse_pair_selection("ring", s, k), core::InputError);
+}
+
+}  // namespace
+}  // namespace host3r::infer
