@@ -80,11 +80,11 @@ core::Rigid3d refine_gauss_newton(core::Rigid3d pose, const std::vector<Eigen::V
       Eigen::Matrix<double, 2, 6> j;
       j.leftCols<3>() = -jp * core::so3::hat(q);
       j.rightCols<3>() = jp;
-      jtj.selfadjointView<Eigen::Lower>().rankUpdate(j.transpose());
+      jtj.noalias() += j.transpose() * j;  // fixed-size: inlined (rankUpdate took a GEMM path per point)
       jtr.noalias() += j.transpose() * r;
     }
-    const Eigen::Matrix<double, 6, 6> full = jtj.selfadjointView<Eigen::Lower>();
-    const Eigen::Matrix<double, 6, 1> step = -full.ldlt().solve(jtr);
+    const Eigen::Matrix<double, 6, 1> step = -jtj.ldlt().solve(jtr);
+    const double cost_before = cost;
     if (!step.allFinite()) break;
     double scale = 1.0;
     bool improved = false;
@@ -99,7 +99,7 @@ core::Rigid3d refine_gauss_newton(core::Rigid3d pose, const std::vector<Eigen::V
         break;
       }
     }
-    if (!improved || step.norm() < 1e-14) break;
+    if (!improved || step.norm() < 1e-10 || cost_before - cost <= 1e-12 * cost_before) break;
   }
   return pose;
 }
@@ -179,7 +179,10 @@ PnpResult solve_pnp_ransac(const std::vector<Eigen::Vector3d>& points,
   if (options.refine) {
     for (int round = 0; round < options.refine_rounds && static_cast<int>(inliers.size()) >= 3; ++round) {
       cam2_from_cam1 = refine_gauss_newton(cam2_from_cam1, points, pixels, inliers, camera2, options.refine_iterations);
-      inliers = select_inliers(cam2_from_cam1, points, pixels, camera2, thr2);
+      std::vector<int> next = select_inliers(cam2_from_cam1, points, pixels, camera2, thr2);
+      const bool same = next == inliers;
+      inliers.swap(next);
+      if (same) break;
     }
   }
   // Statistics describe the returned pose.

@@ -38,7 +38,7 @@ struct PnpOptions {
   // 0 = all. Inliers and refinement always use every correspondence.
   int ransac_sample = 2000;
   bool refine = true;                 // Gauss-Newton on all inliers after RANSAC
-  int refine_rounds = 2;              // refine, re-select inliers, repeat
+  int refine_rounds = 2;              // refine, re-select inliers, repeat (stops early when unchanged)
   int refine_iterations = 10;         // Gauss-Newton iterations per round
   void check() const;                 // throws InputError on out-of-range values
 };

@@ -261,3 +261,92 @@ TEST(PairSelection, Parse) {
 
 }  // namespace
 }  // namespace host3r::infer
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+}
+
+namespace host3r::infer {
+namespace {
+
+// Writes a lossless FFV1/NUT video whose frame k is filled with colour (10 k, 50, 200 - 10 k).
+void write_test_video(const fs::path& path, int frames, int w, int h) {
+  AVFormatContext* oc = nullptr;
+  ASSERT_GE(avformat_alloc_output_context2(&oc, nullptr, "nut", path.c_str()), 0);
+  const AVCodec* enc = avcodec_find_encoder(AV_CODEC_ID_FFV1);
+  ASSERT_NE(enc, nullptr);
+  AVStream* st = avformat_new_stream(oc, nullptr);
+  AVCodecContext* c = avcodec_alloc_context3(enc);
+  c->width = w;
+  c->height = h;
+  c->pix_fmt = AV_PIX_FMT_BGR0;
+  c->time_base = {1, 25};
+  st->time_base = c->time_base;
+  if (oc->oformat->flags & AVFMT_GLOBALHEADER) c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+  ASSERT_GE(avcodec_open2(c, enc, nullptr), 0);
+  avcodec_parameters_from_context(st->codecpar, c);
+  ASSERT_GE(avio_open(&oc->pb, path.c_str(), AVIO_FLAG_WRITE), 0);
+  ASSERT_GE(avformat_write_header(oc, nullptr), 0);
+  AVPacket* pkt = av_packet_alloc();
+  auto drain = [&]() {
+    while (avcodec_receive_packet(c, pkt) == 0) {
+      av_packet_rescale_ts(pkt, c->time_base, st->time_base);
+      pkt->stream_index = st->index;
+      av_interleaved_write_frame(oc, pkt);
+    }
+  };
+  for (int k = 0; k < frames; ++k) {
+    AVFrame* f = av_frame_alloc();
+    f->format = AV_PIX_FMT_BGR0;
+    f->width = w;
+    f->height = h;
+    ASSERT_GE(av_frame_get_buffer(f, 0), 0);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        uint8_t* p = f->data[0] + y * f->linesize[0] + 4 * x;
+        p[0] = static_cast<uint8_t>(200 - 10 * k);  // B
+        p[1] = 50;                                  // G
+        p[2] = static_cast<uint8_t>(10 * k);        // R
+        p[3] = 0;
+      }
+    }
+    f->pts = k;
+    ASSERT_GE(avcodec_send_frame(c, f), 0);
+    drain();
+    av_frame_free(&f);
+  }
+  avcodec_send_frame(c, nullptr);
+  drain();
+  av_write_trailer(oc);
+  avio_closep(&oc->pb);
+  av_packet_free(&pkt);
+  avcodec_free_context(&c);
+  avformat_free_context(oc);
+}
+
+TEST(FrameSource, VideoFramesEvenlySpaced) {
+  TempDir tmp;
+  write_test_video(tmp / "clip.nut", 5, 32, 24);
+  std::vector<int64_t> ids;
+  int count = 0;
+  const std::vector<core::ImageU8> frames = read_video_frames(tmp / "clip.nut", 3, &ids, &count);
+  EXPECT_EQ(count, 5);
+  ASSERT_EQ(ids, (std::vector<int64_t>{0, 2, 4}));
+  ASSERT_EQ(frames.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    ASSERT_EQ(frames[k].width, 32);
+    ASSERT_EQ(frames[k].height, 24);
+    EXPECT_EQ(frames[k].at(5, 7, 0), 10 * ids[k]);
+    EXPECT_EQ(frames[k].at(5, 7, 1), 50);
+    EXPECT_EQ(frames[k].at(31, 23, 2), 200 - 10 * ids[k]);
+  }
+  const std::vector<InputFrame> loaded = load_frames(tmp / "clip.nut", {}, 2);
+  ASSERT_EQ(loaded.size(), 2u);
+  EXPECT_EQ(loaded[1].id, 4);
+  std::ofstream(tmp / "bad.mp4") << "not a video";
+  EXPECT_THROW(read_video_frames(tmp / "bad.mp4", 2), core::InputError);
+}
+
+}  // namespace
+}  // namespace host3r::infer

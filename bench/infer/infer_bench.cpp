@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <numbers>
 
 #include "core/geometry/so3.h"
@@ -95,8 +96,8 @@ int bench_averaging(int frames, const std::string& method, double outliers, int 
 }
 
 int bench_pnp(int num_points, double outliers, int repeats, int ransac_sample) {
-  // Image size with ~num_points sphere pixels: the sphere covers ~pi/4 of a square image.
-  const int side = static_cast<int>(std::ceil(std::sqrt(num_points / 0.70)));
+  // Image size with >= num_points sphere pixels (the sphere covers ~55% of the square image).
+  const int side = static_cast<int>(std::ceil(std::sqrt(num_points / 0.5)));
   core::PinholeCamera cam{side, side, 0.9 * side, 0.9 * side, 0.5 * side, 0.5 * side};
   core::Rng rng(2);
   const core::Rigid3d cam1_from_world(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.5));
@@ -123,16 +124,18 @@ int bench_pnp(int num_points, double outliers, int repeats, int ransac_sample) {
   }
   infer::PnpOptions o;
   o.ransac_sample = ransac_sample;
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   infer::PnpResult r;
   for (int k = 0; k < repeats; ++k) {
     core::Timer t;
+    const std::clock_t c0 = std::clock();
     r = infer::solve_pnp_ransac(points, pixels, cam, o);
+    cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
     ms.push_back(t.milliseconds());
   }
   const core::Rigid3d gt = cam2_from_world * cam1_from_world.inverse();
   json out = {{"bench", "pnp"}, {"points", points.size()}, {"outlier_fraction", outliers},
-              {"ransac_sample", ransac_sample}, {"repeats", repeats}, {"median_ms", median(ms)},
+              {"ransac_sample", ransac_sample}, {"repeats", repeats}, {"median_ms", median(ms)}, {"median_cpu_ms", median(cpu_ms)},
               {"min_ms", *std::min_element(ms.begin(), ms.end())}, {"ok", r.ok}, {"inliers", r.num_inliers},
               {"rotation_error_deg", r.ok ? core::rotation_distance(r.cam2_from_cam1, gt) * 180 / std::numbers::pi : -1.0},
               {"translation_error_m", r.ok ? core::translation_distance(r.cam2_from_cam1, gt) : -1.0}};
