@@ -9,4 +9,5 @@ int cmd_render(int argc, char** argv);
 int cmd_convert(int argc, char** argv);
 int cmd_train(int argc, char** argv);
 int cmd_recon(int argc, char** argv);
+int cmd_infer(int argc, char** argv);
 }  // namespace host3r::cli

@@ -25,6 +25,7 @@ constexpr std::array kCommands = {
     Command{"recon", "Reconstruct a coloured mesh (PLY/OBJ/GLB) from frames, masks, depth and poses: --method vh|tsdf|neural", cmd_recon},
     Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
     Command{"train", "Train the pointmap network on Multi-View ObMan shards (resume, validation), or --eval-only a model", cmd_train},
+    Command{"infer", "Global hand-object poses from frames: pairwise pointmaps, PnP, Shonan + translation averaging", cmd_infer},
 };
 
 void print_help(std::FILE* out) {

@@ -44,3 +44,5 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 find_package(Spectra 1.0 REQUIRED NO_MODULE)
 # train/: data-parallel training (`mpirun -np K host3r train`); optional, OpenMPI on Debian.
 find_package(MPI COMPONENTS C)
+# infer/: video input through Debian's FFmpeg libraries.
+pkg_check_modules(HOST3R_LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
