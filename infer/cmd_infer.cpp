@@ -13,7 +13,7 @@ int cmd_infer(int argc, char** argv) {
                "poses.json, intrinsics.json, edges.json, colmap/, points.ply, scene.glb, infer.json.",
                "host3r infer"};
   infer::InferCommand c;
-  std::string robust = "none";
+  std::string robust = "huber";
   int threads = 0;
   app.add_option("--frames", c.frames, "image folder (numbered files) or video file")->required();
   app.add_option("--masks", c.masks, "mask folder (same frame numbers, non-zero = hand-object)");

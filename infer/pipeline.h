@@ -23,7 +23,7 @@
 //     edges' mean confidences. Edge weight (kappa) = inlier ratio x mean confidence / median
 //     mean confidence.
 //  4. Largest connected component; other frames are failed. Rotation averaging (consistent
-//     tree init + certified Shonan) and translation averaging with a per-edge scale (pairwise
+//     tree init, Huber IRLS, certified Shonan on the reweighted problem) and translation averaging with a per-edge scale (pairwise
 //     pointmaps are only defined up to scale), world = the component's first frame's camera.
 //  5. Depth of frame f: its own pointmap z from an adjacent pair (f, g) with g also posed, in
 //     the poses' scale: z x |c_g - c_f| / |t_fg| (t_fg the PnP translation of that direction,
@@ -44,7 +44,14 @@
 namespace host3r::infer {
 
 struct InferOptions {
-  InferOptions() { global.translation.scale = TranslationScale::kPerEdge; }
+  // Defaults of the command: per-edge translation scale, Huber IRLS on rotations (its final
+  // weights feed the certified Shonan solve) and translations (bench/infer: with 10% corrupted
+  // edges the robust scheme is ~7x more accurate than the plain certified solve).
+  InferOptions() {
+    global.translation.scale = TranslationScale::kPerEdge;
+    global.rotation.robust = RobustKernel::kHuber;
+    global.translation.robust = RobustKernel::kHuber;
+  }
   PairSelection pairs = PairSelection::kComplete;
   int pair_k = 0;              // window / nearest count
   bool shared_focal = false;
