@@ -15,7 +15,8 @@ add_test(NAME model_torch_tiny_linear
   COMMAND ${_run} ${CMAKE_CURRENT_BINARY_DIR}/tiny_linear ${_cfg}/tiny.yaml 64 48 head=linear)
 # ViT-Large widths (1024 / 768, 16 / 12 heads), reduced depth, DPT head at 512x336 (21 x 32
 # tokens: the odd row count exercises the path4 crop). The reference runs in float32 here to keep
-# CI time modest (see GRAD_TOL_F32 in model_crosscheck.py).
+# CI time modest (see GRAD_TOL_F32 in model_crosscheck.py; precision_study.py, run by hand,
+# shows against a float64 torch run that both float32 implementations are ~2e-3 off there).
 add_test(NAME model_torch_vitl_reduced
   COMMAND ${_run} ${CMAKE_CURRENT_BINARY_DIR}/vitl_reduced ${_cfg}/dust3r_vitl_512_dpt.yaml 512 336
           enc_depth=1 dec_depth=2)

@@ -23,8 +23,11 @@ except ImportError as e:  # ctest SKIP_RETURN_CODE
 TOL = 1e-4
 # Gradient tolerance when the reference itself runs in float32: a weight gradient of the DPT
 # head sums ~1e5 pixel terms of both signs, so each float32 implementation is ~K*eps ~ 1e-3
-# away from the exact value (measured: 7e-4..2.2e-3 at 512x336); with the float64 reference
-# the C++ gradients agree to ~1e-6 at the tiny sizes.
+# away from the exact value. precision_study.py measured it on the ViT-L-width 512x336 case
+# against a float64 torch run: host3r float32 gradients are within 4.5e-4..1.9e-3 (worst
+# dpt.scratch.layer1_rn), torch float32 within 4.7e-4..2.1e-3 (same tensor), forward tensors
+# 1e-7..1.6e-6 for both: the float32 difference is rounding, not an error of either side.
+# With the float64 reference the C++ gradients agree to ~1e-6 at the tiny sizes.
 GRAD_TOL_F32 = 5e-3
 
 
