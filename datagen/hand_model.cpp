@@ -149,6 +149,17 @@ std::array<Eigen::Vector3d, kNumHandJoints> HandModel::rest_joints(const Eigen::
   return j;
 }
 
+HandModel HandModel::with_shape(const Eigen::VectorXd& shape) const {
+  if (shape.size() == 0) return *this;
+  HandModelData d = data_;
+  d.vertices = forward(HandPose::Zero(), shape).vertices;  // identity rotations: the shaped rest
+  if (!is_mano()) {
+    const auto joints = rest_joints(shape);
+    d.joints.assign(joints.begin(), joints.end());
+  }  // MANO regresses its joints from the (now shaped) template
+  return HandModel(std::move(d));
+}
+
 HandOutput HandModel::forward(const HandPose& pose, const Eigen::VectorXd& shape,
                               const Eigen::Vector3d& trans) const {
   const int n = static_cast<int>(num_vertices());

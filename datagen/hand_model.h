@@ -118,6 +118,11 @@ class HandModel {
   // Rest joints for a shape (empty shape = neutral).
   std::array<Eigen::Vector3d, kNumHandJoints> rest_joints(const Eigen::VectorXd& shape = {}) const;
 
+  // The same model with `shape` built into its rest pose: with_shape(b).forward(p) equals
+  // forward(p, b) (to rounding), without the per-call shape blend; its palm, joint frames and
+  // limits follow the shaped rest pose. Empty shape = a copy.
+  HandModel with_shape(const Eigen::VectorXd& shape) const;
+
   // LBS. trans is added to every output point.
   HandOutput forward(const HandPose& pose, const Eigen::VectorXd& shape = {},
                      const Eigen::Vector3d& trans = Eigen::Vector3d::Zero()) const;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "core/util/rng.h"
 #include "datagen/open_hand.h"
 
 namespace host3r::datagen {
@@ -171,6 +172,25 @@ TEST(HandModel, ShapeScalesAndStretchesFingers) {
       ASSERT_LT((longer.vertices[v] - neutral.vertices[v]).norm(), 1e-12);
     }
   }
+}
+
+TEST(HandModel, WithShapeEqualsForwardWithShape) {
+  const HandModel& m = hand();
+  Eigen::VectorXd shape(6);
+  shape << std::log(0.92), std::log(1.05), std::log(0.95), std::log(1.07), std::log(0.93), std::log(1.04);
+  const HandModel shaped = m.with_shape(shape);
+  core::Rng rng(5);
+  for (int trial = 0; trial < 3; ++trial) {
+    GraspSynergy syn;
+    for (auto& f : syn.flexion) f = rng.uniform(0.0, 1.0);
+    syn.spread = rng.uniform(-1.0, 1.0);
+    syn.thumb_opposition = rng.uniform(0.0, 1.0);
+    const HandPose pose = m.pose_from_synergy(syn, Eigen::Vector3d(0.3, -0.2, 0.1));
+    const HandOutput a = m.forward(pose, shape), b = shaped.forward(pose);
+    for (size_t v = 0; v < m.num_vertices(); ++v) ASSERT_LT((a.vertices[v] - b.vertices[v]).norm(), 1e-12) << v;
+    for (int k = 0; k < kNumHandKeypoints; ++k) EXPECT_LT((a.keypoints[k] - b.keypoints[k]).norm(), 1e-12);
+  }
+  EXPECT_NEAR((shaped.palm_center() - m.palm_center()).norm(), 0.0, 0.02);
 }
 
 TEST(HandModel, SkinColorsDeterministicAndOrdered) {

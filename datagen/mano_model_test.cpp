@@ -154,6 +154,10 @@ TEST(ManoModel, SyntheticNpzReproducesHandComputedLbs) {
     for (int v = 0; v < kN; ++v) max_err = std::max(max_err, (out.vertices[v] - ref[v]).norm());
     EXPECT_LT(max_err, 1e-12);
     for (int k = 0; k < 16; ++k) EXPECT_LT((out.joints[k] - ref_joints[k]).norm(), 1e-12);
+    // The shape built into the model gives the same hand.
+    const HandOutput baked = model.with_shape(beta).forward(pose, {}, trans);
+    for (int v = 0; v < kN; v += 7) EXPECT_LT((baked.vertices[v] - out.vertices[v]).norm(), 1e-10);
+    for (int k = 0; k < 16; ++k) EXPECT_LT((baked.joints[k] - out.joints[k]).norm(), 1e-10);
     const int tips[5] = {745, 317, 444, 556, 673};
     for (int t = 0; t < 5; ++t) EXPECT_EQ(out.keypoints[16 + t], out.vertices[tips[t]]);
   }

@@ -260,8 +260,10 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
   const MeshSdf sdf(s.object);
   GraspOptions go;
   go.max_attempts = o.grasp_max_attempts;
-  go.shape = s.hand_shape;
-  s.grasp = synthesize_grasp(*hand_, sdf, rng.substream(2).next_u64(), index, go);
+  // Synthesis on the model with the shape built in: the same hand as forward(pose, shape),
+  // without blending the shape into every one of the thousands of forward passes.
+  s.grasp = synthesize_grasp(hand_->with_shape(s.hand_shape), sdf, rng.substream(2).next_u64(), index, go);
+  s.grasp.shape = s.hand_shape;
   s.hand_pose = s.grasp.pose;
   const HandOutput posed = hand_->forward(s.hand_pose, s.hand_shape);
 

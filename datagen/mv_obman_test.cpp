@@ -74,7 +74,9 @@ TEST(MvObman, CrossViewConsistency) {
   o.rejection.min_object_visibility = 0.3;
   const MvSceneGenerator gen(o);
   render::Renderer renderer;
-  const MvScene s = gen.generate(renderer, 3);
+  // Scene 0 of the small config: four views sharing enough surface (scene 3 did before hand
+  // shapes were drawn per scene; now its views barely overlap).
+  const MvScene s = gen.generate(renderer, 0);
   ASSERT_EQ(s.views.size(), 4u);
   std::vector<double> pixel_err, depth_err;
   int64_t lifted = 0;

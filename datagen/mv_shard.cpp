@@ -5,6 +5,8 @@
 #include <cstring>
 #include <type_traits>
 
+#include <hdf5.h>
+
 #include "core/io/hdf5.h"
 #include "core/util/check.h"
 
@@ -120,6 +122,33 @@ void for_each_dataset(A& a, F&& f) {
 
 std::string group_name(uint64_t index) { return fmt::format("scene_{:08d}", index); }
 
+// Writes entry `index` along the first axis with a memory space of the slab's own shape
+// [1, ...]: HDF5 then copies the selection as one block. (h5::Dataset::write_slab describes the
+// memory as a flat array, which HDF5 maps to the file's N-d selection element by element: ~3x
+// slower than the compression itself for an image.)
+template <typename T>
+void write_view_slab(const h5::Dataset& d, int64_t index, std::span<const T> values) {
+  const std::string where = d.file_name() + ":" + d.object_path();
+  h5::Handle fspace(H5Dget_space(d.id()), H5Sclose);
+  HOST3R_CHECK_MSG(fspace.valid(), "{}: cannot read the shape", where);
+  const int rank = H5Sget_simple_extent_ndims(fspace.get());
+  HOST3R_CHECK_MSG(rank >= 1, "{}: not an array", where);
+  std::vector<hsize_t> dims(size_t(rank), 0), start(size_t(rank), 0);
+  H5Sget_simple_extent_dims(fspace.get(), dims.data(), nullptr);
+  HOST3R_CHECK_MSG(index >= 0 && hsize_t(index) < dims[0], "{}: entry {} of {}", where, index, dims[0]);
+  std::vector<hsize_t> count = dims;
+  count[0] = 1;
+  start[0] = hsize_t(index);
+  hsize_t n = 1;
+  for (size_t k = 1; k < count.size(); ++k) n *= count[k];
+  HOST3R_CHECK_MSG(values.size() == n, "{}: slab of {} values, expected {}", where, values.size(), n);
+  HOST3R_CHECK(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) >= 0);
+  h5::Handle mspace(H5Screate_simple(rank, count.data(), nullptr), H5Sclose);
+  const hid_t type = std::is_same_v<T, float> ? H5T_NATIVE_FLOAT : H5T_NATIVE_UINT8;
+  HOST3R_CHECK_MSG(H5Dwrite(d.id(), type, mspace.get(), fspace.get(), H5P_DEFAULT, values.data()) >= 0,
+                   "{}: cannot write entry {}", where, index);
+}
+
 }  // namespace
 
 std::string fnv1a_hex(std::string_view text) {
@@ -182,7 +211,7 @@ MvShardInfo write_mv_shard(const std::filesystem::path& path, const std::vector<
             } else {
               src = n == "rgb" ? &mv.rgb : &mv.mask;
             }
-            d.write_slab<T>(int64_t(v), std::span<const T>(*src));
+            write_view_slab<T>(d, int64_t(v), std::span<const T>(*src));
             hash.add(src->data(), src->size() * sizeof(T));
           }
           return;

@@ -2,12 +2,13 @@
 // visibility passes, rendering, HDF5 compression and writing, per resolution.
 //
 //   bench_mv_obman [--scenes N] [--views V] [--workers K] [--repeats R] [--config FILE]
-//                  [--out DIR] [--res WxH ...]
+//                  [--out DIR] [--res WxH ...] [--keep]
 //
 // Each repeat generates N scenes x V views into a fresh folder with generate_mv_obman (the
 // same code path as `host3r datagen generate`) and times the whole run. Prints, per
 // resolution, median / min / max views/s over the repeats, the share of the time spent in
 // scene sampling alone (measured separately, single-threaded) and the disk size per 1k views.
+// --keep leaves the last run's folder and writes its inspection and contact sheet.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -37,6 +38,7 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   int scenes = 8, views = 16, workers = 2, repeats = 3;
+  bool keep = false;
   std::string config, out = (fs::temp_directory_path() / "host3r_bench_mv").string();
   std::vector<std::array<int, 2>> sizes;
   for (int i = 1; i < argc; ++i) {
@@ -54,6 +56,7 @@ int main(int argc, char** argv) {
     else if (a == "--repeats") repeats = std::stoi(next());
     else if (a == "--config") config = next();
     else if (a == "--out") out = next();
+    else if (a == "--keep") keep = true;
     else if (a == "--res") {
       const std::string r = next();
       const size_t x = r.find('x');
@@ -93,6 +96,12 @@ int main(int argc, char** argv) {
                median(rates), *std::min_element(rates.begin(), rates.end()),
                *std::max_element(rates.begin(), rates.end()), sampling, mb_per_1k);
   }
-  fs::remove_all(out);
+  if (keep) {
+    fs::path sheet;
+    fmt::print("{}", datagen::inspect_mv_obman(out, 32, 160, &sheet));
+    fmt::print("contact sheet: {}\n", sheet.string());
+  } else {
+    fs::remove_all(out);
+  }
   return 0;
 }
