@@ -59,6 +59,19 @@ void keep_plot_subset(const std::vector<Eigen::Vector3d>& pts, const std::vector
   }
 }
 
+ErrorMesh error_mesh(const std::vector<Eigen::Vector3d>& vertices, const std::vector<Eigen::Vector3i>& faces,
+                     const PointKdTree& other, int64_t max_faces) {
+  ErrorMesh e;
+  e.vertices = vertices;
+  e.faces_total = static_cast<int64_t>(faces.size());
+  const size_t stride = max_faces > 0 ? std::max<size_t>(1, (faces.size() + static_cast<size_t>(max_faces) - 1) /
+                                                                static_cast<size_t>(max_faces))
+                                      : 1;
+  for (size_t f = 0; f < faces.size(); f += stride) e.faces.push_back(faces[f]);
+  e.vertex_dist_m = nn_distances(other, e.vertices);
+  return e;
+}
+
 void validate_mesh(const MeshD& m, const core::TriangleMesh& src, const char* role) {
   const int64_t nv = static_cast<int64_t>(m.vertices.size());
   for (size_t f = 0; f < m.faces.size(); ++f) {
@@ -184,8 +197,12 @@ ReconResult evaluate_reconstruction(const core::TriangleMesh& pred_mesh, const c
     out.normal_accuracy_percent = out.normal_completion_percent = out.normal_consistency_percent = kNaN;
   }
   keep_plot_subset(pred_s.points, d_pred_to_gt, options.num_plot_points, out.plot_pred_points, out.plot_pred_dist_m);
+  if (!pred.faces.empty()) {
+    out.plot_pred_mesh = error_mesh(pred.vertices, pred.faces, gt_tree, options.num_plot_faces);
+  }
   if (!d_gt_to_pred.empty()) {
     keep_plot_subset(gt_s.points, d_gt_to_pred, options.num_plot_points, out.plot_gt_points, out.plot_gt_dist_m);
+    out.plot_gt_mesh = error_mesh(gt.vertices, gt.faces, pred_tree, options.num_plot_faces);
   }
 
   if (options.crop_scale != 1.05) out.deviations.push_back(fmt::format("crop scale {} (protocol: 1.05)", options.crop_scale));

@@ -46,7 +46,18 @@ struct ReconEvalOptions {
   uint64_t seed = 0;
   // Points kept (with their distances, m) for the report's error plots, per surface.
   int64_t num_plot_points = 3000;
+  // Faces kept (every k-th beyond this) in the error meshes for the report's mesh renders.
+  int64_t num_plot_faces = 8000;
   void check() const;
+};
+
+// A mesh in the GT box frame with, per vertex, the distance (m) to the other surface's samples
+// (the same nearest-neighbour structure the metrics use); for the report's renders.
+struct ErrorMesh {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<Eigen::Vector3i> faces;  // a subset (every k-th) when the mesh had more than num_plot_faces
+  std::vector<double> vertex_dist_m;
+  int64_t faces_total = 0;
 };
 
 struct ReconResult {
@@ -71,6 +82,8 @@ struct ReconResult {
   // Subsets of the samples, in the GT box frame, with their nearest-neighbour distances (m).
   std::vector<Eigen::Vector3d> plot_pred_points, plot_gt_points;
   std::vector<double> plot_pred_dist_m, plot_gt_dist_m;
+  ErrorMesh plot_pred_mesh;  // the cropped prediction, distances to GT
+  ErrorMesh plot_gt_mesh;    // the GT mesh, distances to the prediction (empty when nothing is left)
   std::vector<std::string> deviations;
   std::vector<std::string> notes;
 };

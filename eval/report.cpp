@@ -1,7 +1,9 @@
 #include "eval/report.h"
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -495,6 +497,55 @@ std::string error_points_plot(const std::string& id, const std::string& title, c
   return svg_plot(p);
 }
 
+// An orthographic view of an error mesh along the third axis (looking from its + side),
+// faces drawn far to near (painter's algorithm), filled with the error colour of their mean
+// vertex distance, darkened by the angle to the view direction.
+std::string error_mesh_svg(const std::string& title, const ErrorMesh& m, double clamp_m, int a, int b) {
+  const int c = 3 - a - b;
+  const int w = 460, h = 320, pad = 24;
+  Eigen::Vector2d lo(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const auto& v : m.vertices) {
+    lo = lo.cwiseMin(Eigen::Vector2d(v[a], v[b]));
+    hi = hi.cwiseMax(Eigen::Vector2d(v[a], v[b]));
+  }
+  const double span = std::max({hi.x() - lo.x(), hi.y() - lo.y(), 1e-9});
+  const double scale = std::min((w - 2.0 * pad) / span, (h - 2.0 * pad - 16) / span);
+  const Eigen::Vector2d mid = 0.5 * (lo + hi);
+  auto px = [&](const Eigen::Vector3d& v) {
+    return Eigen::Vector2d(w / 2.0 + (v[a] - mid.x()) * scale, (h + 16) / 2.0 - (v[b] - mid.y()) * scale);
+  };
+  std::vector<std::pair<double, size_t>> order;
+  for (size_t f = 0; f < m.faces.size(); ++f) {
+    const auto& t = m.faces[f];
+    order.emplace_back(m.vertices[size_t(t[0])][c] + m.vertices[size_t(t[1])][c] + m.vertices[size_t(t[2])][c], f);
+  }
+  std::sort(order.begin(), order.end());
+  std::string out = fmt::format(
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" font-size=\"11\">\n"
+      "<text x=\"{}\" y=\"14\" text-anchor=\"middle\" font-size=\"12\">{}</text>\n",
+      w, h, w, h, w / 2, html_escape(title));
+  for (const auto& [depth, f] : order) {
+    const auto& t = m.faces[f];
+    const Eigen::Vector3d& p0 = m.vertices[size_t(t[0])];
+    const Eigen::Vector3d& p1 = m.vertices[size_t(t[1])];
+    const Eigen::Vector3d& p2 = m.vertices[size_t(t[2])];
+    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
+    const double shade = n.norm() > 0 ? 0.35 + 0.65 * std::abs(n[c]) / n.norm() : 0.35;
+    const double err = (m.vertex_dist_m[size_t(t[0])] + m.vertex_dist_m[size_t(t[1])] + m.vertex_dist_m[size_t(t[2])]) / 3.0;
+    const std::string hex = error_color(err / clamp_m);
+    const auto channel = [&](int k) {
+      return static_cast<int>(std::lround(shade * std::stoi(hex.substr(size_t(1 + 2 * k), 2), nullptr, 16)));
+    };
+    const Eigen::Vector2d q0 = px(p0), q1 = px(p1), q2 = px(p2);
+    out += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"#{:02x}{:02x}{:02x}\"/>",
+                       q0.x(), q0.y(), q1.x(), q1.y(), q2.x(), q2.y(), channel(0), channel(1), channel(2));
+  }
+  const char* axis = "xyz";
+  out += fmt::format("\n<text x=\"6\" y=\"{}\" fill=\"#555\">box {} right, {} up; {} of {} faces</text>\n</svg>\n",
+                     h - 6, axis[a], axis[b], m.faces.size(), m.faces_total);
+  return out;
+}
+
 }  // namespace
 
 std::string report_html(const EvalReport& report) {
@@ -538,7 +589,8 @@ std::string report_html(const EvalReport& report) {
   if (agg.recon) {
     h += "<h2>Reconstruction evaluation (shaped like Tab. 2)</h2>\n" + md_table_to_html(recon_table(report, *agg.recon));
     h += "<h3>Per sequence</h3>\n" + md_table_to_html(recon_sequence_table(report.recons));
-    h += "<p>Point colours: distance to the other surface, blue 0 to red &ge; 5 mm (the F-score threshold).</p>\n";
+    h += "<p>Point and face colours: distance to the other surface, blue 0 to red &ge; 5 mm (the F-score threshold); "
+         "mesh renders are orthographic views in the GT box frame.</p>\n";
     int k = 0;
     for (const auto& r : report.recons) {
       const std::string p = fmt::format("rec{}", k++);
@@ -551,6 +603,13 @@ std::string report_html(const EvalReport& report) {
         h += error_points_plot(p + "-acc-xz", "reconstruction -> GT (accuracy), top", r.plot_pred_points, r.plot_pred_dist_m, clamp, 0, 2);
         h += error_points_plot(p + "-comp-xy", "GT -> reconstruction (completion), front", r.plot_gt_points, r.plot_gt_dist_m, clamp, 0, 1);
         h += error_points_plot(p + "-comp-xz", "GT -> reconstruction (completion), top", r.plot_gt_points, r.plot_gt_dist_m, clamp, 0, 2);
+        if (!r.plot_pred_mesh.faces.empty()) {
+          h += error_mesh_svg("reconstruction coloured by distance to GT, front", r.plot_pred_mesh, clamp, 0, 1);
+          h += error_mesh_svg("reconstruction coloured by distance to GT, top", r.plot_pred_mesh, clamp, 0, 2);
+        }
+        if (!r.plot_gt_mesh.faces.empty()) {
+          h += error_mesh_svg("GT coloured by distance to the reconstruction, front", r.plot_gt_mesh, clamp, 0, 1);
+        }
       }
       h += "</div>\n";
     }

@@ -55,6 +55,11 @@ EvalReport sample_report() {
   rec.plot_pred_dist_m = {0.001, 0.01};
   rec.plot_gt_points = {{0, 0, 0.01}};
   rec.plot_gt_dist_m = {0.002};
+  // Two faces: one at 0 mm (blue), one at >= 5 mm (red), facing the front view (+z).
+  rec.plot_pred_mesh.vertices = {{0, 0, 0}, {0.02, 0, 0}, {0, 0.02, 0}, {0.02, 0.02, 0.001}};
+  rec.plot_pred_mesh.faces = {{0, 1, 2}, {1, 3, 2}};
+  rec.plot_pred_mesh.vertex_dist_m = {0.0, 0.0, 0.0, 0.02};
+  rec.plot_pred_mesh.faces_total = 2;
   r.recons.push_back(rec);
   r.recons.push_back(missing_reconstruction("seq_empty"));
   return r;
@@ -95,7 +100,11 @@ TEST(Report, HtmlIsSelfContainedWithPlots) {
   for (size_t p = html.find("<svg"); p != std::string::npos; p = html.find("<svg", p + 1)) ++open;
   for (size_t p = html.find("</svg>"); p != std::string::npos; p = html.find("</svg>", p + 1)) ++close;
   EXPECT_EQ(open, close);
-  EXPECT_GE(open, 1u + 6u + 4u);  // aggregate curve, six pose plots, four recon plots
+  EXPECT_GE(open, 1u + 6u + 4u + 2u);  // aggregate curve, six pose plots, four recon point plots, two mesh views
+  EXPECT_NE(html.find("reconstruction coloured by distance to GT, front"), std::string::npos);
+  EXPECT_NE(html.find("2 of 2 faces"), std::string::npos);
+  // Face at 0 mm with a full-facing normal: pure error_color(0) = #000080 at shade 1.
+  EXPECT_NE(html.find("fill=\"#000080\"/>"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("src=\"http"), std::string::npos);
   EXPECT_EQ(html.find("nan"), std::string::npos);
