@@ -9,8 +9,9 @@ usage: report_chromium_check.py HOST3R_EXE WORK_DIR [CHROMIUM]
    layout, then runs `host3r eval run --sequence ... --est ... --mesh ...`.
 2. Copies report.html and appends a checker script; loads it with
    `chromium --headless --dump-dom` and reads the checker's verdict from the dumped DOM:
-   no script error, as many <svg> elements in the DOM as "<svg" in the file (no broken
-   nesting), every SVG laid out with a non-empty box and drawn content, the sections present.
+   no script error, as many <svg> elements in the DOM as "<svg" in the file and none nested in
+   another (no unclosed element), every SVG laid out with a non-empty box and drawn content,
+   the sections present.
 3. Fails on console errors in Chromium's log and on a blank screenshot.
 Exit 0 on success; prints what failed otherwise.
 """
@@ -108,6 +109,7 @@ CHECKER = r"""
     var svgs = document.querySelectorAll('svg');
     if (svgs.length !== EXPECTED_SVGS) errors.push('DOM has ' + svgs.length + ' svg elements, file has EXPECTED_SVGS');
     svgs.forEach(function (svg, i) {
+      if (svg.parentElement && svg.parentElement.closest('svg')) errors.push('svg ' + i + ' (' + svg.id + ') is nested in another svg (an unclosed element)');
       var box = svg.getBoundingClientRect();
       if (!(box.width > 10 && box.height > 10)) errors.push('svg ' + i + ' (' + svg.id + ') laid out at ' + box.width + 'x' + box.height);
       var drawn = svg.querySelectorAll('path, polyline, line, circle, rect, polygon').length;
