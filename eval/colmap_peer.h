@@ -5,6 +5,7 @@
 // infer` writes (../prompts: OUT/poses.json with "failed", OUT/intrinsics.json, OUT/points.ply,
 // OUT/colmap/{cameras,images,points3D}.txt), so that `host3r eval run --est OUT` scores it with
 // the same code.
+// COLMAP's own files stay in OUT/work/ (database.db, sparse/<k>/*.bin, model_txt_<k>/).
 // Steps (each a `colmap` process, logs in OUT/logs/): feature_extractor (SIFT on the CPU,
 // masks: 0 = ignore, COLMAP reads <mask_dir>/<image name>.png), exhaustive_matcher (or
 // sequential_matcher), mapper, model_converter --output_type TXT on the model with the most
