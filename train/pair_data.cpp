@@ -29,6 +29,8 @@ void DataOptions::check() const {
   if (!(covisibility_depth_tolerance > 0.0))
     core::throw_input_error("data.covisibility_depth_tolerance must be > 0, got {}", covisibility_depth_tolerance);
   if (max_pair_draws < 1) core::throw_input_error("data.max_pair_draws must be >= 1, got {}", max_pair_draws);
+  if (!(max_rotation_deg > 0.0 && max_rotation_deg <= 180.0))
+    core::throw_input_error("data.max_rotation_deg must be in (0, 180], got {}", max_rotation_deg);
   if (rotation_bins < 1 || occlusion_bins < 1)
     core::throw_input_error("data.rotation_bins and data.occlusion_bins must be >= 1, got {} and {}", rotation_bins,
                             occlusion_bins);
@@ -294,7 +296,9 @@ PairSampler::PairSampler(const SceneIndex& index, const DataOptions& options) : 
       if ((tw > th && m.width < m.height) || (th > tw && m.height < m.width)) continue;
       const ViewMeta& va = m.views[cand.a];
       const ViewMeta& vb = m.views[cand.b];
-      const int rot = std::min(int(relative_rotation_deg(va, vb) / 180.0 * rb), rb - 1);
+      const double rot_deg = relative_rotation_deg(va, vb);
+      if (rot_deg > options_.max_rotation_deg) continue;
+      const int rot = std::min(int(rot_deg / options_.max_rotation_deg * rb), rb - 1);
       const double vis = std::min(va.object_visibility, vb.object_visibility);
       const int occ = std::clamp(int(vis * ob), 0, ob - 1);
       st.cells[size_t(rot * ob + occ)].push_back(uint32_t(c));

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <fstream>
 
 #include "core/util/check.h"
@@ -76,6 +77,26 @@ TEST_F(PairDataTest, SwappedPairIsTheOtherOrder) {
   ASSERT_EQ(back.pts2.size(), p.pts2.size());
   for (size_t i = 0; i < p.pts2.size(); ++i) ASSERT_NEAR(back.pts2[i], p.pts2[i], 1e-6);
   EXPECT_EQ(back.img1, p.img1);
+}
+
+TEST_F(PairDataTest, MaxRotationLimitsTheDrawnPairs) {
+  const SceneIndex index(dir_);
+  const PairSampler all(index, options());
+  DataOptions o = options();
+  o.max_rotation_deg = 40.0;
+  const PairSampler near(index, o);
+  EXPECT_LT(near.num_candidates(0), all.num_candidates(0));
+  EXPECT_GT(near.num_candidates(0), 0);
+  core::Rng rng(3);
+  double largest = 0.0;
+  for (int k = 0; k < 24; ++k) {
+    const PairSample p = near.draw(rng, 0, false);
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(p.cam1_from_cam2.topLeftCorner<3, 3>()));
+    largest = std::max(largest, aa.angle() * 180.0 / M_PI);
+  }
+  EXPECT_LE(largest, 40.0 + 1e-9);
+  o.max_rotation_deg = 0.0;
+  EXPECT_THROW(PairSampler(index, o), core::InputError);
 }
 
 TEST_F(PairDataTest, ItemsDependOnlyOnSeedStepAndIndex) {

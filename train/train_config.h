@@ -24,7 +24,10 @@ struct DataOptions {
   double min_covisibility = 0.15;
   double covisibility_depth_tolerance = 0.02;  // relative depth difference for "seen"
   int max_pair_draws = 32;                     // redraws before accepting a low-overlap pair
-  // Stratification: relative rotation 0-180 deg in `rotation_bins` bins and occlusion (the
+  // Pairs whose relative rotation exceeds this are not drawn (a curriculum of small baselines,
+  // as between the nearby frames of a video; 180 = every pair).
+  double max_rotation_deg = 180.0;
+  // Stratification: relative rotation 0-max_rotation_deg in `rotation_bins` bins and occlusion (the
   // pair's lower object visibility ratio) in `occlusion_bins` bins over [0, 1]; each pair is
   // drawn from a uniformly chosen non-empty (rotation, occlusion) cell.
   int rotation_bins = 6;
@@ -44,7 +47,8 @@ struct DataOptions {
     v("min_covisibility", min_covisibility, "minimum pair co-visibility (0..1)");
     v("covisibility_depth_tolerance", covisibility_depth_tolerance, "relative depth tolerance of the co-visibility test");
     v("max_pair_draws", max_pair_draws, "pair redraws before a low-overlap pair is accepted");
-    v("rotation_bins", rotation_bins, "relative-rotation strata over 0-180 deg");
+    v("max_rotation_deg", max_rotation_deg, "largest relative rotation of a drawn pair, degrees");
+    v("rotation_bins", rotation_bins, "relative-rotation strata over 0-max_rotation_deg");
     v("occlusion_bins", occlusion_bins, "object-visibility strata over [0, 1]");
     v("brightness", brightness, "colour jitter: brightness factor range +-");
     v("contrast", contrast, "colour jitter: contrast factor range +-");
