@@ -29,6 +29,9 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
       ->capture_default_str();
+  app.add_option("--conf-quantile", c.options.pnp.confidence_quantile,
+                 "PnP threshold capped at this quantile of a view's confidences (0 = absolute threshold only)")
+      ->capture_default_str();
   app.add_option("--reproj-px", c.options.pnp.reprojection_px, "PnP inlier threshold, pixels")->capture_default_str();
   app.add_option("--min-inliers", c.options.filter.min_inliers, "edge filter: minimum PnP inliers")->capture_default_str();
   app.add_option("--min-inlier-ratio", c.options.filter.min_inlier_ratio, "edge filter: minimum PnP inlier ratio")

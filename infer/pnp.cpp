@@ -212,13 +212,29 @@ PnpResult relative_pose_from_pointmap(const core::Pointmap& pts3d_in_other_view,
   const int w = pts3d_in_other_view.width, h = pts3d_in_other_view.height;
   HOST3R_CHECK_MSG(confidence2.empty() || confidence2.size() == pts3d_in_other_view.num_pixels(),
                    "confidence has {} values, pointmap {} x {}", confidence2.size(), w, h);
-  std::vector<int> ids;
+  std::vector<int> finite;
   for (int i = 0; i < w * h; ++i) {
     const float* p = pts3d_in_other_view.xyz.data() + 3 * static_cast<size_t>(i);
-    if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) continue;
-    if (!confidence2.empty() && !(confidence2[i] > options.confidence_threshold)) continue;
-    ids.push_back(i);
+    // (0, 0, 0) is the pointmaps' "no surface" value (core/geometry/pointmap.h).
+    const bool zero = p[0] == 0.0f && p[1] == 0.0f && p[2] == 0.0f;
+    if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]) && !zero) finite.push_back(i);
   }
+  double threshold = options.confidence_threshold;
+  if (!confidence2.empty() && options.confidence_quantile > 0.0 && !finite.empty()) {
+    // Over the pixels in play: a confidence of 0 marks a pixel left out (outside the mask).
+    std::vector<float> conf;
+    conf.reserve(finite.size());
+    for (int i : finite)
+      if (confidence2[static_cast<size_t>(i)] > 0.0f) conf.push_back(confidence2[static_cast<size_t>(i)]);
+    if (conf.empty()) conf.push_back(0.0f);
+    const size_t q = std::min(conf.size() - 1, static_cast<size_t>(options.confidence_quantile * double(conf.size())));
+    std::nth_element(conf.begin(), conf.begin() + static_cast<std::ptrdiff_t>(q), conf.end());
+    // Strictly above the threshold takes part: step just below the quantile value.
+    threshold = std::min(threshold, std::nextafter(double(conf[q]), 0.0));
+  }
+  std::vector<int> ids;
+  for (int i : finite)
+    if (confidence2.empty() || confidence2[static_cast<size_t>(i)] > threshold) ids.push_back(i);
   if (options.max_correspondences > 0 && static_cast<int>(ids.size()) > options.max_correspondences) {
     std::vector<int> sub(options.max_correspondences);
     const double step = static_cast<double>(ids.size()) / options.max_correspondences;

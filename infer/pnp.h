@@ -25,6 +25,12 @@ namespace host3r::infer {
 
 struct PnpOptions {
   double confidence_threshold = 3.0;  // pixels with conf > this take part (reference: 3)
+  // Adaptive cap of that threshold: the effective threshold is min(confidence_threshold, this
+  // quantile of the confidences of the finite pixels with confidence > 0 - 0 marks a pixel
+  // left out, e.g. outside the mask), so that a model whose confidences stay low
+  // everywhere (the small CPU-trained one peaks near 2) still uses its most confident pixels
+  // instead of none; 0 = the absolute threshold alone (the reference's rule).
+  double confidence_quantile = 0.5;
   double reprojection_px = 5.0;       // inlier threshold, pixels
   int max_iterations = 10000;
   double ransac_confidence = 0.9999;

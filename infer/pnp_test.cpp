@@ -107,10 +107,32 @@ TEST(PnpRansac, DeterministicSeed) {
   EXPECT_EQ(a.inlier_pixels, b.inlier_pixels);
 }
 
+TEST(PnpRansac, LowConfidenceModelKeepsItsMostConfidentHalf) {
+  // Every confidence below the absolute threshold (3): the quantile cap keeps the upper half of
+  // the pixels in play (confidence > 0), so the pose is still found; pixels at 0 stay out.
+  PairFixture p = make_pair(6);
+  std::vector<float> conf(64 * 48, 0.0f);
+  const std::vector<uint8_t> valid = core::pointmap_valid_mask(p.pts3d_in_other_view);
+  int in_play = 0;
+  for (int i = 0; i < 64 * 48; ++i)
+    if (valid[i]) conf[i] = 1.2f + 0.0001f * float(in_play++);
+  const PnpResult r = relative_pose_from_pointmap(p.pts3d_in_other_view, conf, p.camera);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_EQ(r.num_correspondences, in_play - in_play / 2);  // from the median up
+  const core::Rigid3d gt = p.cam2_from_world * p.cam1_from_world.inverse();
+  EXPECT_LT(core::rotation_distance(r.cam2_from_cam1, gt), 1e-6);
+  PnpOptions absolute;
+  absolute.confidence_quantile = 0.0;
+  const PnpResult none = relative_pose_from_pointmap(p.pts3d_in_other_view, conf, p.camera, absolute);
+  EXPECT_FALSE(none.ok);
+}
+
 TEST(PnpRansac, FailuresAreReported) {
   PairFixture p = make_pair(6);
   std::vector<float> low(64 * 48, 1.0f);
-  const PnpResult r = relative_pose_from_pointmap(p.pts3d_in_other_view, low, p.camera);
+  PnpOptions absolute;
+  absolute.confidence_quantile = 0.0;
+  const PnpResult r = relative_pose_from_pointmap(p.pts3d_in_other_view, low, p.camera, absolute);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.failure.find("correspondences"), std::string::npos);
   PnpOptions bad;

@@ -209,6 +209,7 @@ InferResult run_infer_command(const InferCommand& command) {
         {"shared_focal", options.shared_focal},
         {"batch_size", options.batch_size},
         {"pnp", {{"confidence_threshold", options.pnp.confidence_threshold},
+                 {"confidence_quantile", options.pnp.confidence_quantile},
                  {"reprojection_px", options.pnp.reprojection_px},
                  {"max_iterations", options.pnp.max_iterations},
                  {"ransac_confidence", options.pnp.ransac_confidence},
