@@ -1,6 +1,7 @@
 #include "infer/global_poses.h"
 
 #include "core/util/check.h"
+#include "core/util/log.h"
 
 namespace host3r::infer {
 
@@ -26,7 +27,19 @@ GlobalPoseResult estimate_global_poses(int num_frames, const std::vector<PairEdg
   }
   result.rotation = average_rotations(n, rot_edges, options.rotation);
   result.translation = average_translations(n, result.rotation.rotations, trans_edges, options.translation);
+  if (!result.translation.ok && options.translation.scale == TranslationScale::kPerEdge) {
+    // Direction-only constraints can be degenerate (e.g. nearly collinear directions from a
+    // weak network); the measured pair translations always pin a connected graph down.
+    HOST3R_LOG_WARN("translation averaging with per-edge scales failed ({}); retrying with the measured pair "
+                    "translations",
+                    result.translation.failure);
+    TranslationAveragingOptions measured = options.translation;
+    measured.scale = TranslationScale::kMeasured;
+    result.translation = average_translations(n, result.rotation.rotations, trans_edges, measured);
+    result.translation_fallback = true;
+  }
   if (!result.translation.ok) {
+    HOST3R_LOG_WARN("translation averaging failed: {}", result.translation.failure);
     result.failed_frames.clear();
     for (int f = 0; f < num_frames; ++f) result.failed_frames.push_back(f);
     return result;

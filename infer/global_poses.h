@@ -25,6 +25,9 @@ struct GlobalPoseResult {
   RotationAveragingResult rotation;       // indexed by position in graph.frames / graph.edges
   TranslationAveragingResult translation;
   bool ok = false;                        // translation averaging succeeded
+  // Per-edge-scale translation averaging was degenerate (e.g. collinear directions) and the
+  // measured pair translations were used instead.
+  bool translation_fallback = false;
 };
 
 GlobalPoseResult estimate_global_poses(int num_frames, const std::vector<PairEdge>& edges,

@@ -229,6 +229,7 @@ InferResult run_infer_command(const InferCommand& command) {
       {"posed_frames", ids.size() - result.failed.size()},
       {"failed", failed},
       {"edges", {{"measured", result.edges.size()}, {"kept", kept}}},
+      {"translation_fallback", result.global.translation_fallback},
       {"rotation_certificate",
        {{"run", g.rotation.shonan_run},
         {"certified", g.rotation.shonan.certified},

@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# End-to-end benchmark on held-out synthetic sequences (seeds >= 1000: objects and grasps the
+# training data, seeds 1 and 2, does not contain). Rows:
+#   host3r          the shipped model (host3r infer --weights), then host3r recon
+#   host3r-gt-pm    the same pipeline on pointmaps from GT depth (upper bound of the geometry)
+#   colmap          Debian's COLMAP 3.8 on the CPU (host3r eval colmap), poses only
+# Every row is evaluated by `host3r eval run` (SHOWMe protocol) into tables shaped like the
+# paper's Tab. 1 (poses) and Tab. 2 (reconstruction); wall time and peak memory per stage
+# (GNU time) go to OUT/stages.tsv; OUT/RESULTS.md collects everything.
+#   bench/e2e/run_e2e.sh [--host3r EXE] [--sequences K] [--frames N] [--weights FILE]
+#                        [--method tsdf|vh|neural] [--out DIR] [--no-colmap] [--seed0 S]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+host3r=build/default/cli/host3r
+k=5
+frames=60
+weights=assets/models/host3r-tiny.safetensors
+method=tsdf
+out=bench_e2e_out
+colmap=1
+seed0=1001
+command_line="$*"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --host3r) host3r=$2; shift 2 ;;
+    --sequences) k=$2; shift 2 ;;
+    --frames) frames=$2; shift 2 ;;
+    --weights) weights=$2; shift 2 ;;
+    --method) method=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --no-colmap) colmap=0; shift ;;
+    --seed0) seed0=$2; shift 2 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    *) echo "run_e2e.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
+  esac
+done
+for f in "$host3r" "$weights"; do
+  [ -e "$f" ] || { echo "run_e2e.sh: '$f' not found" >&2; exit 1; }
+done
+mkdir -p "$out"
+stages="$out/stages.tsv"
+printf 'sequence\tstage\twall_s\tpeak_rss_mb\n' > "$stages"
+# run_stage SEQ STAGE cmd...: runs cmd under GNU time, appends wall time and peak RSS.
+run_stage() {
+  local seq=$1 stage=$2; shift 2
+  local tf; tf=$(mktemp)
+  echo "== $seq: $stage"
+  /usr/bin/time -f '%e %M' -o "$tf" "$@"
+  read -r wall rss < "$tf"; rm -f "$tf"
+  printf '%s\t%s\t%s\t%d\n' "$seq" "$stage" "$wall" $((rss / 1024)) >> "$stages"
+}
+
+seqs=()
+for ((i = 0; i < k; i++)); do
+  seed=$((seed0 + i))
+  name=seq_$seed
+  seqs+=("$name")
+  s="$out/sequences/$name"
+  if [ ! -f "$s/poses.json" ]; then
+    run_stage "$name" datagen "$host3r" datagen sequence --config configs/demo/sequence.yaml \
+      --set seed="$seed" --set sequence.frames="$frames" --out "$s"
+  fi
+  run_stage "$name" infer "$host3r" infer --frames "$s/rgb" --masks "$s/mask" --weights "$weights" \
+    --num-frames "$frames" --out "$out/host3r/$name/infer"
+  # A reconstruction that cannot run (too few posed frames) is a result (no mesh), not an error.
+  run_stage "$name" recon "$host3r" recon --input "$out/host3r/$name/infer" --method "$method" \
+    --out "$out/host3r/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
+  run_stage "$name" infer-gt-pm "$host3r" infer --frames "$s/rgb" --masks "$s/mask" \
+    --pointmaps-from-depth "$s" --num-frames "$frames" --out "$out/host3r-gt-pm/$name/infer"
+  run_stage "$name" recon-gt-pm "$host3r" recon --input "$out/host3r-gt-pm/$name/infer" --method "$method" \
+    --out "$out/host3r-gt-pm/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
+  if [ "$colmap" = 1 ]; then
+    # COLMAP failing on a sequence is a result (no poses), not a benchmark error.
+    run_stage "$name" colmap "$host3r" eval colmap --frames "$s/rgb" --masks "$s/mask" \
+      --out "$out/colmap/$name" || echo "== $name: COLMAP failed (counted as no poses)"
+  fi
+done
+
+# evaluate ROW DIR_OF_EST LABEL [with-mesh]
+evaluate() {
+  local row=$1 label=$2 mesh=$3
+  local args=()
+  for name in "${seqs[@]}"; do
+    args+=(--sequence "$out/sequences/$name" --name "$name")
+    case "$row" in
+      colmap)
+        if [ -f "$out/colmap/$name/poses.json" ]; then args+=(--est "$out/colmap/$name/poses.json"); else args+=(--est -); fi ;;
+      *) args+=(--est "$out/$row/$name/infer") ;;
+    esac
+    if [ "$mesh" = 1 ] && [ -f "$out/$row/$name/recon/mesh.ply" ]; then
+      args+=(--mesh "$out/$row/$name/recon")
+    else
+      args+=(--mesh -)
+    fi
+  done
+  "$host3r" eval run "${args[@]}" --method "$label" --out "$out/eval/$row"
+}
+evaluate host3r "host3r (shipped model, $method)" 1
+evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
+[ "$colmap" = 1 ] && evaluate colmap "COLMAP 3.8 (CPU)" 0
+
+{
+  echo "# End-to-end benchmark: $k held-out synthetic sequences, $frames frames"
+  echo
+  echo "Command: \`bench/e2e/run_e2e.sh $command_line\` ($(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
+  rows=()
+  for row in host3r host3r-gt-pm colmap; do [ -f "$out/eval/$row/report.md" ] && rows+=("$out/eval/$row/report.md"); done
+  # table N of report FILE: its header, the paper's reference rows (first report only), this run's row.
+  table() {
+    local n=$1; shift
+    local first=1
+    for f in "$@"; do
+      awk -v n="$n" -v first="$first" '/^\| Method/ { t++ } t == n && /^\|/ {
+          if (/^\| Method/ || /^\|---/ || /reference, quoted/) { if (first) print } else if (/this run/) print }
+        t == n && !/^\|/ && NF == 0 && seen { exit } t == n { seen = 1 }' "$f"
+      first=0
+    done
+  }
+  echo
+  echo "## Poses (shaped like the paper's Tab. 1; the paper's rows are SHOWMe, quoted)"
+  echo
+  table 1 "${rows[@]}"
+  echo
+  echo "## Reconstruction (shaped like the paper's Tab. 2; COLMAP gives no mesh on the CPU)"
+  echo
+  table 2 "${rows[@]}"
+  echo
+  echo "Full reports: $out/eval/<row>/report.md and report.html."
+  echo
+  echo "## Wall time (s) and peak memory (MB) per stage, median over sequences"
+  echo
+  echo "| stage | wall s | peak MB |"
+  echo "|---|---:|---:|"
+  for stage in datagen infer recon infer-gt-pm recon-gt-pm colmap; do
+    # median of column 3 (wall) and 4 (peak) over the sequences; POSIX awk (no asort).
+    w=$(awk -F'\t' -v s="$stage" 'NR > 1 && $2 == s { print $3 }' "$stages" | sort -g |
+        awk '{ v[NR] = $1 } END { if (NR) print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }')
+    m=$(awk -F'\t' -v s="$stage" 'NR > 1 && $2 == s { print $4 }' "$stages" | sort -g |
+        awk '{ v[NR] = $1 } END { if (NR) print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }')
+    if [ -n "$w" ]; then printf '| %s | %.1f | %.0f |\n' "$stage" "$w" "$m"; fi
+  done
+} > "$out/RESULTS.md"
+echo "results: $out/RESULTS.md"
