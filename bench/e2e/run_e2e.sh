@@ -45,9 +45,12 @@ run_stage() {
   local seq=$1 stage=$2; shift 2
   local tf; tf=$(mktemp)
   echo "== $seq: $stage"
-  /usr/bin/time -f '%e %M' -o "$tf" "$@"
-  read -r wall rss < "$tf"; rm -f "$tf"
+  local rc=0
+  /usr/bin/time -f '%e %M' -o "$tf" "$@" || rc=$?
+  # GNU time puts "Command exited with non-zero status N" before the numbers on failure.
+  read -r wall rss < <(tail -n 1 "$tf"); rm -f "$tf"
   printf '%s\t%s\t%s\t%d\n' "$seq" "$stage" "$wall" $((rss / 1024)) >> "$stages"
+  return "$rc"
 }
 
 seqs=()
