@@ -21,7 +21,7 @@ endif()
 host3r_add_test(recon
   SOURCES recon_test.cpp
   DEPS host3r_recon_testing
-  TIMEOUT 120)
+  TIMEOUT 900)  # ~3 s optimised; the sanitizer build needs minutes
 
 # A rendered Multi-View ObMan sequence (needs EGL, like render's own tests).
 host3r_add_test(recon_sequence
