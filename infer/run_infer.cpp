@@ -23,13 +23,6 @@ namespace fs = core::fs;
 
 using nlohmann::json;
 
-std::optional<nn::PointmapNetConfig> read_model_config_metadata(const fs::path& weights) {
-  const core::SafetensorsFile file = core::SafetensorsFile::open(weights);
-  const auto it = file.metadata().find("host3r.model_config");
-  if (it == file.metadata().end()) return std::nullopt;
-  return core::parse_config<nn::PointmapNetConfig>(it->second, weights.string() + " metadata 'host3r.model_config'");
-}
-
 namespace {
 // The mask through the geometry of nn::prepare_image (resize so the long/short side fits, centre
 // crop), sampled nearest so it stays binary.
@@ -153,7 +146,7 @@ InferResult run_infer_command(const InferCommand& command) {
     if (!command.model_config.empty()) {
       config = core::load_config<nn::PointmapNetConfig>(command.model_config);
       config_from = command.model_config.string();
-    } else if (auto meta = read_model_config_metadata(command.weights)) {
+    } else if (auto meta = nn::read_model_config_metadata(command.weights)) {
       config = *meta;
       config_from = command.weights.string() + " (metadata host3r.model_config)";
     } else {

@@ -7,8 +7,7 @@
 //
 // Weights: a safetensors file loadable by nn/model/weight_io.h. Its model config comes from
 // the metadata key "host3r.model_config" (YAML text of nn::PointmapNetConfig) unless
-// model_config names a YAML file (which then wins). nn/model/weight_io.h does not read
-// metadata, so read_model_config_metadata() below does.
+// model_config names a YAML file (which then wins); nn::read_model_config_metadata reads it.
 //
 // Ground-truth mode (depth_dir set, weights unused): depth_dir is a datagen sequence folder
 // (depth/, intrinsics.json, poses.json) or its depth/ subfolder (the two json files then sit
@@ -35,9 +34,6 @@ struct InferCommand {
   std::string pairs = "all";
   InferOptions options;
 };
-
-// The "host3r.model_config" metadata of a safetensors file, parsed; nullopt when absent.
-std::optional<nn::PointmapNetConfig> read_model_config_metadata(const core::fs::path& weights);
 
 // Runs the whole command; returns the pipeline result (also written to command.out).
 InferResult run_infer_command(const InferCommand& command);

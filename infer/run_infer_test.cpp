@@ -189,7 +189,7 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   }
   writer.set_metadata("host3r.model_config", core::config_to_yaml(config));
   writer.write(tmp / "tiny.safetensors");
-  const auto meta = read_model_config_metadata(tmp / "tiny.safetensors");
+  const auto meta = nn::read_model_config_metadata(tmp / "tiny.safetensors");
   ASSERT_TRUE(meta.has_value());
   EXPECT_EQ(core::config_to_yaml(*meta), core::config_to_yaml(config));
 

@@ -26,17 +26,15 @@ void save_model_file(const nn::PointmapNet& net, const fs::path& path, int64_t s
     w.add_view(spec.name, core::DType::kF32, spec.shape.to_vector(),
                std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(p.data()), size_t(p.numel()) * 4));
   }
-  w.set_metadata("host3r.model_config", core::config_to_yaml(net.config()));
+  w.set_metadata(nn::kModelConfigMetadataKey, core::config_to_yaml(net.config()));
   w.set_metadata("host3r.step", std::to_string(step));
   w.write(path);
 }
 
 nn::PointmapNetConfig model_config_from_file(const fs::path& path) {
-  const core::SafetensorsFile f = core::SafetensorsFile::open(path);
-  const auto it = f.metadata().find("host3r.model_config");
-  if (it == f.metadata().end())
-    core::throw_input_error("{}: no metadata 'host3r.model_config' (pass the model config explicitly)", path.string());
-  return core::parse_config<nn::PointmapNetConfig>(it->second, path.string() + " [host3r.model_config]");
+  if (auto config = nn::read_model_config_metadata(path)) return *config;
+  core::throw_input_error("{}: no metadata '{}' (pass the model config explicitly)", path.string(),
+                          nn::kModelConfigMetadataKey);
 }
 
 std::string trainer_state_to_json(const TrainerState& s) {

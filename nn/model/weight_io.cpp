@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/io/pickle.h"
+#include "core/io/config.h"
 #include "core/io/safetensors.h"
 #include "core/util/check.h"
 
@@ -135,6 +136,14 @@ size_t convert_pth_to_safetensors(const core::fs::path& in, const core::fs::path
   writer.set_metadata("format", "pt");
   writer.write(out);
   return writer.size();
+}
+
+std::optional<PointmapNetConfig> read_model_config_metadata(const core::fs::path& path) {
+  const core::SafetensorsFile file = core::SafetensorsFile::open(path);
+  const auto it = file.metadata().find(kModelConfigMetadataKey);
+  if (it == file.metadata().end()) return std::nullopt;
+  return core::parse_config<PointmapNetConfig>(it->second,
+                                               path.string() + " metadata '" + kModelConfigMetadataKey + "'");
 }
 
 }  // namespace host3r::nn

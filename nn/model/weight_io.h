@@ -10,6 +10,7 @@
 // scratch.layer_rn.{N-1} (both appear in the official .pth; equal values). A load checks the
 // whole file first and throws one core::InputError listing every missing, unexpected and
 // wrongly shaped tensor by name and shape; nothing is assigned then.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,13 @@ void load_pth(PointmapNet& net, const core::fs::path& path);
 // By extension: .safetensors or .pth/.pt/.bin (torch zip).
 void load_weights(PointmapNet& net, const core::fs::path& path);
 void save_safetensors(const PointmapNet& net, const core::fs::path& path);
+
+// Metadata key of a model file that carries its PointmapNetConfig as YAML text, so that a
+// weights path alone is enough to build the network (written by train/, read by infer/).
+inline constexpr const char* kModelConfigMetadataKey = "host3r.model_config";
+// The parsed kModelConfigMetadataKey metadata of a safetensors file; nullopt when absent.
+// Throws core::InputError naming the file when the file or the YAML is bad.
+std::optional<PointmapNetConfig> read_model_config_metadata(const core::fs::path& path);
 
 // Canonical name of a checkpoint name: maps "<h>.dpt.scratch.layer_rn.<i>.weight" to
 // "<h>.dpt.scratch.layer<i+1>_rn.weight"; other names are returned unchanged.
