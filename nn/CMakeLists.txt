@@ -1,3 +1,7 @@
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-mavx512f HOST3R_HAVE_MAVX512F)
+option(HOST3R_NN_AVX512_SGEMM "nn: host3r's AVX-512 sgemm kernel (run-time dispatch, OpenBLAS fallback)"
+       ${HOST3R_HAVE_MAVX512F})
 host3r_add_library(nn
   SOURCES
     autograd/buffer_pool.cpp
@@ -7,6 +11,7 @@ host3r_add_library(nn
     autograd/graph.cpp
     autograd/kernels.cpp
     autograd/op_kind.cpp
+    $<$<BOOL:${HOST3R_NN_AVX512_SGEMM}>:autograd/sgemm_avx512.cpp>
     autograd/tensor.cpp
     autograd/threads.cpp
     autograd/ops/attention.cpp
@@ -30,12 +35,20 @@ host3r_add_library(nn
     optim/adamw.cpp
   DEPS host3r::core_util
   PRIVATE_DEPS host3r_openblas Threads::Threads)
+# host3r's own AVX-512 sgemm (autograd/sgemm_avx512.h says why): only that file is compiled with
+# AVX-512 flags; nn::gemm checks the CPU with cpuid before calling it, so the library still runs
+# (on OpenBLAS) on a CPU without AVX-512. OFF builds OpenBLAS-only.
+if(HOST3R_NN_AVX512_SGEMM)
+  set_source_files_properties(autograd/sgemm_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mfma")
+  target_compile_definitions(host3r_nn PRIVATE HOST3R_NN_AVX512_SGEMM)
+endif()
 # Kernels use `omp simd` vectorisation hints only; threading is the library's own pool
 # (autograd/threads.h says why), so no OpenMP runtime is linked.
 target_compile_options(host3r_nn PRIVATE -O3 -fopenmp-simd)
 
 host3r_add_test(nn
   SOURCES
+    autograd/gemm_test.cpp
     autograd/tensor_test.cpp
     autograd/ops_test.cpp
     optim/adamw_test.cpp

@@ -132,7 +132,8 @@ int main(int argc, char** argv) {
   const double macs = static_cast<double>(depth) * batch * tokens * (12.0 * dim * dim + 2.0 * tokens * dim);
   const char* coretype = std::getenv("OPENBLAS_CORETYPE");
   nlohmann::json j = {
-      {"impl", "host3r::nn"},
+      {"impl", std::string("host3r::nn ") + nn::gemm_backend_name(nn::gemm_backend())},
+      {"gemm_backend", nn::gemm_backend_name(nn::gemm_backend())},
       {"threads", threads},
       {"openblas_coretype", coretype ? coretype : "unset"},
       {"config", {{"depth", depth}, {"dim", dim}, {"heads", heads}, {"tokens", tokens}, {"batch", batch}}},

@@ -2,11 +2,17 @@
 
 #include <cblas.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <memory>
 #include <mutex>
+#include <new>
+#include <string>
 
 #include "core/util/check.h"
+#include "nn/autograd/sgemm_avx512.h"
 #include "nn/autograd/threads.h"
 
 namespace host3r::nn {
@@ -16,7 +22,76 @@ std::atomic<bool> g_stats_on{false};
 std::mutex g_stats_mutex;
 GemmStats g_stats;
 
+constexpr int kBackendUnset = -1;
+std::atomic<int> g_backend{kBackendUnset};
+
+bool cpu_has(GemmBackend backend) {
+#ifdef HOST3R_NN_AVX512_SGEMM
+  __builtin_cpu_init();
+  switch (backend) {
+    case GemmBackend::kOpenBlas: return true;
+    case GemmBackend::kAvx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma");
+    case GemmBackend::kAvx512Bf16:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma") &&
+             __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512bf16");
+  }
+  return false;
+#else
+  return backend == GemmBackend::kOpenBlas;
+#endif
+}
+
+GemmBackend backend_from_environment() {
+  const char* v = std::getenv("HOST3R_GEMM");
+  const std::string name = v ? v : "auto";
+  if (name == "auto" || name.empty()) return cpu_has(GemmBackend::kAvx512) ? GemmBackend::kAvx512 : GemmBackend::kOpenBlas;
+  for (GemmBackend b : {GemmBackend::kOpenBlas, GemmBackend::kAvx512, GemmBackend::kAvx512Bf16}) {
+    if (name != gemm_backend_name(b)) continue;
+    if (!cpu_has(b))
+      core::throw_input_error("HOST3R_GEMM={}: this CPU or build cannot run it (needs avx512f{})", name,
+                              b == GemmBackend::kAvx512Bf16 ? ", avx512bw and avx512_bf16" : "");
+    return b;
+  }
+  core::throw_input_error("HOST3R_GEMM={}: expected one of auto, openblas, avx512, avx512_bf16", name);
+}
+
+// Per-thread packing buffers of the AVX-512 kernels (gemm runs on the caller and pool threads).
+void* avx512_workspace() {
+  struct Free {
+    void operator()(void* p) const { ::operator delete(p, std::align_val_t{64}); }
+  };
+  thread_local std::unique_ptr<void, Free> buffer(::operator new(detail::sgemm_avx512_workspace_bytes(),
+                                                                 std::align_val_t{64}));
+  return buffer.get();
+}
+
 }  // namespace
+
+bool gemm_backend_supported(GemmBackend backend) { return cpu_has(backend); }
+
+GemmBackend gemm_backend() {
+  int b = g_backend.load(std::memory_order_relaxed);
+  if (b == kBackendUnset) {
+    b = static_cast<int>(backend_from_environment());
+    g_backend.store(b, std::memory_order_relaxed);
+  }
+  return static_cast<GemmBackend>(b);
+}
+
+void set_gemm_backend(GemmBackend backend) {
+  if (!cpu_has(backend))
+    core::throw_input_error("set_gemm_backend({}): this CPU or build cannot run it", gemm_backend_name(backend));
+  g_backend.store(static_cast<int>(backend), std::memory_order_relaxed);
+}
+
+const char* gemm_backend_name(GemmBackend backend) {
+  switch (backend) {
+    case GemmBackend::kOpenBlas: return "openblas";
+    case GemmBackend::kAvx512: return "avx512";
+    case GemmBackend::kAvx512Bf16: return "avx512_bf16";
+  }
+  return "?";
+}
 
 void gemm(int64_t m, int64_t n, int64_t k, float alpha, MatrixRef a, MatrixRef b, float beta,
           float* c, int64_t ldc) {
@@ -35,19 +110,32 @@ void gemm(int64_t m, int64_t n, int64_t k, float alpha, MatrixRef a, MatrixRef b
   const bool timed = g_stats_on.load(std::memory_order_relaxed) && !in_parallel();
   std::chrono::steady_clock::time_point t0;
   if (timed) t0 = std::chrono::steady_clock::now();
+  const GemmBackend backend = gemm_backend();
   auto call = [&](int64_t mm, int64_t nn, const float* pa, const float* pb, float* pc) {
+#ifdef HOST3R_NN_AVX512_SGEMM
+    if (backend != GemmBackend::kOpenBlas) {
+      const detail::SgemmArgs args{mm, nn, k, alpha, pa, lda, a.trans, pb, ldb, b.trans, beta, pc, ldc};
+      if (backend == GemmBackend::kAvx512Bf16)
+        detail::sgemm_avx512_bf16(args, avx512_workspace());
+      else
+        detail::sgemm_avx512(args, avx512_workspace());
+      return;
+    }
+#endif
     cblas_sgemm(CblasRowMajor, a.trans ? CblasTrans : CblasNoTrans, b.trans ? CblasTrans : CblasNoTrans,
                 static_cast<int>(mm), static_cast<int>(nn), static_cast<int>(k), alpha, pa, static_cast<int>(lda),
                 pb, static_cast<int>(ldb), beta, pc, static_cast<int>(ldc));
   };
   const int threads = in_parallel() ? 1 : num_threads();
   if (threads > 1 && m * n * k >= (int64_t{1} << 20) && std::max(m, n) >= 32 * threads) {
-    // Split the larger output dim into blocks (multiples of 16), one single-threaded sgemm each.
+    // Split the larger output dim into blocks (multiples of 16, or of the AVX-512 kernel's
+    // register tile), one single-threaded sgemm each.
     const bool split_m = m >= n;
     const int64_t extent = split_m ? m : n;
+    const int64_t unit = backend == GemmBackend::kOpenBlas ? 16 : split_m ? detail::kSgemmMr : detail::kSgemmNr;
     parallel_parts(threads, [&](int part) {
-      const int64_t lo = extent * part / threads / 16 * 16;
-      const int64_t hi = part + 1 == threads ? extent : extent * (part + 1) / threads / 16 * 16;
+      const int64_t lo = extent * part / threads / unit * unit;
+      const int64_t hi = part + 1 == threads ? extent : extent * (part + 1) / threads / unit * unit;
       if (hi <= lo) return;
       if (split_m) {
         const float* pa = a.trans ? a.data + lo : a.data + lo * lda;

@@ -1,10 +1,38 @@
 #pragma once
-// Row-major sgemm on OpenBLAS: C[M,N] = alpha * op(A) op(B) + beta * C, where a matrix is given
-// by pointer, row stride (ld) and a transpose flag. Counts FLOPs and time of top-level calls
-// for the benchmark's GEMM-rate report.
+// Row-major sgemm: C[M,N] = alpha * op(A) op(B) + beta * C, where a matrix is given by pointer,
+// row stride (ld) and a transpose flag. Large GEMMs are split into row or column blocks over the
+// thread budget (threads.h). Counts FLOPs and time of top-level calls for the benchmark's
+// GEMM-rate report.
+//
+// Backends: host3r's own AVX-512 kernel (sgemm_avx512.h; the default where the CPU has avx512f,
+// checked at run time with cpuid) or OpenBLAS (elsewhere, or on request). The reason, measured:
+// Debian's OpenBLAS 0.3.21 has no AVX-512 sgemm kernel for this Zen 5 CPU under the
+// OPENBLAS_CORETYPE=Haswell the environment sets, and runs at about half the machine's rate;
+// numbers in nn/README.md. An opt-in third backend rounds A and B to bfloat16 and multiplies
+// with avx512_bf16 (float32 accumulation); float32 stays the default for tests and training.
+// The environment variable HOST3R_GEMM = auto | openblas | avx512 | avx512_bf16 picks the
+// backend at first use; set_gemm_backend overrides it.
 #include <cstdint>
 
 namespace host3r::nn {
+
+enum class GemmBackend {
+  kOpenBlas,    // cblas_sgemm, single-threaded inside the split
+  kAvx512,      // host3r's float32 AVX-512F kernel
+  kAvx512Bf16,  // A and B rounded to bfloat16 (nearest even), float32 accumulation
+};
+
+// True where this CPU (and build) can run the backend; kOpenBlas always.
+bool gemm_backend_supported(GemmBackend backend);
+// The active backend: the last set_gemm_backend, else HOST3R_GEMM, else kAvx512 where supported,
+// else kOpenBlas. Throws core::InputError when HOST3R_GEMM is not one of the names above or
+// names a backend this CPU cannot run.
+GemmBackend gemm_backend();
+// Throws core::InputError when the backend is not supported here. Not thread-safe against
+// concurrent gemm calls (set it between steps).
+void set_gemm_backend(GemmBackend backend);
+// "openblas", "avx512", "avx512_bf16".
+const char* gemm_backend_name(GemmBackend backend);
 
 struct MatrixRef {
   const float* data;
