@@ -72,61 +72,64 @@ void kernel_f32(int64_t kc, const float* __restrict pa, const float* __restrict 
   store_tile<R>(acc0, acc1, c, ldc, alpha, beta, m0, m1);
 }
 
-void pack_a_f32(const SgemmArgs& g, int64_t i0, int64_t mc, int64_t p0, int64_t kc, float* dst) {
-  for (int64_t s = 0; s < mc; s += kMr) {
-    const int64_t rows = min64(kMr, mc - s);
-    float* d = dst + s * kc;
-    if (g.trans_a) {
-      for (int64_t p = 0; p < kc; ++p) {
-        const float* src = g.a + (p0 + p) * g.lda + i0 + s;
-        for (int64_t r = 0; r < rows; ++r) d[p * kMr + r] = src[r];
-        for (int64_t r = rows; r < kMr; ++r) d[p * kMr + r] = 0.0f;
-      }
-    } else {
-      for (int64_t r = 0; r < rows; ++r) {
-        const float* src = g.a + (i0 + s + r) * g.lda + p0;
-        for (int64_t p = 0; p < kc; ++p) d[p * kMr + r] = src[p];
-      }
-      for (int64_t r = rows; r < kMr; ++r)
-        for (int64_t p = 0; p < kc; ++p) d[p * kMr + r] = 0.0f;
-    }
-  }
-}
-
 // The unmasked unpack / shuffle intrinsics of GCC 12 start from _mm512_undefined_*, which
 // -Wuninitialized reports; the all-lanes maskz forms compile to the same instructions.
 constexpr __mmask16 kAll16 = 0xFFFF;
 constexpr __mmask8 kAll8 = 0xFF;
+constexpr __mmask16 kMrMask = (1u << kMr) - 1u;
 
-// 16 x 16 transpose of rows src[i * ld .. + 15], i < 16 (rows >= `rows` read as zero), into
-// dst[j * dst_ld + i].
-void transpose16(const float* src, int64_t ld, int64_t rows, float* dst, int64_t dst_ld) {
-  __m512 r[16];
-  for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_loadu_ps(src + i * ld) : _mm512_setzero_ps();
+// In-place transpose of a 16 x 16 block of 32-bit words: r[i] lane j <-> r[j] lane i.
+void transpose16(__m512 (&r)[16]) {
   __m512 t[16];
   for (int i = 0; i < 16; i += 2) {
     t[i] = _mm512_maskz_unpacklo_ps(kAll16, r[i], r[i + 1]);
     t[i + 1] = _mm512_maskz_unpackhi_ps(kAll16, r[i], r[i + 1]);
   }
+  auto pd = [](__m512 x) { return _mm512_castps_pd(x); };
   for (int i = 0; i < 16; i += 4) {
-    r[i] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(kAll8, _mm512_castps_pd(t[i]), _mm512_castps_pd(t[i + 2])));
-    r[i + 1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(kAll8, _mm512_castps_pd(t[i]), _mm512_castps_pd(t[i + 2])));
-    r[i + 2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(kAll8, _mm512_castps_pd(t[i + 1]), _mm512_castps_pd(t[i + 3])));
-    r[i + 3] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(kAll8, _mm512_castps_pd(t[i + 1]), _mm512_castps_pd(t[i + 3])));
+    r[i] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(kAll8, pd(t[i]), pd(t[i + 2])));
+    r[i + 1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(kAll8, pd(t[i]), pd(t[i + 2])));
+    r[i + 2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(kAll8, pd(t[i + 1]), pd(t[i + 3])));
+    r[i + 3] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(kAll8, pd(t[i + 1]), pd(t[i + 3])));
   }
-  // r[4q + e] now holds, in 128-bit lane L, column 4L + e' of rows 4q..4q+3 (e' = lane order
-  // 0, 1, 2, 3 for e = 0, 1, 2, 3). Gather the four 128-bit lanes across row groups.
+  // r[4q + e] now holds, in 128-bit lane L, column 4L + e of rows 4q..4q+3: gather the lanes.
   for (int e = 0; e < 4; ++e) {
-    const __m512 a = _mm512_maskz_shuffle_f32x4(kAll16, r[e], r[4 + e], 0x44);       // lanes 0,1 | 0,1
+    const __m512 a = _mm512_maskz_shuffle_f32x4(kAll16, r[e], r[4 + e], 0x44);  // lanes 0, 1
     const __m512 b = _mm512_maskz_shuffle_f32x4(kAll16, r[8 + e], r[12 + e], 0x44);
-    const __m512 c = _mm512_maskz_shuffle_f32x4(kAll16, r[e], r[4 + e], 0xEE);       // lanes 2,3 | 2,3
+    const __m512 c = _mm512_maskz_shuffle_f32x4(kAll16, r[e], r[4 + e], 0xEE);  // lanes 2, 3
     const __m512 d = _mm512_maskz_shuffle_f32x4(kAll16, r[8 + e], r[12 + e], 0xEE);
-    t[e] = _mm512_maskz_shuffle_f32x4(kAll16, a, b, 0x88);        // lane 0 of each group: column e
-    t[4 + e] = _mm512_maskz_shuffle_f32x4(kAll16, a, b, 0xDD);    // lane 1: column 4 + e
-    t[8 + e] = _mm512_maskz_shuffle_f32x4(kAll16, c, d, 0x88);    // lane 2: column 8 + e
-    t[12 + e] = _mm512_maskz_shuffle_f32x4(kAll16, c, d, 0xDD);   // lane 3: column 12 + e
+    t[e] = _mm512_maskz_shuffle_f32x4(kAll16, a, b, 0x88);
+    t[4 + e] = _mm512_maskz_shuffle_f32x4(kAll16, a, b, 0xDD);
+    t[8 + e] = _mm512_maskz_shuffle_f32x4(kAll16, c, d, 0x88);
+    t[12 + e] = _mm512_maskz_shuffle_f32x4(kAll16, c, d, 0xDD);
   }
-  for (int j = 0; j < 16; ++j) _mm512_storeu_ps(dst + j * dst_ld, t[j]);
+  for (int i = 0; i < 16; ++i) r[i] = t[i];
+}
+
+// Loads 16 consecutive floats of each of `rows` rows (ld apart, the first `lanes` of each; the
+// rest and rows >= `rows` are zero) and transposes them: r[j] lane i = src[i * ld + j].
+void load_transposed(const float* src, int64_t ld, int64_t rows, int64_t lanes, __m512 (&r)[16]) {
+  const __mmask16 m = lane_mask(lanes);
+  for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_maskz_loadu_ps(m, src + i * ld) : _mm512_setzero_ps();
+  transpose16(r);
+}
+
+void pack_a_f32(const SgemmArgs& g, int64_t i0, int64_t mc, int64_t p0, int64_t kc, float* dst) {
+  for (int64_t s = 0; s < mc; s += kMr) {
+    const int64_t rows = min64(kMr, mc - s);
+    float* d = dst + s * kc;
+    if (g.trans_a) {
+      const __mmask16 m = lane_mask(rows);
+      for (int64_t p = 0; p < kc; ++p)
+        _mm512_mask_storeu_ps(d + p * kMr, kMrMask, _mm512_maskz_loadu_ps(m, g.a + (p0 + p) * g.lda + i0 + s));
+      continue;
+    }
+    __m512 r[16];
+    for (int64_t p = 0; p < kc; p += 16) {
+      load_transposed(g.a + (i0 + s) * g.lda + p0 + p, g.lda, rows, kc - p, r);
+      for (int64_t j = 0; j < min64(16, kc - p); ++j) _mm512_mask_storeu_ps(d + (p + j) * kMr, kMrMask, r[j]);
+    }
+  }
 }
 
 void pack_b_f32(const SgemmArgs& g, int64_t j0, int64_t nc, int64_t p0, int64_t kc, float* dst) {
@@ -143,20 +146,12 @@ void pack_b_f32(const SgemmArgs& g, int64_t j0, int64_t nc, int64_t p0, int64_t 
       continue;
     }
     // op(B)[p][j] = b[j * ldb + p]: transpose 16 x 16 blocks of the stored rows.
-    int64_t p = 0;
-    for (; p + 16 <= kc; p += 16)
-      for (int64_t h = 0; h < kNr; h += 16) {
-        const int64_t rows = min64(16, cols - h);
-        if (rows <= 0) {
-          for (int64_t j = 0; j < 16; ++j) _mm512_store_ps(d + (p + j) * kNr + h, _mm512_setzero_ps());
-        } else {
-          transpose16(g.b + (j0 + t + h) * g.ldb + p0 + p, g.ldb, rows, d + p * kNr + h, kNr);
-        }
+    __m512 r[16];
+    for (int64_t h = 0; h < kNr; h += 16)
+      for (int64_t p = 0; p < kc; p += 16) {
+        load_transposed(g.b + (j0 + t + h) * g.ldb + p0 + p, g.ldb, cols - h, kc - p, r);
+        for (int64_t j = 0; j < min64(16, kc - p); ++j) _mm512_store_ps(d + (p + j) * kNr + h, r[j]);
       }
-    for (; p < kc; ++p) {
-      for (int64_t c = 0; c < cols; ++c) d[p * kNr + c] = g.b[(j0 + t + c) * g.ldb + p0 + p];
-      for (int64_t c = cols; c < kNr; ++c) d[p * kNr + c] = 0.0f;
-    }
   }
 }
 
@@ -204,15 +199,6 @@ void F32::kernel(int rows, int64_t kc, const float* pa, const float* pb, float* 
 #pragma GCC push_options
 #pragma GCC target("avx512bf16,avx512bw")
 
-// Round to nearest even; NaN stays NaN (quiet).
-inline uint16_t to_bf16(float x) {
-  uint32_t u;
-  __builtin_memcpy(&u, &x, sizeof u);
-  if ((u & 0x7FFFFFFFu) > 0x7F800000u) return static_cast<uint16_t>((u >> 16) | 0x40u);
-  u += 0x7FFFu + ((u >> 16) & 1u);
-  return static_cast<uint16_t>(u >> 16);
-}
-
 // k is packed in pairs: A strip: pa[(q * kMr + r) * 2 + e] = op(A)[r][2q + e]; B strip:
 // pb[(q * kNr + c) * 2 + e] = op(B)[2q + e][c]; an odd kc is padded with a zero row.
 template <int R>
@@ -237,48 +223,69 @@ void kernel_bf16(int64_t kc2, const uint16_t* __restrict pa, const uint16_t* __r
   store_tile<R>(acc0, acc1, c, ldc, alpha, beta, m0, m1);
 }
 
+// Rounds 32 floats (lo: elements 0..15, hi: 16..31) to bfloat16, nearest even (denormals
+// flush to zero), kept in order: 32-bit word q holds elements 2q (low half) and 2q + 1.
+inline __m512 to_bf16_words(__m512 lo, __m512 hi) { return (__m512)_mm512_cvtne2ps_pbh(hi, lo); }
+
+// As to_bf16_words, but word q holds x0[q] (low half) and x1[q].
+inline __m512 to_bf16_pairs(__m512 x0, __m512 x1) {
+  const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7,
+                                              22, 6, 21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
+  return (__m512)_mm512_permutexvar_epi16(interleave, (__m512i)to_bf16_words(x0, x1));
+}
+
+// 16 pairs of k (32 floats, the first `lanes` of them; the rest zero) of each of `rows` rows,
+// as bf16 words, transposed: r[j] lane i = pair j of row i.
+void load_pairs_transposed(const float* src, int64_t ld, int64_t rows, int64_t lanes, __m512 (&r)[16]) {
+  const __mmask16 m0 = lane_mask(lanes), m1 = lane_mask(lanes - 16);
+  for (int i = 0; i < 16; ++i)
+    r[i] = i < rows ? to_bf16_words(_mm512_maskz_loadu_ps(m0, src + i * ld), _mm512_maskz_loadu_ps(m1, src + i * ld + 16))
+                    : _mm512_setzero_ps();
+  transpose16(r);
+}
+
 void pack_a_bf16(const SgemmArgs& g, int64_t i0, int64_t mc, int64_t p0, int64_t kc, uint16_t* dst) {
   const int64_t kc2 = ceil_div(kc, 2);
   for (int64_t s = 0; s < mc; s += kMr) {
     const int64_t rows = min64(kMr, mc - s);
-    uint16_t* d = dst + s * kc2 * 2;
-    for (int64_t r = 0; r < kMr; ++r)
-      for (int64_t p = 0; p < 2 * kc2; ++p) {
-        float v = 0.0f;
-        if (r < rows && p < kc) {
-          const int64_t i = i0 + s + r, kk = p0 + p;
-          v = g.trans_a ? g.a[kk * g.lda + i] : g.a[i * g.lda + kk];
-        }
-        d[((p / 2) * kMr + r) * 2 + (p & 1)] = to_bf16(v);
+    float* d = reinterpret_cast<float*>(dst + s * kc2 * 2);  // one 32-bit word per (pair, row)
+    if (g.trans_a) {
+      const __mmask16 m = lane_mask(rows);
+      for (int64_t q = 0; q < kc2; ++q) {
+        const float* r0 = g.a + (p0 + 2 * q) * g.lda + i0 + s;
+        const __m512 x1 = 2 * q + 1 < kc ? _mm512_maskz_loadu_ps(m, r0 + g.lda) : _mm512_setzero_ps();
+        _mm512_mask_storeu_ps(d + q * kMr, kMrMask, to_bf16_pairs(_mm512_maskz_loadu_ps(m, r0), x1));
       }
+      continue;
+    }
+    __m512 r[16];
+    for (int64_t q = 0; q < kc2; q += 16) {
+      load_pairs_transposed(g.a + (i0 + s) * g.lda + p0 + 2 * q, g.lda, rows, kc - 2 * q, r);
+      for (int64_t j = 0; j < min64(16, kc2 - q); ++j) _mm512_mask_storeu_ps(d + (q + j) * kMr, kMrMask, r[j]);
+    }
   }
 }
 
 void pack_b_bf16(const SgemmArgs& g, int64_t j0, int64_t nc, int64_t p0, int64_t kc, uint16_t* dst) {
   const int64_t kc2 = ceil_div(kc, 2);
-  // Interleaves two rows of 16 bf16 (lo: row 2q, hi: row 2q + 1) into pairs.
-  const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7,
-                                              22, 6, 21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
   for (int64_t t = 0; t < nc; t += kNr) {
     const int64_t cols = min64(kNr, nc - t);
-    uint16_t* d = dst + t * kc2 * 2;
+    float* d = reinterpret_cast<float*>(dst + t * kc2 * 2);  // one 32-bit word per (pair, column)
     if (!g.trans_b) {
       for (int64_t q = 0; q < kc2; ++q)
         for (int64_t h = 0; h < kNr; h += 16) {
           const __mmask16 m = lane_mask(cols - h);
           const float* r0 = g.b + (p0 + 2 * q) * g.ldb + j0 + t + h;
-          const __m512 x0 = _mm512_maskz_loadu_ps(m, r0);
           const __m512 x1 = 2 * q + 1 < kc ? _mm512_maskz_loadu_ps(m, r0 + g.ldb) : _mm512_setzero_ps();
-          // cvtne2ps: the second operand fills the low half.
-          const __m512i both = (__m512i)_mm512_cvtne2ps_pbh(x1, x0);
-          _mm512_store_si512(d + (q * kNr + h) * 2, _mm512_permutexvar_epi16(interleave, both));
+          _mm512_store_ps(d + q * kNr + h, to_bf16_pairs(_mm512_maskz_loadu_ps(m, r0), x1));
         }
       continue;
     }
-    for (int64_t c = 0; c < kNr; ++c)
-      for (int64_t p = 0; p < 2 * kc2; ++p) {
-        const float v = c < cols && p < kc ? g.b[(j0 + t + c) * g.ldb + p0 + p] : 0.0f;
-        d[((p / 2) * kNr + c) * 2 + (p & 1)] = to_bf16(v);
+    __m512 r[16];
+    for (int64_t h = 0; h < kNr; h += 16)
+      for (int64_t q = 0; q < kc2; q += 16) {
+        load_pairs_transposed(g.b + (j0 + t + h) * g.ldb + p0 + 2 * q, g.ldb, cols - h, kc - 2 * q, r);
+        for (int64_t j = 0; j < min64(16, kc2 - q); ++j) _mm512_store_ps(d + (q + j) * kNr + h, r[j]);
       }
   }
 }
