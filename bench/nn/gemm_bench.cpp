@@ -39,6 +39,16 @@ const Shape kShapes[] = {
     {"attn QK^T", 196, 196, 64, false, true, true},
     {"attn PV", 196, 64, 196, false, false, true},
     {"attn P^T dO", 196, 64, 196, true, false, true},
+    // Small shapes, to see where a fallback to OpenBLAS would pay.
+    {"small 8^3", 8, 8, 8, false, false, true},
+    {"small 32^3", 32, 32, 32, false, true, true},
+    {"small 64^3", 64, 64, 64, true, false, true},
+    {"row 1x384", 1, 384, 384, false, true, true},
+    {"col 384x1", 384, 1, 384, false, false, true},
+    {"rows 4", 4, 4096, 256, false, false, false},
+    {"rows 8", 8, 4096, 256, false, false, false},
+    {"cols 4", 4096, 4, 256, false, true, false},
+    {"cols 8", 4096, 8, 256, false, true, false},
 };
 
 double median(std::vector<double> v) {

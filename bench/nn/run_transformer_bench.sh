@@ -6,8 +6,8 @@
 # keep freed blocks for reuse instead of returning them to the kernel on every step.
 # The machine is shared, so the two run alternately ROUNDS times (HOST3R_BENCH_ROUNDS, default 3)
 # and every figure is the median over rounds of each run's median.
-# host3r::nn runs once per GEMM backend in HOST3R_BENCH_GEMM (default "avx512 openblas" where
-# the CPU has AVX-512; see nn/autograd/gemm.h), each a row of its own.
+# host3r::nn runs once per GEMM backend in HOST3R_BENCH_GEMM (default: avx512, openblas and
+# avx512_bf16, those the CPU can run; see nn/autograd/gemm.h), each a row of its own.
 #   bench/nn/run_transformer_bench.sh [BUILD_DIR] [THREADS] [extra bench args...]
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -19,7 +19,10 @@ bin="$build/bench/nn/bench_nn_transformer"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 coretype_env="${OPENBLAS_CORETYPE-}"
-if grep -qw avx512f /proc/cpuinfo; then backends="${HOST3R_BENCH_GEMM:-avx512 openblas}"; else backends="${HOST3R_BENCH_GEMM:-openblas}"; fi
+default_backends=openblas
+grep -qw avx512f /proc/cpuinfo && default_backends="avx512 $default_backends"
+grep -qw avx512_bf16 /proc/cpuinfo && default_backends="$default_backends avx512_bf16"
+backends="${HOST3R_BENCH_GEMM:-$default_backends}"
 torch_env=(OMP_WAIT_POLICY=passive MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=4294967296
            MALLOC_TOP_PAD_=268435456 OMP_NUM_THREADS="$threads")
 for mode in set unset; do

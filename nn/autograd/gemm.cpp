@@ -110,7 +110,9 @@ void gemm(int64_t m, int64_t n, int64_t k, float alpha, MatrixRef a, MatrixRef b
   const bool timed = g_stats_on.load(std::memory_order_relaxed) && !in_parallel();
   std::chrono::steady_clock::time_point t0;
   if (timed) t0 = std::chrono::steady_clock::now();
-  const GemmBackend backend = gemm_backend();
+  // OpenBLAS's gemv-like paths beat a 32-column register tile on one-row or narrow outputs
+  // (bench_nn_gemm: 1 x 384 x 384 at 43 vs 8 GFLOP/s, 4096 x 8 x 256 at 59 vs 27).
+  const GemmBackend backend = n < 16 || m < 2 ? GemmBackend::kOpenBlas : gemm_backend();
   auto call = [&](int64_t mm, int64_t nn, const float* pa, const float* pb, float* pc) {
 #ifdef HOST3R_NN_AVX512_SGEMM
     if (backend != GemmBackend::kOpenBlas) {

@@ -7,9 +7,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <new>
 #include <vector>
 
 #include "core/util/rng.h"
+#include "nn/autograd/sgemm_avx512.h"
 #include "nn/autograd/threads.h"
 
 namespace host3r::nn {
@@ -73,8 +75,11 @@ float round_bf16(float x) {
   return x;
 }
 
-// Runs gemm on random inputs; ref uses the inputs rounded to bfloat16 when round_inputs.
-Result run_case(const Case& t, uint64_t seed, bool round_inputs = false) {
+enum class Call { kGemm, kAvx512Direct, kAvx512Bf16Direct };
+
+// Runs gemm (or the AVX-512 kernel itself, bypassing the dispatch) on random inputs; ref uses
+// the inputs rounded to bfloat16 when round_inputs.
+Result run_case(const Case& t, uint64_t seed, bool round_inputs = false, Call call = Call::kGemm) {
   core::Rng rng(seed);
   const Stored a = random_stored(t.m, t.k, t.ta, t.pad, rng);
   const Stored b = random_stored(t.k, t.n, t.tb, t.pad, rng);
@@ -99,7 +104,18 @@ Result run_case(const Case& t, uint64_t seed, bool round_inputs = false) {
       r.ref[i * r.ldc + j] = t.alpha * s + (t.beta == 0.0f ? 0.0 : t.beta * cv);
       r.bound[i * r.ldc + j] = std::abs(t.alpha) * sa + std::abs(t.beta * cv);
     }
-  gemm(t.m, t.n, t.k, t.alpha, a.ref(), b.ref(), t.beta, r.c.data(), r.ldc);
+  if (call == Call::kGemm) {
+    gemm(t.m, t.n, t.k, t.alpha, a.ref(), b.ref(), t.beta, r.c.data(), r.ldc);
+  } else {
+    const detail::SgemmArgs args{t.m, t.n, t.k, t.alpha, a.data.data(), a.ld, t.ta, b.data.data(), b.ld, t.tb,
+                                 t.beta, r.c.data(), r.ldc};
+    void* ws = ::operator new(detail::sgemm_avx512_workspace_bytes(), std::align_val_t{64});
+    if (call == Call::kAvx512Direct)
+      detail::sgemm_avx512(args, ws);
+    else
+      detail::sgemm_avx512_bf16(args, ws);
+    ::operator delete(ws, std::align_val_t{64});
+  }
   return r;
 }
 
@@ -126,10 +142,11 @@ double f32_rel(int64_t k) { return (k + 3) * std::ldexp(1.0, -24); }
 std::vector<Case> sweep_cases() {
   std::vector<Case> cases;
   const int64_t dims[] = {1, 2, 15, 17, 33};
+  const int64_t n_dims[] = {1, 2, 15, 17, 33, 47};  // 47: a 15-lane tail
   const float ab[][2] = {{1.0f, 0.0f}, {-0.5f, 0.75f}, {2.0f, 1.0f}};
   int v = 0;
   for (int64_t m : dims)
-    for (int64_t n : dims)
+    for (int64_t n : n_dims)
       for (int64_t k : dims)
         for (int tr = 0; tr < 4; ++tr, ++v)
           cases.push_back({m, n, k, (tr & 1) != 0, (tr & 2) != 0, v % 3 == 0 ? 0 : 3, ab[v % 3][0], ab[v % 3][1]});
@@ -145,6 +162,26 @@ void sweep(GemmBackend backend) {
   set_gemm_backend(backend);
   uint64_t seed = 1;
   for (const Case& t : sweep_cases()) expect_close(t, run_case(t, ++seed), f32_rel(t.k));
+}
+
+// gemm sends one-row and narrow products to OpenBLAS; the kernel itself must handle them too
+// (thread splits and direct callers).
+TEST_F(GemmTest, Avx512KernelHandlesNarrowShapes) {
+  if (!gemm_backend_supported(GemmBackend::kAvx512)) GTEST_SKIP() << "CPU without avx512f";
+  const bool bf16 = gemm_backend_supported(GemmBackend::kAvx512Bf16);
+  const double u = std::ldexp(1.0, -8);
+  uint64_t seed = 500;
+  const int64_t dims[] = {1, 2, 3, 15, 16};
+  for (int64_t m : dims)
+    for (int64_t n : dims)
+      for (int64_t k : dims)
+        for (int tr = 0; tr < 4; ++tr) {
+          const Case t{m, n, k, (tr & 1) != 0, (tr & 2) != 0, tr, 1.5f, tr == 2 ? 0.0f : -1.0f};
+          expect_close(t, run_case(t, ++seed, false, Call::kAvx512Direct), f32_rel(k));
+          if (bf16)
+            expect_close(t, run_case(t, seed, false, Call::kAvx512Bf16Direct),
+                         2 * u + u * u + f32_rel(k) * (1 + 2 * u + u * u));
+        }
 }
 
 TEST_F(GemmTest, OpenBlasMatchesDoubleReference) { sweep(GemmBackend::kOpenBlas); }
@@ -194,14 +231,13 @@ TEST_F(GemmTest, BetaZeroDoesNotReadC) {
 // way the result must match to float32 accuracy.
 TEST_F(GemmTest, Bf16WithinBf16RoundingOfFloat32) {
   if (!gemm_backend_supported(GemmBackend::kAvx512Bf16)) GTEST_SKIP() << "CPU without avx512_bf16";
-  set_gemm_backend(GemmBackend::kAvx512Bf16);
   const double u = std::ldexp(1.0, -8);
   uint64_t seed = 100;
   double worst_ratio = 0.0;
   for (const Case& t : sweep_cases()) {
     ++seed;
-    const Result exact = run_case(t, seed);
-    const Result rounded = run_case(t, seed, true);
+    const Result exact = run_case(t, seed, false, Call::kAvx512Bf16Direct);
+    const Result rounded = run_case(t, seed, true, Call::kAvx512Bf16Direct);
     ASSERT_EQ(exact.c, rounded.c);  // same inputs, same kernel: only the references differ
     expect_close(t, exact, 2 * u + u * u + f32_rel(t.k) * (1 + 2 * u + u * u));
     expect_close(t, rounded, f32_rel(t.k));
