@@ -50,6 +50,7 @@ host3r_add_test(nn
   SOURCES
     autograd/gemm_test.cpp
     autograd/tensor_test.cpp
+    autograd/testing/vit_block_test.cpp
     autograd/ops_test.cpp
     optim/adamw_test.cpp
   DEPS host3r::nn

@@ -2,7 +2,9 @@
 // and forward + backward + AdamW step. Prints one JSON object (medians in seconds, peak memory,
 // GEMM share and rate) for run_transformer_bench.sh, which runs PyTorch beside it.
 //   bench_nn_transformer [--depth 4] [--dim 384] [--heads 6] [--tokens 196] [--batch 4]
-//                        [--iters 10] [--warmup 2] [--threads N]
+//                        [--iters 10] [--warmup 2] [--threads N] [--recompute 0|1]
+// --recompute 1 checkpoints every block in the training step (nn::checkpoint: its activations
+// are recomputed in backward instead of kept).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -50,6 +52,7 @@ double sgemm_rate(int64_t m, int64_t n, int64_t k) {
 int main(int argc, char** argv) {
   int64_t depth = 4, dim = 384, heads = 6, tokens = 196, batch = 4;
   int iters = 10, warmup = 2, threads = nn::num_threads();
+  bool recompute = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
     const long v = std::atol(argv[i + 1]);
@@ -61,6 +64,7 @@ int main(int argc, char** argv) {
     else if (k == "--iters") iters = static_cast<int>(v);
     else if (k == "--warmup") warmup = static_cast<int>(v);
     else if (k == "--threads") threads = static_cast<int>(v);
+    else if (k == "--recompute") recompute = v != 0;
     else {
       std::fprintf(stderr, "bench_nn_transformer: unknown option %s\n", k.c_str());
       return 2;
@@ -87,7 +91,11 @@ int main(int argc, char** argv) {
   nn::AdamW opt(params, opt_options);
   auto forward = [&] {
     Tensor h = x;
-    for (const auto& b : blocks) h = b.forward(h, pos);
+    for (const auto& b : blocks)
+      h = recompute && nn::grad_enabled()
+              ? nn::checkpoint([&b, &pos](const std::vector<Tensor>& in) { return b.forward(in[0], pos); }, {h},
+                               b.parameters())
+              : b.forward(h, pos);
     return h;
   };
   const int64_t rss_setup = host3r::core::current_rss_bytes();
@@ -134,6 +142,7 @@ int main(int argc, char** argv) {
   nlohmann::json j = {
       {"impl", std::string("host3r::nn ") + nn::gemm_backend_name(nn::gemm_backend())},
       {"gemm_backend", nn::gemm_backend_name(nn::gemm_backend())},
+      {"recompute", recompute},
       {"threads", threads},
       {"openblas_coretype", coretype ? coretype : "unset"},
       {"config", {{"depth", depth}, {"dim", dim}, {"heads", heads}, {"tokens", tokens}, {"batch", batch}}},

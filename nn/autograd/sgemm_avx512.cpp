@@ -78,14 +78,21 @@ constexpr __mmask16 kAll16 = 0xFFFF;
 constexpr __mmask8 kAll8 = 0xFF;
 constexpr __mmask16 kMrMask = (1u << kMr) - 1u;
 
+// Forced inline, unrolled and indexed by constants only, so that the 16 rows stay in registers
+// (with a call and run-time indices the rows went through the stack: packing took 12% of a
+// training step).
+#define HOST3R_SGEMM_INLINE inline __attribute__((always_inline))
+
 // In-place transpose of a 16 x 16 block of 32-bit words: r[i] lane j <-> r[j] lane i.
-void transpose16(__m512 (&r)[16]) {
+HOST3R_SGEMM_INLINE void transpose16(__m512 (&r)[16]) {
   __m512 t[16];
+#pragma GCC unroll 8
   for (int i = 0; i < 16; i += 2) {
     t[i] = _mm512_maskz_unpacklo_ps(kAll16, r[i], r[i + 1]);
     t[i + 1] = _mm512_maskz_unpackhi_ps(kAll16, r[i], r[i + 1]);
   }
   auto pd = [](__m512 x) { return _mm512_castps_pd(x); };
+#pragma GCC unroll 4
   for (int i = 0; i < 16; i += 4) {
     r[i] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(kAll8, pd(t[i]), pd(t[i + 2])));
     r[i + 1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(kAll8, pd(t[i]), pd(t[i + 2])));
@@ -93,6 +100,7 @@ void transpose16(__m512 (&r)[16]) {
     r[i + 3] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(kAll8, pd(t[i + 1]), pd(t[i + 3])));
   }
   // r[4q + e] now holds, in 128-bit lane L, column 4L + e of rows 4q..4q+3: gather the lanes.
+#pragma GCC unroll 4
   for (int e = 0; e < 4; ++e) {
     const __m512 a = _mm512_maskz_shuffle_f32x4(kAll16, r[e], r[4 + e], 0x44);  // lanes 0, 1
     const __m512 b = _mm512_maskz_shuffle_f32x4(kAll16, r[8 + e], r[12 + e], 0x44);
@@ -103,14 +111,17 @@ void transpose16(__m512 (&r)[16]) {
     t[8 + e] = _mm512_maskz_shuffle_f32x4(kAll16, c, d, 0x88);
     t[12 + e] = _mm512_maskz_shuffle_f32x4(kAll16, c, d, 0xDD);
   }
+#pragma GCC unroll 16
   for (int i = 0; i < 16; ++i) r[i] = t[i];
 }
 
 // Loads 16 consecutive floats of each of `rows` rows (ld apart, the first `lanes` of each; the
 // rest and rows >= `rows` are zero) and transposes them: r[j] lane i = src[i * ld + j].
-void load_transposed(const float* src, int64_t ld, int64_t rows, int64_t lanes, __m512 (&r)[16]) {
+HOST3R_SGEMM_INLINE void load_transposed(const float* src, int64_t ld, int64_t rows, int64_t lanes,
+                                         __m512 (&r)[16]) {
   const __mmask16 m = lane_mask(lanes);
-  for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_maskz_loadu_ps(m, src + i * ld) : _mm512_setzero_ps();
+#pragma GCC unroll 16
+  for (int i = 0; i < 16; ++i) r[i] = _mm512_maskz_loadu_ps(i < rows ? m : 0, i < rows ? src + i * ld : src);
   transpose16(r);
 }
 
@@ -127,7 +138,9 @@ void pack_a_f32(const SgemmArgs& g, int64_t i0, int64_t mc, int64_t p0, int64_t 
     __m512 r[16];
     for (int64_t p = 0; p < kc; p += 16) {
       load_transposed(g.a + (i0 + s) * g.lda + p0 + p, g.lda, rows, kc - p, r);
-      for (int64_t j = 0; j < min64(16, kc - p); ++j) _mm512_mask_storeu_ps(d + (p + j) * kMr, kMrMask, r[j]);
+#pragma GCC unroll 16
+      for (int j = 0; j < 16; ++j)
+        if (j < kc - p) _mm512_mask_storeu_ps(d + (p + j) * kMr, kMrMask, r[j]);
     }
   }
 }
@@ -150,7 +163,9 @@ void pack_b_f32(const SgemmArgs& g, int64_t j0, int64_t nc, int64_t p0, int64_t 
     for (int64_t h = 0; h < kNr; h += 16)
       for (int64_t p = 0; p < kc; p += 16) {
         load_transposed(g.b + (j0 + t + h) * g.ldb + p0 + p, g.ldb, cols - h, kc - p, r);
-        for (int64_t j = 0; j < min64(16, kc - p); ++j) _mm512_store_ps(d + (p + j) * kNr + h, r[j]);
+#pragma GCC unroll 16
+        for (int j = 0; j < 16; ++j)
+          if (j < kc - p) _mm512_store_ps(d + (p + j) * kNr + h, r[j]);
       }
   }
 }
@@ -225,10 +240,10 @@ void kernel_bf16(int64_t kc2, const uint16_t* __restrict pa, const uint16_t* __r
 
 // Rounds 32 floats (lo: elements 0..15, hi: 16..31) to bfloat16, nearest even (denormals
 // flush to zero), kept in order: 32-bit word q holds elements 2q (low half) and 2q + 1.
-inline __m512 to_bf16_words(__m512 lo, __m512 hi) { return (__m512)_mm512_cvtne2ps_pbh(hi, lo); }
+HOST3R_SGEMM_INLINE __m512 to_bf16_words(__m512 lo, __m512 hi) { return (__m512)_mm512_cvtne2ps_pbh(hi, lo); }
 
 // As to_bf16_words, but word q holds x0[q] (low half) and x1[q].
-inline __m512 to_bf16_pairs(__m512 x0, __m512 x1) {
+HOST3R_SGEMM_INLINE __m512 to_bf16_pairs(__m512 x0, __m512 x1) {
   const __m512i interleave = _mm512_set_epi16(31, 15, 30, 14, 29, 13, 28, 12, 27, 11, 26, 10, 25, 9, 24, 8, 23, 7,
                                               22, 6, 21, 5, 20, 4, 19, 3, 18, 2, 17, 1, 16, 0);
   return (__m512)_mm512_permutexvar_epi16(interleave, (__m512i)to_bf16_words(x0, x1));
@@ -236,11 +251,14 @@ inline __m512 to_bf16_pairs(__m512 x0, __m512 x1) {
 
 // 16 pairs of k (32 floats, the first `lanes` of them; the rest zero) of each of `rows` rows,
 // as bf16 words, transposed: r[j] lane i = pair j of row i.
-void load_pairs_transposed(const float* src, int64_t ld, int64_t rows, int64_t lanes, __m512 (&r)[16]) {
+HOST3R_SGEMM_INLINE void load_pairs_transposed(const float* src, int64_t ld, int64_t rows, int64_t lanes,
+                                               __m512 (&r)[16]) {
   const __mmask16 m0 = lane_mask(lanes), m1 = lane_mask(lanes - 16);
-  for (int i = 0; i < 16; ++i)
-    r[i] = i < rows ? to_bf16_words(_mm512_maskz_loadu_ps(m0, src + i * ld), _mm512_maskz_loadu_ps(m1, src + i * ld + 16))
-                    : _mm512_setzero_ps();
+#pragma GCC unroll 16
+  for (int i = 0; i < 16; ++i) {
+    const float* row = i < rows ? src + i * ld : src;
+    r[i] = to_bf16_words(_mm512_maskz_loadu_ps(i < rows ? m0 : 0, row), _mm512_maskz_loadu_ps(i < rows ? m1 : 0, row + 16));
+  }
   transpose16(r);
 }
 
@@ -261,7 +279,9 @@ void pack_a_bf16(const SgemmArgs& g, int64_t i0, int64_t mc, int64_t p0, int64_t
     __m512 r[16];
     for (int64_t q = 0; q < kc2; q += 16) {
       load_pairs_transposed(g.a + (i0 + s) * g.lda + p0 + 2 * q, g.lda, rows, kc - 2 * q, r);
-      for (int64_t j = 0; j < min64(16, kc2 - q); ++j) _mm512_mask_storeu_ps(d + (q + j) * kMr, kMrMask, r[j]);
+#pragma GCC unroll 16
+      for (int j = 0; j < 16; ++j)
+        if (j < kc2 - q) _mm512_mask_storeu_ps(d + (q + j) * kMr, kMrMask, r[j]);
     }
   }
 }
@@ -285,7 +305,9 @@ void pack_b_bf16(const SgemmArgs& g, int64_t j0, int64_t nc, int64_t p0, int64_t
     for (int64_t h = 0; h < kNr; h += 16)
       for (int64_t q = 0; q < kc2; q += 16) {
         load_pairs_transposed(g.b + (j0 + t + h) * g.ldb + p0 + 2 * q, g.ldb, cols - h, kc - 2 * q, r);
-        for (int64_t j = 0; j < min64(16, kc2 - q); ++j) _mm512_store_ps(d + (q + j) * kNr + h, r[j]);
+#pragma GCC unroll 16
+        for (int j = 0; j < 16; ++j)
+          if (j < kc2 - q) _mm512_store_ps(d + (q + j) * kNr + h, r[j]);
       }
   }
 }
