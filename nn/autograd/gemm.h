@@ -6,9 +6,9 @@
 //
 // Backends: host3r's own AVX-512 kernel (sgemm_avx512.h; the default where the CPU has avx512f,
 // checked at run time with cpuid) or OpenBLAS (elsewhere, or on request). The reason, measured:
-// Debian's OpenBLAS 0.3.21 has no AVX-512 sgemm kernel for this Zen 5 CPU under the
-// OPENBLAS_CORETYPE=Haswell the environment sets, and runs at about half the machine's rate;
-// numbers in nn/README.md. An opt-in third backend rounds A and B to bfloat16 and multiplies
+// under the OPENBLAS_CORETYPE=Haswell the environment sets, Debian's OpenBLAS 0.3.21 uses its
+// AVX2 kernels on this AVX-512 CPU and runs at about half the machine's rate; numbers in
+// nn/autograd/README.md. One-row (M = 1) and narrow (N < 16) products always go to OpenBLAS. An opt-in third backend rounds A and B to bfloat16 and multiplies
 // with avx512_bf16 (float32 accumulation); float32 stays the default for tests and training.
 // The environment variable HOST3R_GEMM = auto | openblas | avx512 | avx512_bf16 picks the
 // backend at first use; set_gemm_backend overrides it.

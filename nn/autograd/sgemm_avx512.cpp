@@ -9,7 +9,7 @@ constexpr int64_t kMr = kSgemmMr;
 constexpr int64_t kNr = kSgemmNr;
 // kc 256: a packed 32-column B strip (32 KiB float32) stays in the 48 KiB L1 while the A strips
 // of a block (392 x 256 floats, 392 KiB) stream from the 1 MiB L2; a 256 x 1536 B block (1.5 MiB)
-// lives in L3. Measured on the AMD EPYC (Zen 5) this was written on; see nn/README.md.
+// lives in L3. Measured on the AMD EPYC (Zen 5) this was written on; see nn/autograd/README.md.
 constexpr int64_t kKc = 256;
 constexpr int64_t kMc = 392;
 constexpr int64_t kNc = 1536;

@@ -49,8 +49,8 @@ std::size_t sgemm_avx512_workspace_bytes();
 void sgemm_avx512(const SgemmArgs& args, void* workspace);
 
 // A and B are rounded to bfloat16 (round to nearest even) while packed; the products are exact
-// in float32 and are accumulated in float32, so |C - C_float32| <= ~2^-8 * sum_k |a||b| more
-// than the float32 kernel's error. Requires avx512f and avx512_bf16.
+// in float32 and are accumulated in float32, so |C - C_exact| <= (2^-7 + 2^-16) sum_k |a b|
+// plus the float32 kernel's bound. Denormal inputs flush to zero. Requires avx512f and avx512_bf16.
 void sgemm_avx512_bf16(const SgemmArgs& args, void* workspace);
 
 }  // namespace host3r::nn::detail
