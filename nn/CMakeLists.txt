@@ -55,6 +55,9 @@ host3r_add_test(nn
     optim/adamw_test.cpp
   DEPS host3r::nn
   TIMEOUT 120)
+if(HOST3R_NN_AVX512_SGEMM AND TARGET test_nn)
+  target_compile_definitions(test_nn PRIVATE HOST3R_NN_AVX512_SGEMM)  # gemm_test calls the kernel directly
+endif()
 
 # The PyTorch cross-check tool lives under tests/tools (layout in shared/design/ARCHITECTURE.md).
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)

@@ -55,6 +55,7 @@ GemmBackend backend_from_environment() {
   core::throw_input_error("HOST3R_GEMM={}: expected one of auto, openblas, avx512, avx512_bf16", name);
 }
 
+#ifdef HOST3R_NN_AVX512_SGEMM
 // Per-thread packing buffers of the AVX-512 kernels (gemm runs on the caller and pool threads).
 void* avx512_workspace() {
   struct Free {
@@ -64,6 +65,7 @@ void* avx512_workspace() {
                                                                  std::align_val_t{64}));
   return buffer.get();
 }
+#endif
 
 }  // namespace
 

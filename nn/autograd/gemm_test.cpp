@@ -107,6 +107,7 @@ Result run_case(const Case& t, uint64_t seed, bool round_inputs = false, Call ca
   if (call == Call::kGemm) {
     gemm(t.m, t.n, t.k, t.alpha, a.ref(), b.ref(), t.beta, r.c.data(), r.ldc);
   } else {
+#ifdef HOST3R_NN_AVX512_SGEMM
     const detail::SgemmArgs args{t.m, t.n, t.k, t.alpha, a.data.data(), a.ld, t.ta, b.data.data(), b.ld, t.tb,
                                  t.beta, r.c.data(), r.ldc};
     void* ws = ::operator new(detail::sgemm_avx512_workspace_bytes(), std::align_val_t{64});
@@ -115,6 +116,9 @@ Result run_case(const Case& t, uint64_t seed, bool round_inputs = false, Call ca
     else
       detail::sgemm_avx512_bf16(args, ws);
     ::operator delete(ws, std::align_val_t{64});
+#else
+    ADD_FAILURE() << "built without the AVX-512 kernel";
+#endif
   }
   return r;
 }
