@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -110,6 +111,22 @@ int main(int argc, char** argv) {
     if (it >= warmup) fwd.push_back(t.seconds());
   }
   const int64_t pool_peak_fwd = pool.stats().peak_bytes_in_use;
+  // With bf16 GEMM inputs: relative L2 difference of the stack's output from the float32 kernel's.
+  double bf16_rel_err = 0.0;
+  const nn::GemmBackend backend = nn::gemm_backend();
+  if (backend == nn::GemmBackend::kAvx512Bf16) {
+    nn::NoGradGuard no_grad;
+    const std::vector<float> low = forward().to_vector();
+    nn::set_gemm_backend(nn::GemmBackend::kAvx512);
+    const std::vector<float> ref = forward().to_vector();
+    nn::set_gemm_backend(backend);
+    double num = 0, den = 0;
+    for (size_t i = 0; i < ref.size(); ++i) {
+      num += (low[i] - ref[i]) * static_cast<double>(low[i] - ref[i]);
+      den += ref[i] * static_cast<double>(ref[i]);
+    }
+    bf16_rel_err = std::sqrt(num / den);
+  }
 
   std::vector<double> step, gemm_share;
   double gemm_flops = 0, gemm_seconds = 0;
@@ -143,6 +160,7 @@ int main(int argc, char** argv) {
       {"impl", std::string("host3r::nn ") + nn::gemm_backend_name(nn::gemm_backend())},
       {"gemm_backend", nn::gemm_backend_name(nn::gemm_backend())},
       {"recompute", recompute},
+      {"bf16_forward_rel_l2_vs_float32", bf16_rel_err},
       {"threads", threads},
       {"openblas_coretype", coretype ? coretype : "unset"},
       {"config", {{"depth", depth}, {"dim", dim}, {"heads", heads}, {"tokens", tokens}, {"batch", batch}}},
