@@ -1,5 +1,6 @@
 host3r_add_library(infer
   SOURCES
+    block_system.cpp
     focal.cpp
     global_poses.cpp
     pair_graph.cpp
@@ -25,6 +26,7 @@ host3r_add_library(infer_run
 
 host3r_add_test(infer
   SOURCES
+    block_system_test.cpp
     focal_test.cpp
     global_poses_test.cpp
     pair_graph_test.cpp

@@ -15,6 +15,8 @@ GlobalPoseResult estimate_global_poses(int num_frames, const std::vector<PairEdg
   const int n = static_cast<int>(g.frames.size());
   std::vector<RotationEdge> rot_edges;
   std::vector<TranslationEdge> trans_edges;
+  rot_edges.reserve(g.edges.size());
+  trans_edges.reserve(g.edges.size());
   for (const PairEdge& e : g.edges) {
     const int a = g.index_of_frame[e.i], b = g.index_of_frame[e.j];
     rot_edges.push_back({a, b, e.cam_i_from_cam_j.rotation, e.weight});

@@ -60,24 +60,22 @@ EdgeFilterResult filter_edges(const std::vector<PairEdge>& edges, const EdgeFilt
   return out;
 }
 
-namespace {
-struct DisjointSets {
-  std::vector<int> parent;
-  explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  bool unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return false;
-    if (a > b) std::swap(a, b);
-    parent[b] = a;  // root = smallest id, so ties resolve to the smallest frame
-    return true;
-  }
-};
-}  // namespace
+
+DisjointSets::DisjointSets(int n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
+
+int DisjointSets::find(int x) {
+  while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+  return x;
+}
+
+bool DisjointSets::unite(int a, int b) {
+  a = find(a);
+  b = find(b);
+  if (a == b) return false;
+  if (a > b) std::swap(a, b);
+  parent_[b] = a;  // root = smallest id, so ties resolve to the smallest frame
+  return true;
+}
 
 ConnectedGraph largest_connected_component(int num_frames, const std::vector<PairEdge>& edges) {
   DisjointSets sets(num_frames);
@@ -101,6 +99,7 @@ ConnectedGraph largest_connected_component(int num_frames, const std::vector<Pai
       g.isolated.push_back(f);
     }
   }
+  g.edges.reserve(edges.size());
   for (const PairEdge& e : edges)
     if (g.index_of_frame[e.i] >= 0) g.edges.push_back(e);
   return g;

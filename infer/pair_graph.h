@@ -62,6 +62,17 @@ struct ConnectedGraph {
   std::vector<PairEdge> edges;      // edges inside the component, with i, j still frame ids
 };
 
+// Union-find over frame ids 0 .. n - 1; the root of a set is its smallest id.
+class DisjointSets {
+ public:
+  explicit DisjointSets(int n);
+  int find(int x);
+  bool unite(int a, int b);  // false when a and b were already in one set
+
+ private:
+  std::vector<int> parent_;
+};
+
 // Largest connected component (ties: the one holding the smallest frame id).
 ConnectedGraph largest_connected_component(int num_frames, const std::vector<PairEdge>& edges);
 

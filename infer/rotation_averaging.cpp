@@ -2,24 +2,23 @@
 
 #include "core/geometry/so3.h"
 #include "core/util/check.h"
+#include "infer/block_system.h"
 #include "infer/pair_graph.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
 #include <Spectra/SymEigsSolver.h>
 
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <numbers>
+#include <optional>
 #include <unordered_map>
 
 namespace host3r::infer {
 
 using Mat = Eigen::MatrixXd;
-using SpMat = Eigen::SparseMatrix<double>;
 
 void ShonanOptions::check() const {
   if (p_min < 3 || p_max < p_min)
@@ -62,36 +61,28 @@ double inner(const Mat& a, const Mat& b) {
 
 void check_graph(int n, const std::vector<RotationEdge>& edges) {
   HOST3R_CHECK(n >= 1);
-  std::vector<PairEdge> pe;
-  pe.reserve(edges.size());
+  DisjointSets sets(n);
+  int components = n;
   for (const RotationEdge& e : edges) {
     HOST3R_CHECK_MSG(e.i >= 0 && e.j >= 0 && e.i < n && e.j < n && e.i != e.j, "edge ({}, {}) with {} frames",
                      e.i, e.j, n);
     HOST3R_CHECK_MSG(e.weight > 0.0 && std::isfinite(e.weight), "edge ({}, {}) weight {}", e.i, e.j, e.weight);
-    pe.push_back({.i = e.i, .j = e.j});
+    if (sets.unite(e.i, e.j)) --components;
   }
-  HOST3R_CHECK_MSG(largest_connected_component(n, pe).isolated.empty(),
-                   "rotation averaging needs a connected graph (keep the largest component first)");
+  HOST3R_CHECK_MSG(components == 1, "rotation averaging needs a connected graph (keep the largest component first)");
 }
 
-SpMat connection_laplacian(int n, const std::vector<RotationEdge>& edges, double scale) {
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(edges.size() * 24);
+BlockSystem connection_laplacian(int n, const std::vector<RotationEdge>& edges, double scale) {
+  BlockSystem l(n, 3, static_cast<int64_t>(edges.size()));
   std::vector<double> degree(n, 0.0);
   for (const RotationEdge& e : edges) {
     const double w = e.weight * scale;
     degree[e.i] += w;
     degree[e.j] += w;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) {
-        t.emplace_back(3 * e.i + r, 3 * e.j + c, -w * e.rotation(r, c));
-        t.emplace_back(3 * e.j + c, 3 * e.i + r, -w * e.rotation(r, c));
-      }
+    l.add_pair(e.i, e.j, -w * e.rotation);
   }
-  for (int i = 0; i < n; ++i)
-    for (int r = 0; r < 3; ++r) t.emplace_back(3 * i + r, 3 * i + r, degree[i]);
-  SpMat l(3 * n, 3 * n);
-  l.setFromTriplets(t.begin(), t.end());
+  for (int i = 0; i < n; ++i) l.add_scaled_identity(i, i, degree[i]);
+  l.finalize();
   return l;
 }
 
@@ -126,23 +117,23 @@ Mat lambda_blocks(const Mat& y, const Mat& yl) {
 }
 
 // Riemannian Hessian: Proj(2 (V L - V_i Lambda_i)).
-Mat hessian(const Mat& y, const SpMat& l, const Mat& lam, const Mat& v) {
-  Mat e = v * l;
+Mat hessian(const Mat& y, const BlockSystem& l, const Mat& lam, const Mat& v) {
+  Mat e = l.right_multiply(v);
   for (Eigen::Index i = 0; i < y.cols() / 3; ++i)
     e.middleCols(3 * i, 3) -= v.middleCols(3 * i, 3) * lam.middleCols(3 * i, 3);
   return project_tangent(y, 2.0 * e);
 }
 
-double cost(const Mat& y, const SpMat& l) { return inner(y, y * l); }
+double cost(const Mat& y, const BlockSystem& l) { return inner(y, l.right_multiply(y)); }
 
-ShonanLevel optimize_level(Mat& y, const SpMat& l, const ShonanOptions& o) {
+ShonanLevel optimize_level(Mat& y, const BlockSystem& l, const ShonanOptions& o) {
   const int n = static_cast<int>(y.cols() / 3);
   const double delta_max = 2.0 * std::sqrt(3.0 * n);
   double delta = delta_max / 8.0;
   ShonanLevel level;
   level.p = static_cast<int>(y.rows());
   const double g_tol = o.gradient_tol * std::sqrt(static_cast<double>(n));
-  Mat yl = y * l;
+  Mat yl = l.right_multiply(y);
   double f = inner(y, yl);
   int it = 0;
   for (; it < o.max_iterations; ++it) {
@@ -181,7 +172,7 @@ ShonanLevel optimize_level(Mat& y, const SpMat& l, const ShonanOptions& o) {
     // The model promises less than rounding can resolve: converged to machine precision.
     if (model_decrease <= 1e-15 * std::max(1.0, f)) break;
     const Mat y_new = retract(y, eta);
-    const Mat yl_new = y_new * l;
+    const Mat yl_new = l.right_multiply(y_new);
     const double f_new = inner(y_new, yl_new);
     // Regularised ratio (as in Manopt) so that steps at the rounding level are not rejected.
     const double reg = 1e3 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(f));
@@ -203,65 +194,54 @@ ShonanLevel optimize_level(Mat& y, const SpMat& l, const ShonanOptions& o) {
   return level;
 }
 
-// lambda_max(A) <= sigma: Gershgorin on L plus the largest |eigenvalue| of the Lambda blocks.
+// sigma I - A with A = L - blockdiag(Lambda), matrix-free: L's product plus the 3 x 3 blocks.
+// sigma >= lambda_max(A) (Gershgorin on L plus the largest |eigenvalue| of the Lambda blocks),
+// so the largest eigenvalue of this operator is sigma - lambda_min(A).
 class ShiftedCertificateOp {
  public:
   using Scalar = double;
-  ShiftedCertificateOp(const SpMat& a, double sigma) : a_(a), sigma_(sigma) {}
-  Eigen::Index rows() const { return a_.rows(); }
-  Eigen::Index cols() const { return a_.cols(); }
+  ShiftedCertificateOp(const BlockSystem& l, const Mat& lam, double sigma) : l_(l), lam_(lam), sigma_(sigma) {}
+  Eigen::Index rows() const { return l_.size(); }
+  Eigen::Index cols() const { return l_.size(); }
   void perform_op(const double* x_in, double* y_out) const {
-    Eigen::Map<const Eigen::VectorXd> x(x_in, a_.cols());
-    Eigen::Map<Eigen::VectorXd> y(y_out, a_.rows());
-    y.noalias() = sigma_ * x - a_ * x;
+    l_.multiply(x_in, y_out);
+    Eigen::Map<const Eigen::VectorXd> x(x_in, l_.size());
+    Eigen::Map<Eigen::VectorXd> y(y_out, l_.size());
+    for (Eigen::Index i = 0; i < l_.size() / 3; ++i) {
+      const Eigen::Vector3d lx = Eigen::Matrix3d(lam_.middleCols(3 * i, 3)) * x.segment<3>(3 * i);
+      y.segment<3>(3 * i) = sigma_ * x.segment<3>(3 * i) - y.segment<3>(3 * i) + lx;
+    }
   }
 
  private:
-  const SpMat& a_;
+  const BlockSystem& l_;
+  const Mat& lam_;
   double sigma_;
 };
 
-double lambda_min_of(const SpMat& a, double sigma, int dense_max, Eigen::VectorXd* vec) {
-  const Eigen::Index m = a.rows();
-  if (m <= dense_max) {
-    const Mat dense(a);
-    const Eigen::SelfAdjointEigenSolver<Mat> es(dense);
+double certificate_from(const Mat& y, const BlockSystem& l, int dense_max, Eigen::VectorXd* vec) {
+  const Mat lam = lambda_blocks(y, l.right_multiply(y));
+  const Eigen::Index n = y.cols() / 3;
+  if (l.size() <= dense_max) {
+    Mat a = l.to_dense();
+    for (Eigen::Index i = 0; i < n; ++i) a.block(3 * i, 3 * i, 3, 3) -= lam.middleCols(3 * i, 3);
+    const Eigen::SelfAdjointEigenSolver<Mat> es(a);
     HOST3R_CHECK(es.info() == Eigen::Success);
     if (vec) *vec = es.eigenvectors().col(0);
     return es.eigenvalues()[0];
   }
-  ShiftedCertificateOp op(a, sigma);
-  const int ncv = static_cast<int>(std::min<Eigen::Index>(m, 40));
+  double lam_bound = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    lam_bound = std::max(lam_bound, Eigen::Matrix3d(lam.middleCols(3 * i, 3)).cwiseAbs().rowwise().sum().maxCoeff());
+  const double sigma = l.max_abs_row_sum() + lam_bound + 1.0;
+  ShiftedCertificateOp op(l, lam, sigma);
+  const int ncv = static_cast<int>(std::min<Eigen::Index>(l.size(), 40));
   Spectra::SymEigsSolver<ShiftedCertificateOp> eigs(op, 1, ncv);
   eigs.init();
   eigs.compute(Spectra::SortRule::LargestAlge, 5000, 1e-10);
   HOST3R_CHECK_MSG(eigs.info() == Spectra::CompInfo::Successful, "Lanczos did not converge for lambda_min");
   if (vec) *vec = eigs.eigenvectors().col(0);
   return sigma - eigs.eigenvalues()[0];
-}
-
-double certificate_from(const Mat& y, const SpMat& l, int dense_max, Eigen::VectorXd* vec) {
-  const Mat lam = lambda_blocks(y, y * l);
-  const Eigen::Index n = y.cols() / 3;
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(9 * n);
-  double lam_bound = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Matrix3d b = lam.middleCols(3 * i, 3);
-    lam_bound = std::max(lam_bound, b.cwiseAbs().rowwise().sum().maxCoeff());
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) t.emplace_back(3 * i + r, 3 * i + c, b(r, c));
-  }
-  SpMat lam_sp(l.rows(), l.cols());
-  lam_sp.setFromTriplets(t.begin(), t.end());
-  const SpMat a = l - lam_sp;
-  double gersh = 0.0;
-  for (Eigen::Index c = 0; c < l.outerSize(); ++c) {
-    double s = 0.0;
-    for (SpMat::InnerIterator it(l, c); it; ++it) s += std::abs(it.value());
-    gersh = std::max(gersh, s);
-  }
-  return lambda_min_of(a, gersh + lam_bound + 1.0, dense_max, vec);
 }
 
 std::vector<Eigen::Matrix3d> round_to_rotations(const Mat& y) {
@@ -292,7 +272,7 @@ double certificate_lambda_min(int num_frames, const std::vector<RotationEdge>& e
                               int dense_eigen_max, Eigen::VectorXd* eigenvector) {
   check_graph(num_frames, edges);
   HOST3R_CHECK(y.cols() == 3 * num_frames && y.rows() >= 3);
-  const SpMat l = connection_laplacian(num_frames, edges, 1.0 / mean_weight(edges));
+  const BlockSystem l = connection_laplacian(num_frames, edges, 1.0 / mean_weight(edges));
   return certificate_from(y, l, dense_eigen_max, eigenvector);
 }
 
@@ -303,7 +283,7 @@ ShonanResult shonan_averaging(int num_frames, const std::vector<RotationEdge>& e
   HOST3R_CHECK(static_cast<int>(initial.size()) == num_frames);
   const int n = num_frames;
   const double w_mean = mean_weight(edges);
-  const SpMat l = connection_laplacian(n, edges, 1.0 / w_mean);
+  const BlockSystem l = connection_laplacian(n, edges, 1.0 / w_mean);
   Mat y = Mat::Zero(options.p_min, 3 * n);
   for (int i = 0; i < n; ++i) y.block(0, 3 * i, 3, 3) = initial[i];
   ShonanResult result;
@@ -343,14 +323,27 @@ ShonanResult shonan_averaging(int num_frames, const std::vector<RotationEdge>& e
   return result;
 }
 
-std::vector<Eigen::Matrix3d> chordal_rotations(int num_frames, const std::vector<RotationEdge>& edges) {
-  check_graph(num_frames, edges);
+namespace {
+// The chordal relaxation's linear solve, with what IRLS re-solves of the same graph reuse:
+// x, the raw solution (3 (n - 1) x 3, the X_i^T), from which conjugate gradients start when the
+// system is large, and the system's storage.
+struct ChordalWorkspace {
+  Mat x;
+  std::optional<BlockSystem> system;
+};
+
+std::vector<Eigen::Matrix3d> chordal_solve(int num_frames, const std::vector<RotationEdge>& edges,
+                                           ChordalWorkspace* ws) {
   const int n = num_frames;
   std::vector<Eigen::Matrix3d> out(n, Eigen::Matrix3d::Identity());
   if (n == 1) return out;
   // Unknowns: X_i^T for i >= 1 (rows 3 (i - 1) ..), with X_0 = I moved to the right-hand side.
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(edges.size() * 24 + 3 * n);
+  if (ws->system && ws->system->nodes() == n - 1)
+    ws->system->reset();
+  else
+    ws->system.emplace(n - 1, 3, static_cast<int64_t>(edges.size()));
+  BlockSystem& a = *ws->system;
+  Mat* x = &ws->x;
   Mat rhs = Mat::Zero(3 * (n - 1), 3);
   std::vector<double> degree(n, 0.0);
   const double scale = 1.0 / mean_weight(edges);
@@ -360,27 +353,30 @@ std::vector<Eigen::Matrix3d> chordal_rotations(int num_frames, const std::vector
     degree[e.j] += w;
     // Block (i, j) of L is -w R_ij, block (j, i) is -w R_ij^T.
     if (e.i > 0 && e.j > 0) {
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-          t.emplace_back(3 * (e.i - 1) + r, 3 * (e.j - 1) + c, -w * e.rotation(r, c));
-          t.emplace_back(3 * (e.j - 1) + c, 3 * (e.i - 1) + r, -w * e.rotation(r, c));
-        }
+      a.add_pair(e.i - 1, e.j - 1, -w * e.rotation);
     } else if (e.i == 0) {
       rhs.middleRows(3 * (e.j - 1), 3) += w * e.rotation.transpose();
     } else {
       rhs.middleRows(3 * (e.i - 1), 3) += w * e.rotation;
     }
   }
-  for (int i = 1; i < n; ++i)
-    for (int r = 0; r < 3; ++r) t.emplace_back(3 * (i - 1) + r, 3 * (i - 1) + r, degree[i]);
-  SpMat a(3 * (n - 1), 3 * (n - 1));
-  a.setFromTriplets(t.begin(), t.end());
-  Eigen::SimplicialLDLT<SpMat> ldlt(a);
-  HOST3R_CHECK_MSG(ldlt.info() == Eigen::Success, "chordal rotation system is singular");
-  const Mat x = ldlt.solve(rhs);
-  for (int i = 1; i < n; ++i)
-    out[i] = core::so3::project_to_rotation(x.middleRows(3 * (i - 1), 3).transpose());
+  for (int i = 1; i < n; ++i) a.add_scaled_identity(i - 1, i - 1, degree[i]);
+  a.finalize();
+  constexpr int kIterativeMin = 600;  // below this size a factorisation costs less than CG
+  const bool warm = x->rows() == rhs.rows() && x->cols() == 3 && a.size() >= kIterativeMin;
+  if (!warm || a.solve_cg(rhs, x) < 0) {
+    HOST3R_CHECK_MSG(a.factorize(), "chordal rotation system is singular");
+    *x = a.solve(rhs);
+  }
+  for (int i = 1; i < n; ++i) out[i] = core::so3::project_to_rotation(x->middleRows(3 * (i - 1), 3).transpose());
   return out;
+}
+}  // namespace
+
+std::vector<Eigen::Matrix3d> chordal_rotations(int num_frames, const std::vector<RotationEdge>& edges) {
+  check_graph(num_frames, edges);
+  ChordalWorkspace ws;
+  return chordal_solve(num_frames, edges, &ws);
 }
 
 namespace {
@@ -425,28 +421,45 @@ std::vector<Eigen::Matrix3d> spanning_tree_rotations(int num_frames, const std::
 std::vector<Eigen::Matrix3d> consistent_tree_rotations(int num_frames, const std::vector<RotationEdge>& edges,
                                                        double triangle_threshold_deg, int max_triangles) {
   check_graph(num_frames, edges);
-  const auto key = [](int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
+  // Edge lookup by frame pair: a dense n x n table up to kDenseIndexMax frames (4 bytes per
+  // pair: 64 MB at the limit), a hash map beyond.
+  constexpr int kDenseIndexMax = 4096;
+  const bool dense_index = num_frames <= kDenseIndexMax;
+  std::vector<int> table;
   std::unordered_map<uint64_t, int> index;
-  index.reserve(2 * edges.size());
+  const auto key = [](int a, int b) { return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b); };
+  if (dense_index)
+    table.assign(static_cast<size_t>(num_frames) * num_frames, -1);
+  else
+    index.reserve(2 * edges.size());
   std::vector<std::vector<int>> neighbours(num_frames);
   for (size_t k = 0; k < edges.size(); ++k) {
-    index[key(edges[k].i, edges[k].j)] = static_cast<int>(k);
+    if (dense_index)
+      table[static_cast<size_t>(edges[k].i) * num_frames + edges[k].j] = static_cast<int>(k);
+    else
+      index[key(edges[k].i, edges[k].j)] = static_cast<int>(k);
     neighbours[edges[k].i].push_back(edges[k].j);
     neighbours[edges[k].j].push_back(edges[k].i);
   }
+  const auto find = [&](int a, int b) {
+    if (dense_index) return table[static_cast<size_t>(a) * num_frames + b];
+    const auto it = index.find(key(a, b));
+    return it == index.end() ? -1 : it->second;
+  };
   // cam_a_from_cam_b rotation of an edge in either direction.
   const auto relative = [&](int a, int b, Eigen::Matrix3d* r) {
-    auto it = index.find(key(a, b));
-    if (it != index.end()) {
-      *r = edges[it->second].rotation;
+    int k = find(a, b);
+    if (k >= 0) {
+      *r = edges[k].rotation;
       return true;
     }
-    it = index.find(key(b, a));
-    if (it == index.end()) return false;
-    *r = edges[it->second].rotation.transpose();
+    k = find(b, a);
+    if (k < 0) return false;
+    *r = edges[k].rotation.transpose();
     return true;
   };
-  const double threshold = triangle_threshold_deg * std::numbers::pi / 180.0;
+  // angle(R) < threshold <=> trace(R) > 1 + 2 cos(threshold); trace(A B^T) = <A, B>_F.
+  const double min_trace = 1.0 + 2.0 * std::cos(triangle_threshold_deg * std::numbers::pi / 180.0);
   std::vector<double> score(edges.size());
   for (size_t k = 0; k < edges.size(); ++k) {
     const RotationEdge& e = edges[k];
@@ -455,7 +468,8 @@ std::vector<Eigen::Matrix3d> consistent_tree_rotations(int num_frames, const std
       if (c == e.j) continue;
       Eigen::Matrix3d r_jc, r_ic;
       if (!relative(e.j, c, &r_jc) || !relative(e.i, c, &r_ic)) continue;
-      if (core::so3::angle(e.rotation * r_jc * r_ic.transpose()) < threshold) ++consistent;
+      const Eigen::Matrix3d loop = e.rotation * r_jc;
+      if (loop.cwiseProduct(r_ic).sum() > min_trace) ++consistent;
       if (++tried >= max_triangles) break;
     }
     // Votes first; the edge weight breaks ties (and decides where there are no triangles).
@@ -498,11 +512,14 @@ RotationAveragingResult average_rotations(int num_frames, const std::vector<Rota
     constexpr double kDeg = std::numbers::pi / 180.0;
     const double c_final = options.robust_scale_deg * kDeg;
     double c = options.robust_start_deg * kDeg;
+    ChordalWorkspace ws;  // the chordal solution (the next iteration's start) and storage
+    ws.x.resize(3 * (num_frames - 1), 3);
+    for (int i = 1; i < num_frames; ++i) ws.x.middleRows(3 * (i - 1), 3) = rot[i].transpose();
     for (int it = 0; it < options.irls_iterations; ++it) {
       const std::vector<double> res = rotation_residuals(edges, rot);
       for (size_t k = 0; k < edges.size(); ++k)
         weighted[k].weight = edges[k].weight * std::max(robust_weight(options.robust, res[k], c), 1e-12);
-      const std::vector<Eigen::Matrix3d> next = chordal_rotations(num_frames, weighted);
+      const std::vector<Eigen::Matrix3d> next = chordal_solve(num_frames, weighted, &ws);
       double change = 0.0;
       for (int i = 0; i < num_frames; ++i) change = std::max(change, core::so3::geodesic_distance(next[i], rot[i]));
       rot = next;

@@ -1,9 +1,7 @@
 #include "infer/translation_averaging.h"
 
 #include "core/util/check.h"
-
-#include <Eigen/SparseCholesky>
-#include <Eigen/SparseCore>
+#include "infer/block_system.h"
 
 #include <algorithm>
 #include <cmath>
@@ -32,52 +30,51 @@ void TranslationAveragingOptions::check() const {
 
 namespace {
 
-using SpMat = Eigen::SparseMatrix<double>;
-
 struct EdgeTerm {
   Eigen::Matrix3d p;  // I or the projection orthogonal to the measured direction
   Eigen::Vector3d b;  // target of P (c_j - c_i)
 };
 
 // Solves min sum w |P (c_j - c_i) - b|^2 with c_0 = 0; false when the system is singular.
+// With every P = I (isotropic) the normal equations are the weighted graph Laplacian times I3:
+// one n - 1 scalar system with three right-hand sides instead of a 3 (n - 1) one.
 bool solve(int n, const std::vector<TranslationEdge>& edges, const std::vector<EdgeTerm>& terms,
-           const std::vector<double>& w, std::vector<Eigen::Vector3d>* centers) {
+           const std::vector<double>& w, bool isotropic, std::vector<Eigen::Vector3d>* centers) {
   centers->assign(n, Eigen::Vector3d::Zero());
   if (n == 1) return true;
-  std::vector<Eigen::Triplet<double>> t;
-  t.reserve(edges.size() * 36);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(3 * (n - 1));
-  auto add_block = [&](int a, int b, const Eigen::Matrix3d& m) {
-    if (a == 0 || b == 0) return;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) t.emplace_back(3 * (a - 1) + r, 3 * (b - 1) + c, m(r, c));
+  const int block = isotropic ? 1 : 3;
+  BlockSystem a(n - 1, block, static_cast<int64_t>(edges.size()));
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero((n - 1) * block, isotropic ? 3 : 1);
+  // rhs row block of node f (> 0) gets +-g: one row of 3 (isotropic) or a 3-vector.
+  const auto add_rhs = [&](int f, const Eigen::Vector3d& g) {
+    if (isotropic)
+      rhs.row(f - 1) += g.transpose();
+    else
+      rhs.block<3, 1>(3 * (f - 1), 0) += g;
   };
   for (size_t k = 0; k < edges.size(); ++k) {
     const int i = edges[k].i, j = edges[k].j;
-    const Eigen::Matrix3d h = w[k] * terms[k].p.transpose() * terms[k].p;
     const Eigen::Vector3d g = w[k] * terms[k].p.transpose() * terms[k].b;
-    add_block(i, i, h);
-    add_block(j, j, h);
-    add_block(i, j, -h);
-    add_block(j, i, -h);
-    if (j > 0) rhs.segment<3>(3 * (j - 1)) += g;
-    if (i > 0) rhs.segment<3>(3 * (i - 1)) -= g;
+    if (isotropic) {
+      if (i > 0) a.add_scaled_identity(i - 1, i - 1, w[k]);
+      if (j > 0) a.add_scaled_identity(j - 1, j - 1, w[k]);
+      if (i > 0 && j > 0) a.add_scaled_identity(i - 1, j - 1, -w[k]);
+    } else {
+      const Eigen::Matrix3d h = w[k] * terms[k].p.transpose() * terms[k].p;
+      if (i > 0) a.add_diagonal(i - 1, h);
+      if (j > 0) a.add_diagonal(j - 1, h);
+      if (i > 0 && j > 0) a.add_pair(i - 1, j - 1, -h);
+    }
+    if (j > 0) add_rhs(j, g);
+    if (i > 0) add_rhs(i, -g);
   }
-  SpMat a(3 * (n - 1), 3 * (n - 1));
-  a.setFromTriplets(t.begin(), t.end());
-  Eigen::SimplicialLDLT<SpMat> ldlt(a);
-  if (ldlt.info() != Eigen::Success) return false;
-  const Eigen::VectorXd x = ldlt.solve(rhs);
-  if (ldlt.info() != Eigen::Success || !x.allFinite()) return false;
-  // A rank-deficient system can still factorise with a (near) zero pivot: check the pivots.
-  const Eigen::VectorXd d = ldlt.vectorD();
-  double d_max = 0.0, d_min = std::numeric_limits<double>::infinity();
-  for (Eigen::Index k = 0; k < d.size(); ++k) {
-    d_max = std::max(d_max, std::abs(d[k]));
-    d_min = std::min(d_min, std::abs(d[k]));
-  }
-  if (!(d_min > 1e-12 * d_max)) return false;
-  for (int i = 1; i < n; ++i) (*centers)[i] = x.segment<3>(3 * (i - 1));
+  a.finalize();
+  // A rank-deficient system can still factorise with a (near) zero pivot: factorize checks them.
+  if (!a.factorize()) return false;
+  const Eigen::MatrixXd x = a.solve(rhs);
+  if (!x.allFinite()) return false;
+  for (int f = 1; f < n; ++f)
+    (*centers)[f] = isotropic ? Eigen::Vector3d(x.row(f - 1).transpose()) : Eigen::Vector3d(x.block<3, 1>(3 * (f - 1), 0));
   return true;
 }
 
@@ -135,7 +132,8 @@ TranslationAveragingResult average_translations(int num_frames, const std::vecto
     return median(len);
   };
   std::vector<Eigen::Vector3d> centers;
-  if (!solve(num_frames, edges, terms, w, &centers)) {
+  const bool isotropic = options.scale == TranslationScale::kMeasured;
+  if (!solve(num_frames, edges, terms, w, isotropic, &centers)) {
     result.failure = "translation system is singular (graph not connected or not parallel-rigid)";
     return result;
   }
@@ -149,7 +147,7 @@ TranslationAveragingResult average_translations(int num_frames, const std::vecto
         if (static_cast<int>(k) != reference)
           w[k] = edges[k].weight * std::max(robust_weight(options.robust, r[k], c), 1e-12);
       std::vector<Eigen::Vector3d> next;
-      if (!solve(num_frames, edges, terms, w, &next)) {
+      if (!solve(num_frames, edges, terms, w, isotropic, &next)) {
         result.failure = fmt::format("translation system became singular at IRLS iteration {}", it);
         return result;
       }

@@ -3,7 +3,9 @@
 //   min over c_1 .. c_N of sum w_ij |s_ij R_i t_ij - (c_j - c_i)|^2,  c_0 = 0 (anchor)
 // where R_i = world_from_cam_i rotation (from rotation averaging), t_ij = translation of
 // cam_i_from_cam_j (camera j's centre in camera i's frame) and c_i = camera i's centre in
-// the world (world_from_cam_i translation). Sparse normal equations, Eigen::SimplicialLDLT.
+// the world (world_from_cam_i translation). Normal equations in a BlockSystem (dense for
+// dense graphs, sparse LDL^T otherwise); with kMeasured they are the scalar weighted graph
+// Laplacian (times I3), solved once for the three coordinates.
 // Scale handling (say which in the output):
 //  - kMeasured: s_ij = 1, the pairwise translations are taken as metric-consistent.
 //  - kPerEdge: one unknown scale per edge, the reference edge's s fixed to 1 (global scale).

@@ -7,6 +7,9 @@
 //     of the process (one method per process so the RSS is that method's).
 //     shonan:        consistent-tree init + certified Shonan (the pipeline's default) + linear
 //                    translation averaging with per-edge scale handling off (measured scale).
+//     shonan-huber:  what `host3r infer` runs by default (--robust huber): consistent-tree init,
+//                    Huber IRLS on the chordal problem, its final weights into one certified
+//                    Shonan solve, Huber IRLS translation averaging.
 //     chordal-irls:  the global-SfM scheme: chordal relaxation + IRLS (Huber, annealed) on the
 //                    rotations, then IRLS (Huber) translation averaging; no certificate.
 //   bench_infer pnp --points 50000 [--outliers 0.2] [--repeats R]
@@ -71,6 +74,9 @@ int bench_averaging(int frames, const std::string& method, double outliers, int 
   if (method == "chordal-irls") {
     o.rotation.init = infer::RotationInit::kChordal;
     o.rotation.shonan = false;
+    o.rotation.robust = infer::RobustKernel::kHuber;
+    o.translation.robust = infer::RobustKernel::kHuber;
+  } else if (method == "shonan-huber") {
     o.rotation.robust = infer::RobustKernel::kHuber;
     o.translation.robust = infer::RobustKernel::kHuber;
   } else if (method != "shonan") {
@@ -153,7 +159,7 @@ int main(int argc, char** argv) {
   std::string method = "shonan";
   auto* avg = app.add_subcommand("averaging", "rotation + translation averaging on a complete graph");
   avg->add_option("--frames", frames)->capture_default_str();
-  avg->add_option("--method", method, "shonan | chordal-irls")->capture_default_str();
+  avg->add_option("--method", method, "shonan | shonan-huber | chordal-irls")->capture_default_str();
   avg->add_option("--outliers", outliers, "fraction of corrupted edges")->capture_default_str();
   avg->add_option("--repeats", repeats)->capture_default_str();
   auto* pnp = app.add_subcommand("pnp", "PnP RANSAC on a pointmap pair");
