@@ -14,6 +14,7 @@
 #include <deque>
 #include <numbers>
 #include <optional>
+#include <thread>
 #include <unordered_map>
 
 namespace host3r::infer {
@@ -461,20 +462,31 @@ std::vector<Eigen::Matrix3d> consistent_tree_rotations(int num_frames, const std
   // angle(R) < threshold <=> trace(R) > 1 + 2 cos(threshold); trace(A B^T) = <A, B>_F.
   const double min_trace = 1.0 + 2.0 * std::cos(triangle_threshold_deg * std::numbers::pi / 180.0);
   std::vector<double> score(edges.size());
-  for (size_t k = 0; k < edges.size(); ++k) {
-    const RotationEdge& e = edges[k];
-    int tried = 0, consistent = 0;
-    for (int c : neighbours[e.i]) {
-      if (c == e.j) continue;
-      Eigen::Matrix3d r_jc, r_ic;
-      if (!relative(e.j, c, &r_jc) || !relative(e.i, c, &r_ic)) continue;
-      const Eigen::Matrix3d loop = e.rotation * r_jc;
-      if (loop.cwiseProduct(r_ic).sum() > min_trace) ++consistent;
-      if (++tried >= max_triangles) break;
+  const auto vote = [&](size_t lo, size_t hi) {
+    for (size_t k = lo; k < hi; ++k) {
+      const RotationEdge& e = edges[k];
+      int tried = 0, consistent = 0;
+      for (int c : neighbours[e.i]) {
+        if (c == e.j) continue;
+        Eigen::Matrix3d r_jc, r_ic;
+        if (!relative(e.j, c, &r_jc) || !relative(e.i, c, &r_ic)) continue;
+        const Eigen::Matrix3d loop = e.rotation * r_jc;
+        if (loop.cwiseProduct(r_ic).sum() > min_trace) ++consistent;
+        if (++tried >= max_triangles) break;
+      }
+      // Votes first; the edge weight breaks ties (and decides where there are no triangles).
+      score[k] = consistent + e.weight / (1.0 + e.weight);
     }
-    // Votes first; the edge weight breaks ties (and decides where there are no triangles).
-    score[k] = consistent + e.weight / (1.0 + e.weight);
-  }
+  };
+  // Each edge's score depends on that edge only: the split over threads does not change it.
+  constexpr size_t kEdgesPerThread = 20000;
+  const size_t threads = std::clamp<size_t>(edges.size() / kEdgesPerThread, 1,
+                                            std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t)
+    pool.emplace_back(vote, edges.size() * t / threads, edges.size() * (t + 1) / threads);
+  vote(0, edges.size() / threads);
+  for (std::thread& t : pool) t.join();
   return compose_tree(num_frames, edges, score);
 }
 
