@@ -136,6 +136,39 @@ TEST(GlobalPoses, IsolatedFramesAreReported) {
   EXPECT_LT(core::translation_distance(*g.cam_from_world[5], cams[5] * cams[0].inverse()), 1e-9);
 }
 
+TEST(GlobalPoses, CollinearCentresFallBackToMeasuredTranslations) {
+  // Camera centres on one line: every pair direction is parallel, so per-edge-scale translation
+  // averaging is not parallel-rigid (singular); the measured pair translations pin the
+  // (exact) solution down, and the result says that it fell back.
+  std::vector<core::Rigid3d> cams;
+  for (int i = 0; i < 5; ++i) {
+    const Eigen::Matrix3d r = core::so3::exp(Eigen::Vector3d(0.0, 0.05 * i, 0.0));
+    cams.emplace_back(r, -r * Eigen::Vector3d(0.1 * i, 0.0, -0.5));  // centre (0.1 i, 0, -0.5)
+  }
+  core::Rng rng(4);
+  const std::vector<PairEdge> edges = make_relative_edges(cams, select_pairs(5, PairSelection::kComplete), {}, rng);
+  GlobalPoseOptions o;
+  o.translation.scale = TranslationScale::kPerEdge;
+  const GlobalPoseResult g = estimate_global_poses(5, edges, o);
+  ASSERT_TRUE(g.ok);
+  EXPECT_TRUE(g.translation_fallback);
+  for (int i = 0; i < 5; ++i) {
+    const core::Rigid3d expected = cams[i] * cams[0].inverse();
+    EXPECT_LT(core::rotation_distance(*g.cam_from_world[i], expected), 1e-9);
+    EXPECT_LT(core::translation_distance(*g.cam_from_world[i], expected), 1e-9);
+  }
+  // Not collinear (the ExactPointmaps scene): no fallback.
+  GlobalPoseOptions plain;
+  plain.translation.scale = TranslationScale::kPerEdge;
+  OrbitSceneOptions scene;
+  scene.num_frames = 6;
+  const std::vector<core::Rigid3d> orbit = make_orbit_cameras(scene, rng);
+  const GlobalPoseResult h =
+      estimate_global_poses(6, make_relative_edges(orbit, select_pairs(6, PairSelection::kComplete), {}, rng), plain);
+  ASSERT_TRUE(h.ok);
+  EXPECT_FALSE(h.translation_fallback);
+}
+
 TEST(GlobalPoses, DeterministicSeed) {
   auto run = [] {
     core::Rng rng(4);
