@@ -1,6 +1,8 @@
 #include "nn/autograd/gemm.h"
 
 #include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +12,7 @@
 #include <new>
 #include <vector>
 
+#include "core/util/check.h"
 #include "core/util/rng.h"
 #include "nn/autograd/sgemm_avx512.h"
 #include "nn/autograd/threads.h"
@@ -216,6 +219,62 @@ TEST_F(GemmTest, Avx512ResultDoesNotDependOnThreadSplit) {
     set_num_threads(2);
     const Result two = run_case(t, 7);
     EXPECT_EQ(one.c, two.c) << t.m << "x" << t.n << "x" << t.k;
+  }
+}
+
+// `count` floats ending exactly where an inaccessible page begins: a load or store past the end
+// faults even where it would stay inside a heap block (the kernel's vector loads are invisible
+// to AddressSanitizer).
+class GuardedFloats {
+ public:
+  explicit GuardedFloats(size_t count) : count_(count) {
+    const size_t page = static_cast<size_t>(sysconf(_SC_PAGESIZE));
+    data_bytes_ = (count * sizeof(float) + page - 1) / page * page;
+    map_bytes_ = data_bytes_ + page;
+    base_ = static_cast<char*>(mmap(nullptr, map_bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0));
+    HOST3R_CHECK(base_ != MAP_FAILED);
+    HOST3R_CHECK(mprotect(base_ + data_bytes_, page, PROT_NONE) == 0);
+  }
+  ~GuardedFloats() { munmap(base_, map_bytes_); }
+  GuardedFloats(const GuardedFloats&) = delete;
+  GuardedFloats& operator=(const GuardedFloats&) = delete;
+  float* data() { return reinterpret_cast<float*>(base_ + data_bytes_) - count_; }
+
+ private:
+  size_t count_, data_bytes_ = 0, map_bytes_ = 0;
+  char* base_ = nullptr;
+};
+
+TEST_F(GemmTest, KernelsStayInsideTheMatrices) {
+  std::vector<GemmBackend> backends;
+  for (GemmBackend b : {GemmBackend::kAvx512, GemmBackend::kAvx512Bf16})
+    if (gemm_backend_supported(b)) backends.push_back(b);
+  if (backends.empty()) GTEST_SKIP() << "CPU without avx512f";
+  set_num_threads(1);
+  const int64_t shapes[][3] = {{17, 33, 19}, {3, 16, 1}, {29, 47, 33}, {14, 32, 16}, {15, 20, 3}};
+  core::Rng rng(9);
+  for (GemmBackend backend : backends) {
+    set_gemm_backend(backend);
+    for (const auto& d : shapes)
+      for (int tr = 0; tr < 4; ++tr) {
+        const int64_t m = d[0], n = d[1], k = d[2];
+        const bool ta = tr & 1, tb = tr & 2;
+        // Exact extents: the last stored row ends at the guard page.
+        GuardedFloats a(m * k), b(k * n), c(m * n);
+        std::vector<double> ref(m * n, 0.0);
+        for (int64_t i = 0; i < m * k; ++i) a.data()[i] = static_cast<float>(rng.uniform(-1, 1));
+        for (int64_t i = 0; i < k * n; ++i) b.data()[i] = static_cast<float>(rng.uniform(-1, 1));
+        for (int64_t i = 0; i < m * n; ++i) c.data()[i] = 1.0f;
+        gemm(m, n, k, 1.0f, {a.data(), ta ? m : k, ta}, {b.data(), tb ? k : n, tb}, 0.5f, c.data(), n);
+        for (int64_t i = 0; i < m; ++i)
+          for (int64_t j = 0; j < n; ++j) {
+            double s = 0.5;
+            for (int64_t p = 0; p < k; ++p)
+              s += static_cast<double>(ta ? a.data()[p * m + i] : a.data()[i * k + p]) *
+                   (tb ? b.data()[j * k + p] : b.data()[p * n + j]);
+            ASSERT_NEAR(c.data()[i * n + j], s, 0.02 * k + 1e-5) << gemm_backend_name(backend);
+          }
+      }
   }
 }
 
