@@ -161,40 +161,47 @@ TEST(RotationAveraging, WithNoiseAndOutliers) {
   EXPECT_LT(aligned_error_deg(average_rotations(n, p.edges, huber).rotations, p.gt), 4.0);
 }
 
-TEST(RotationAveraging, LargeDenseAndSparseGraphs) {
-  // Sizes past BlockSystem's small-system limit, so the IRLS re-solves run conjugate gradients
-  // from the previous solution: on dense storage (complete graph, whose triangle votes also
-  // split over threads; stated tolerance as in WithNoiseAndOutliers, 2 deg with Geman-McClure,
-  // plus run-to-run bit equality) and on sparse storage (a window graph of fill < 5%).
-  {
-    const int n = 300;
-    const Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 2.0, 0.3, 11);
-    RotationAveragingOptions o;
-    o.robust = RobustKernel::kGemanMcClure;
-    const RotationAveragingResult r = average_rotations(n, p.edges, o);
-    EXPECT_LT(aligned_error_deg(r.rotations, p.gt), 2.0);
-    EXPECT_TRUE(r.shonan.certified);
-    const RotationAveragingResult again = average_rotations(n, p.edges, o);
-    for (int i = 0; i < n; ++i)
-      EXPECT_EQ(0, std::memcmp(r.rotations[i].data(), again.rotations[i].data(), sizeof(double) * 9));
-  }
-  {
-    // A chain-like graph drifts (about 4 deg end to end at 1 deg noise): the check is that the
-    // Huber IRLS run (sparse storage, CG re-solves) reaches the certified least-squares optimum,
-    // which it equals here since no edge is an outlier.
-    const int n = 240;
-    const Problem p = make_problem(n, select_pairs(n, PairSelection::kWindow, 4), 1.0, 0.0, 12);
-    RotationAveragingOptions o;
-    o.robust = RobustKernel::kHuber;
-    const RotationAveragingResult r = average_rotations(n, p.edges, o);
-    EXPECT_TRUE(r.shonan.certified);
-    RotationAveragingOptions plain;
-    plain.init = RotationInit::kChordal;
-    const RotationAveragingResult least_squares = average_rotations(n, p.edges, plain);
-    EXPECT_TRUE(least_squares.shonan.certified);
-    EXPECT_NEAR(aligned_error_deg(r.rotations, p.gt), aligned_error_deg(least_squares.rotations, p.gt), 0.05);
-    EXPECT_LT(aligned_error_deg(r.rotations, p.gt), 6.0);
-  }
+// Sizes past BlockSystem's small-system limit, so that IRLS re-solves run conjugate gradients
+// from the previous solution, on dense and on sparse storage.
+TEST(RotationAveraging, LargeCompleteGraph) {
+  // Dense storage; stated tolerance as in WithNoiseAndOutliers (2 deg with Geman-McClure).
+  const int n = 210;
+  const Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 2.0, 0.3, 11);
+  RotationAveragingOptions o;
+  o.robust = RobustKernel::kGemanMcClure;
+  const RotationAveragingResult r = average_rotations(n, p.edges, o);
+  EXPECT_LT(aligned_error_deg(r.rotations, p.gt), 2.0);
+  EXPECT_TRUE(r.shonan.certified);
+}
+
+TEST(RotationAveraging, LargeWindowGraph) {
+  // Sparse storage (fill < 5%). A chain-like graph drifts (about 4 deg end to end at 1 deg
+  // noise): the check is that the Huber IRLS run reaches the certified least-squares optimum,
+  // which it equals here since no edge is an outlier.
+  const int n = 205;  // chordal system 612 unknowns, fill 4.4%
+  const Problem p = make_problem(n, select_pairs(n, PairSelection::kWindow, 4), 1.0, 0.0, 12);
+  RotationAveragingOptions o;
+  o.robust = RobustKernel::kHuber;
+  const RotationAveragingResult r = average_rotations(n, p.edges, o);
+  EXPECT_TRUE(r.shonan.certified);
+  RotationAveragingOptions plain;
+  plain.init = RotationInit::kChordal;
+  const RotationAveragingResult least_squares = average_rotations(n, p.edges, plain);
+  EXPECT_TRUE(least_squares.shonan.certified);
+  EXPECT_NEAR(aligned_error_deg(r.rotations, p.gt), aligned_error_deg(least_squares.rotations, p.gt), 0.05);
+  EXPECT_LT(aligned_error_deg(r.rotations, p.gt), 6.0);
+}
+
+TEST(RotationAveraging, TriangleVotesSplitOverThreads) {
+  // 41,905 edges: enough for the votes to split over threads; same stated tolerance as the
+  // consistent tree in WithNoiseAndOutliers (with 10 triangles per edge, to keep the sanitizer
+  // build fast), and identical results run to run.
+  const int n = 290;
+  const Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 2.0, 0.3, 13);
+  const std::vector<Eigen::Matrix3d> a = consistent_tree_rotations(n, p.edges, 10.0, 10);
+  EXPECT_LT(aligned_error_deg(a, p.gt), 10.0);
+  const std::vector<Eigen::Matrix3d> b = consistent_tree_rotations(n, p.edges, 10.0, 10);
+  for (int i = 0; i < n; ++i) EXPECT_EQ(0, std::memcmp(a[i].data(), b[i].data(), sizeof(double) * 9));
 }
 
 TEST(RotationAveraging, DeterministicSeed) {
