@@ -5,6 +5,7 @@ host3r_add_library(core_util
     util/log.cpp
     util/progress.cpp
     util/rng.cpp
+    util/stats.cpp
     util/timer.cpp
   DEPS fmt::fmt spdlog::spdlog Threads::Threads)
 
@@ -14,6 +15,7 @@ host3r_add_test(core_util
     util/fs_test.cpp
     util/progress_test.cpp
     util/rng_test.cpp
+    util/stats_test.cpp
   DEPS host3r::core_util)
 
 host3r_add_library(core_geometry

@@ -14,6 +14,7 @@
 #include "core/io/exr.h"
 #include "core/io/mesh_io.h"
 #include "core/util/fs.h"
+#include "core/util/stats.h"
 #include "datagen/mesh_sdf.h"
 #include "datagen/mv_generate.h"
 #include "datagen/mv_obman.h"
@@ -35,12 +36,6 @@ fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("host3r_mv_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d;
-}
-
-double median(std::vector<double> v) {
-  HOST3R_CHECK(!v.empty());
-  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 // Bilinear depth at a sub-pixel position when the four neighbours are valid, agree within
@@ -112,8 +107,8 @@ TEST(MvObman, CrossViewConsistency) {
   }
   ASSERT_GT(lifted, 500);
   ASSERT_GT(pixel_err.size(), size_t(lifted / 10)) << "too few co-visible pixels";
-  EXPECT_LT(median(pixel_err), 0.5);
-  EXPECT_LT(median(depth_err), 0.001);
+  EXPECT_LT(core::upper_median(pixel_err), 0.5);
+  EXPECT_LT(core::upper_median(depth_err), 0.001);
 
   // A half-pixel error in the principal point of view m (the classic pixel-centre mistake)
   // breaks the check: the test can fail.
@@ -135,7 +130,7 @@ TEST(MvObman, CrossViewConsistency) {
       shifted_err.push_back((back - Eigen::Vector2d(x, y)).norm());
     }
   ASSERT_GE(shifted_err.size(), size_t(10)) << "too few co-visible pixels in the shifted view";
-  EXPECT_GT(median(shifted_err), median(pixel_err) + 0.1);
+  EXPECT_GT(core::upper_median(shifted_err), core::upper_median(pixel_err) + 0.1);
 
   // Visibility ratios are ratios, consistent with the masks' pixel counts.
   for (const MvView& v : s.views) {
@@ -315,7 +310,7 @@ TEST(MvObman, SequenceLayoutAndGroundTruth) {
         if (depth[size_t(y * w + x)] > 0)
           dist.push_back(std::abs(sdf.signed_distance(apply(poses[size_t(t)].world_from_cam, cam.unproject({x, y}, depth[size_t(y * w + x)])))));
     ASSERT_GT(dist.size(), 50u);
-    EXPECT_LT(median(dist), 5e-4);
+    EXPECT_LT(core::upper_median(dist), 5e-4);
   }
   // Frames move: consecutive poses differ.
   EXPECT_GT((poses[0].world_from_cam - poses[1].world_from_cam).norm(), 1e-3);

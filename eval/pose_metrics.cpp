@@ -14,6 +14,7 @@
 #include "core/geometry/so3.h"
 #include "core/geometry/umeyama.h"
 #include "core/util/check.h"
+#include "core/util/stats.h"
 
 namespace host3r::eval {
 
@@ -22,15 +23,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
-double median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  const double hi = v[mid];
-  if (v.size() % 2 == 1) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid));
-  return 0.5 * (lo + hi);
-}
+double median(std::vector<double> v) { return v.empty() ? kNaN : core::median(std::move(v)); }
 
 Eigen::Vector3d position_of(const Eigen::Matrix4d& world_from_cam, PositionSource source) {
   if (source == PositionSource::kCameraCentre) return world_from_cam.topRightCorner<3, 1>();

@@ -4,6 +4,7 @@
 #include "core/util/log.h"
 #include "core/util/progress.h"
 #include "core/util/timer.h"
+#include "core/util/stats.h"
 #include "infer/focal.h"
 
 #include <algorithm>
@@ -56,12 +57,7 @@ core::PinholeCamera InferResult::camera(int frame) const {
 }
 
 namespace {
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+double median(std::vector<double> v) { return v.empty() ? 0.0 : core::median(std::move(v)); }
 
 double mean_over_mask(const std::vector<float>& conf, const std::vector<uint8_t>& mask) {
   double s = 0.0;

@@ -3,6 +3,7 @@
 #include "core/io/config.h"
 #include "core/io/exr.h"
 #include "core/io/image.h"
+#include "core/io/io_test_util.h"
 #include "core/io/safetensors.h"
 #include "core/util/rng.h"
 #include "eval/pose_file.h"
@@ -26,23 +27,6 @@ namespace {
 namespace fs = core::fs;
 using nlohmann::json;
 
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / ("host3r_infer_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  fs::path operator/(const std::string& n) const { return path_ / n; }
-
- private:
-  fs::path path_;
-};
 
 std::string name(int id) { return fmt::format("{:010d}", id); }
 
@@ -88,7 +72,7 @@ std::vector<core::Rigid3d> write_sequence(const fs::path& dir, int frames, int w
 }
 
 TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
-  TempDir tmp;
+  core::testing::TempDir tmp("infer");
   const int frames = 8, width = 96, height = 72;
   write_sequence(tmp / "seq", frames, width, height, 60.0);
   InferCommand c;
@@ -155,7 +139,7 @@ TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
 }
 
 TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
-  TempDir tmp;
+  core::testing::TempDir tmp("infer");
   write_sequence(tmp / "seq", 4, 96, 72, 60.0);
   const fs::path cfg_path = fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / "tiny.yaml";
   const nn::PointmapNetConfig config = core::load_config<nn::PointmapNetConfig>(cfg_path);
@@ -232,7 +216,7 @@ TEST(FrameSource, EvenlySpacedAndNumberedFiles) {
   EXPECT_EQ(evenly_spaced_indices(100, 1), (std::vector<int>{0}));
   EXPECT_EQ(evenly_spaced_indices(5, 60).size(), 5u);
   EXPECT_EQ(evenly_spaced_indices(101, 5), (std::vector<int>{0, 25, 50, 75, 100}));
-  TempDir tmp;
+  core::testing::TempDir tmp("infer");
   fs::create_directories(tmp / "f");
   core::write_image(tmp / "f" / "frame_12.png", core::ImageU8(4, 4, 3, 1));
   core::write_image(tmp / "f" / "frame_3.jpg", core::ImageU8(4, 4, 3, 1));
@@ -326,7 +310,7 @@ void write_test_video(const fs::path& path, int frames, int w, int h) {
 }
 
 TEST(FrameSource, VideoFramesEvenlySpaced) {
-  TempDir tmp;
+  core::testing::TempDir tmp("infer");
   write_test_video(tmp / "clip.nut", 5, 32, 24);
   std::vector<int64_t> ids;
   int count = 0;

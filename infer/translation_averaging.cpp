@@ -1,6 +1,7 @@
 #include "infer/translation_averaging.h"
 
 #include "core/util/check.h"
+#include "core/util/stats.h"
 #include "infer/block_system.h"
 
 #include <algorithm>
@@ -78,12 +79,7 @@ bool solve(int n, const std::vector<TranslationEdge>& edges, const std::vector<E
   return true;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  return v[m];
-}
+double median(std::vector<double> v) { return v.empty() ? 0.0 : core::upper_median(std::move(v)); }
 
 }  // namespace
 

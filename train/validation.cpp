@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/util/timer.h"
+#include "core/util/stats.h"
 #include "infer/focal.h"
 #include "infer/pnp.h"
 #include "train/loss.h"
@@ -14,12 +15,7 @@ namespace host3r::train {
 
 namespace {
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+double median(std::vector<double> v) { return v.empty() ? 0.0 : core::median(std::move(v)); }
 
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double na = a.norm(), nb = b.norm();

@@ -21,6 +21,7 @@
 
 #include "core/io/config.h"
 #include "core/util/timer.h"
+#include "core/util/stats.h"
 #include "datagen/mv_generate.h"
 #include "datagen/mv_obman.h"
 
@@ -28,11 +29,6 @@ namespace {
 
 using namespace host3r;
 namespace fs = std::filesystem;
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 
@@ -93,7 +89,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < scenes; ++i) gen.sample_spec(uint64_t(i), 0);
     const double sampling = t.seconds() / scenes;
     fmt::print("{:>9} {:>10.1f} {:>10.1f} {:>10.1f} {:>14.3f} {:>16.1f}\n", fmt::format("{}x{}", s[0], s[1]),
-               median(rates), *std::min_element(rates.begin(), rates.end()),
+               core::upper_median(rates), *std::min_element(rates.begin(), rates.end()),
                *std::max_element(rates.begin(), rates.end()), sampling, mb_per_1k);
   }
   if (keep) {

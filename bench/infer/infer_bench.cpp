@@ -26,6 +26,7 @@
 #include "core/geometry/so3.h"
 #include "core/geometry/umeyama.h"
 #include "core/util/rng.h"
+#include "core/util/stats.h"
 #include "core/util/timer.h"
 #include "infer/global_poses.h"
 #include "infer/pnp.h"
@@ -35,11 +36,6 @@ using namespace host3r;
 using nlohmann::json;
 
 namespace {
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 json errors(const std::vector<std::optional<core::Rigid3d>>& est, const std::vector<core::Rigid3d>& gt) {
   const int n = static_cast<int>(gt.size());
@@ -55,8 +51,8 @@ json errors(const std::vector<std::optional<core::Rigid3d>>& est, const std::vec
     rot.push_back(core::rotation_distance(aligned, gt[i]) * 180.0 / std::numbers::pi);
     pos.push_back((a.dst_from_src * src.col(i) - dst.col(i)).norm());
   }
-  return {{"rotation_median_deg", median(rot)}, {"rotation_max_deg", *std::max_element(rot.begin(), rot.end())},
-          {"position_median_m", median(pos)}, {"position_max_m", *std::max_element(pos.begin(), pos.end())}};
+  return {{"rotation_median_deg", core::median(rot)}, {"rotation_max_deg", *std::max_element(rot.begin(), rot.end())},
+          {"position_median_m", core::median(pos)}, {"position_max_m", *std::max_element(pos.begin(), pos.end())}};
 }
 
 int bench_averaging(int frames, const std::string& method, double outliers, int repeats) {
@@ -92,7 +88,7 @@ int bench_averaging(int frames, const std::string& method, double outliers, int 
   }
   json out = {{"bench", "averaging"}, {"method", method}, {"frames", frames}, {"edges", edges.size()},
               {"outlier_fraction", outliers}, {"repeats", repeats}, {"seconds", seconds},
-              {"median_s", median(seconds)}, {"ok", r.ok}, {"peak_rss_mb", core::peak_rss_bytes() / 1048576.0}};
+              {"median_s", core::median(seconds)}, {"ok", r.ok}, {"peak_rss_mb", core::peak_rss_bytes() / 1048576.0}};
   if (r.ok) out["errors"] = errors(r.cam_from_world, cams);
   if (r.rotation.shonan_run)
     out["certificate"] = {{"certified", r.rotation.shonan.certified}, {"lambda_min", r.rotation.shonan.lambda_min},
@@ -141,7 +137,7 @@ int bench_pnp(int num_points, double outliers, int repeats, int ransac_sample) {
   }
   const core::Rigid3d gt = cam2_from_world * cam1_from_world.inverse();
   json out = {{"bench", "pnp"}, {"points", points.size()}, {"outlier_fraction", outliers},
-              {"ransac_sample", ransac_sample}, {"repeats", repeats}, {"median_ms", median(ms)}, {"median_cpu_ms", median(cpu_ms)},
+              {"ransac_sample", ransac_sample}, {"repeats", repeats}, {"median_ms", core::median(ms)}, {"median_cpu_ms", core::median(cpu_ms)},
               {"min_ms", *std::min_element(ms.begin(), ms.end())}, {"ok", r.ok}, {"inliers", r.num_inliers},
               {"rotation_error_deg", r.ok ? core::rotation_distance(r.cam2_from_cam1, gt) * 180 / std::numbers::pi : -1.0},
               {"translation_error_m", r.ok ? core::translation_distance(r.cam2_from_cam1, gt) : -1.0}};

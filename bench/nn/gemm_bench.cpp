@@ -14,6 +14,7 @@
 
 #include "core/util/rng.h"
 #include "core/util/timer.h"
+#include "core/util/stats.h"
 #include "nn/autograd/gemm.h"
 #include "nn/autograd/threads.h"
 
@@ -50,11 +51,6 @@ const Shape kShapes[] = {
     {"cols 4", 4096, 4, 256, false, true, false},
     {"cols 8", 4096, 8, 256, false, true, false},
 };
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 
 }  // namespace
 
@@ -101,7 +97,7 @@ int main(int argc, char** argv) {
         for (int i = 0; i < calls; ++i) nn::gemm(s.m, s.n, s.k, 1.0f, ra, rb, 0.0f, c.data(), s.n);
         if (r > 0) rates.push_back(flops * calls / t.seconds() / 1e9);
       }
-      const double g = median(rates);
+      const double g = host3r::core::upper_median(rates);
       row[nn::gemm_backend_name(be)] = g;
       std::printf(" %12.1f", g);
     }

@@ -18,6 +18,7 @@
 
 #include "core/util/rng.h"
 #include "core/util/timer.h"
+#include "core/util/stats.h"
 #include "nn/autograd/buffer_pool.h"
 #include "nn/autograd/gemm.h"
 #include "nn/autograd/graph.h"
@@ -31,10 +32,7 @@ using nn::Tensor;
 
 namespace {
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+double median(std::vector<double> v) { return v.empty() ? 0.0 : host3r::core::upper_median(std::move(v)); }
 
 // Best rate of our sgemm path on the block's largest GEMM shape (fc1 forward).
 double sgemm_rate(int64_t m, int64_t n, int64_t k) {

@@ -1,5 +1,5 @@
 #pragma once
-// Helpers for the core/io tests: a fresh temp folder per test and an InputError matcher.
+// Test helpers (core/io tests and others): a fresh temp folder per test and an InputError matcher.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
