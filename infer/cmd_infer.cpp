@@ -25,6 +25,12 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--out", c.out, "output folder")->required();
   app.add_option("--num-frames", c.num_frames, "evenly spaced frames to use (<= 0: all)")->capture_default_str();
   app.add_option("--pairs", c.pairs, "all | window:K | knn:K")->capture_default_str();
+  app.add_option("--crop", c.crop,
+                 "hand-object: crop every frame to one centred rectangle around the masks' union (needs --masks); "
+                 "full: the whole frame")
+      ->capture_default_str();
+  app.add_option("--crop-margin", c.crop_margin, "hand-object crop: free share of the half-size around the masks")
+      ->capture_default_str();
   app.add_flag("--shared-focal", c.options.shared_focal, "one focal (the median) for every frame");
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")

@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <map>
+#include <numeric>
 
 namespace host3r::infer {
 
@@ -111,6 +112,38 @@ const char* selection_name(PairSelection s) {
 }
 }  // namespace
 
+CropRect hand_object_crop(const std::vector<const core::ImageU8*>& masks, int width, int height, int net_w,
+                          int net_h, double margin) {
+  CropRect r{0, 0, width, height, true};
+  HOST3R_CHECK(width > 0 && height > 0 && net_w > 0 && net_h > 0 && margin >= 0 && margin < 1);
+  double ex = 0, ey = 0;
+  bool any = false;
+  const double cx = 0.5 * width, cy = 0.5 * height;
+  for (const core::ImageU8* m : masks) {
+    if (m == nullptr || m->empty()) continue;
+    if (m->width != width || m->height != height)
+      core::throw_input_error("mask is {}x{}, frames are {}x{}", m->width, m->height, width, height);
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+        if (m->at(x, y) != 0) {
+          any = true;
+          ex = std::max(ex, std::abs(x + 0.5 - cx) + 0.5);
+          ey = std::max(ey, std::abs(y + 0.5 - cy) + 0.5);
+        }
+  }
+  if (!any) return r;
+  const int g = std::gcd(net_w, net_h);
+  const int uw = net_w / g, uh = net_h / g;
+  const double need_w = 2.0 * ex / (1.0 - margin), need_h = 2.0 * ey / (1.0 - margin);
+  for (int m = std::max(1, int(std::ceil(std::max(need_w / uw, need_h / uh)))); m * uw <= width && m * uh <= height;
+       ++m) {
+    const int w = m * uw, h = m * uh;
+    if ((width - w) % 2 != 0 || (height - h) % 2 != 0) continue;
+    return CropRect{(width - w) / 2, (height - h) / 2, w, h, false};
+  }
+  return r;
+}
+
 InferResult run_infer_command(const InferCommand& command) {
   core::Timer total;
   InferOptions options = command.options;
@@ -129,6 +162,11 @@ InferResult run_infer_command(const InferCommand& command) {
   std::unique_ptr<nn::PointmapNet> net;
   std::unique_ptr<PointmapSource> source;
   json source_json;
+  CropRect crop;
+  if (command.crop != "hand-object" && command.crop != "full")
+    core::throw_input_error("--crop must be 'hand-object' or 'full', got '{}'", command.crop);
+  if (!(command.crop_margin >= 0.0 && command.crop_margin < 0.9))
+    core::throw_input_error("--crop-margin must be in [0, 0.9), got {}", command.crop_margin);
   t.reset();
   if (!command.depth_dir.empty()) {
     GroundTruth gt = load_ground_truth(command.depth_dir, frames);
@@ -155,8 +193,30 @@ InferResult run_infer_command(const InferCommand& command) {
     }
     net = std::make_unique<nn::PointmapNet>(config);
     nn::load_weights(*net, command.weights);
+    if (command.crop == "hand-object") {
+      std::vector<const core::ImageU8*> mask_ptrs;
+      for (const InputFrame& f : frames) {
+        if (f.rgb.width != frames.front().rgb.width || f.rgb.height != frames.front().rgb.height)
+          core::throw_input_error("{}: frame {} is {}x{}, frame {} {}x{}: frames must share one size",
+                                  command.frames.string(), f.id, f.rgb.width, f.rgb.height, frames.front().id,
+                                  frames.front().rgb.width, frames.front().rgb.height);
+        mask_ptrs.push_back(&f.mask);
+      }
+      const core::ImageU8 probe = nn::prepare_image(frames.front().rgb, config);
+      crop = hand_object_crop(mask_ptrs, frames.front().rgb.width, frames.front().rgb.height, probe.width,
+                              probe.height, command.crop_margin);
+      if (crop.full)
+        HOST3R_LOG_INFO("infer: no hand-object crop ({})", command.masks.empty() ? "no masks" : "masks span the frame");
+      else
+        HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}", crop.width, crop.height, crop.x, crop.y,
+                        frames.front().rgb.width, frames.front().rgb.height);
+    }
     for (InputFrame& f : frames) {
       ids.push_back(f.id);
+      if (!crop.full) {
+        f.rgb = core::crop_image(f.rgb, crop.x, crop.y, crop.width, crop.height);
+        if (!f.mask.empty()) f.mask = core::crop_image(f.mask, crop.x, crop.y, crop.width, crop.height);
+      }
       images.push_back(nn::prepare_image(f.rgb, config));
       if (images.back().width != images.front().width || images.back().height != images.front().height)
         core::throw_input_error("frame {} is {}x{} after preprocessing, frame {} {}x{}: frames must share one size",
@@ -197,6 +257,8 @@ InferResult run_infer_command(const InferCommand& command) {
         {"masks", command.masks.string()},
         {"num_frames", command.num_frames},
         {"pairs", command.pairs},
+        {"crop", command.crop},
+        {"crop_margin", command.crop_margin},
         {"pair_selection", selection_name(options.pairs)},
         {"pair_k", options.pair_k},
         {"shared_focal", options.shared_focal},
@@ -217,6 +279,8 @@ InferResult run_infer_command(const InferCommand& command) {
         {"translation", {{"scale", translation_scale_name(options.global.translation.scale)},
                          {"robust", robust_kernel_name(options.global.translation.robust)}}}}},
       {"source", source_json},
+      {"crop", crop.full ? json(nullptr)
+                         : json{{"x", crop.x}, {"y", crop.y}, {"width", crop.width}, {"height", crop.height}}},
       {"size", {result.width, result.height}},
       {"frames", ids.size()},
       {"posed_frames", ids.size() - result.failed.size()},

@@ -14,6 +14,15 @@
 // in its parent). The frames keep their size (the depth's), pointmaps are computed from depth,
 // intrinsics and GT poses (infer/pointmap_source.h DepthPointmaps) and the principal point is
 // the GT one; everything else is the network pipeline unchanged.
+//
+// Hand-object crop (network mode, crop = "hand-object", the default, with masks): every frame is
+// cropped to one rectangle centred on the image centre - so the principal point stays at the
+// centre, the network's convention - just large enough that the union of all frames' masks
+// lies in its inner (1 - crop_margin) part, with the network input's aspect; the crop then goes
+// through nn::prepare_image as a whole frame would. The hand-object thus covers many more
+// patches (the trainer's data.crop = hand_object draws the same kind of crop), and poses are
+// unchanged by it (a centred crop and a rescale change only the focal). OUT/infer.json records
+// the rectangle; the output images and intrinsics are those of the network input.
 #include "core/util/fs.h"
 #include "infer/pipeline.h"
 #include "nn/model/pointmap_config.h"
@@ -32,8 +41,23 @@ struct InferCommand {
   core::fs::path out;
   int num_frames = 60;
   std::string pairs = "all";
+  std::string crop = "hand-object";  // "hand-object" (used when masks are given) or "full"
+  double crop_margin = 0.1;
   InferOptions options;
 };
+
+// The hand-object crop rectangle of a frames x (W x H) sequence (source pixels).
+struct CropRect {
+  int x = 0, y = 0, width = 0, height = 0;
+  bool full = true;  // the whole frame: no crop applies
+};
+// Union of the masks' non-zero pixels about (W/2, H/2) -> the smallest centred rectangle with
+// the aspect net_w : net_h that keeps it in the inner (1 - margin) part; its sides are whole
+// multiples of net_w / g and net_h / g (g = gcd) and W - width, H - height are even, so the
+// rectangle is exactly centred and nn::prepare_image brings it to net_w x net_h without a
+// further crop. full = true when no mask pixel exists or the rectangle would not fit.
+CropRect hand_object_crop(const std::vector<const core::ImageU8*>& masks, int width, int height, int net_w,
+                          int net_h, double margin);
 
 // Runs the whole command; returns the pipeline result (also written to command.out).
 InferResult run_infer_command(const InferCommand& command);

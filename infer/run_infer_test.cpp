@@ -199,6 +199,11 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   const json info = json::parse(core::read_file_text(tmp / "out" / "infer.json"));
   EXPECT_EQ(info["frames"], 3);  // ids 0, 2, 3 (evenly spaced from 4)
   EXPECT_EQ(info["source"]["kind"], "network");
+  // Masks given: the frames were cropped to one centred rectangle around their union.
+  ASSERT_TRUE(info["crop"].is_object());
+  EXPECT_LT(info["crop"]["width"].get<int>(), 96);
+  EXPECT_EQ(2 * info["crop"]["x"].get<int>() + info["crop"]["width"].get<int>(), 96);
+  EXPECT_EQ(2 * info["crop"]["y"].get<int>() + info["crop"]["height"].get<int>(), 72);
   // poses.json is readable whatever the random network made of the frames.
   const auto est = eval::read_poses_json(tmp / "out" / "poses.json");
   const json poses = json::parse(core::read_file_text(tmp / "out" / "poses.json"));
@@ -208,7 +213,46 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   c.weights = tmp / "plain.safetensors";
   EXPECT_THROW(run_infer_command(c), core::InputError);
   c.model_config = cfg_path;
+  c.crop = "full";
   EXPECT_NO_THROW(run_infer_command(c));
+  EXPECT_TRUE(json::parse(core::read_file_text(tmp / "out" / "infer.json"))["crop"].is_null());
+  c.crop = "box";
+  EXPECT_THROW(run_infer_command(c), core::InputError);
+}
+
+TEST(HandObjectCrop, CentredAspectKeptAndTheUnionInside) {
+  // Two 160x120 masks with blobs on either side of the centre: the crop holds their union.
+  core::ImageU8 a(160, 120, 1), b(160, 120, 1);
+  for (int y = 50; y < 62; ++y)
+    for (int x = 70; x < 84; ++x) a.at(x, y) = 255;   // x up to 84 - 80 = 4 right of centre
+  for (int y = 58; y < 75; ++y)
+    for (int x = 60; x < 78; ++x) b.at(x, y) = 255;   // 20 left, 15 below
+  const CropRect r = hand_object_crop({&a, &b}, 160, 120, 128, 96, 0.1);
+  ASSERT_FALSE(r.full);
+  EXPECT_EQ(r.width * 96, r.height * 128);            // the network input's aspect
+  EXPECT_EQ(2 * r.x + r.width, 160);                  // exactly centred
+  EXPECT_EQ(2 * r.y + r.height, 120);
+  // Half-extents 20 (x) and 15 (y) need 20 / 0.9 = 22.2 -> width >= 44.4, height >= 33.3;
+  // multiples of (4, 3) with even margins: 48 x 36.
+  EXPECT_EQ(r.width, 48);
+  EXPECT_EQ(r.height, 36);
+  // The cropped frame reaches the network size with no further crop.
+  const nn::PointmapNetConfig config = core::load_config<nn::PointmapNetConfig>(
+      fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / "tiny.yaml");
+  core::ImageU8 rgb(160, 120, 3);
+  const core::ImageU8 prepared = nn::prepare_image(core::crop_image(rgb, r.x, r.y, r.width, r.height), config);
+  const core::ImageU8 whole = nn::prepare_image(rgb, config);
+  EXPECT_EQ(prepared.width, whole.width);
+  EXPECT_EQ(prepared.height, whole.height);
+  // No mask pixel, or a union reaching the border: the whole frame.
+  const core::ImageU8 empty(160, 120, 1);
+  EXPECT_TRUE(hand_object_crop({&empty}, 160, 120, 128, 96, 0.1).full);
+  EXPECT_TRUE(hand_object_crop({}, 160, 120, 128, 96, 0.1).full);
+  core::ImageU8 edge = a;
+  edge.at(0, 60) = 255;
+  EXPECT_TRUE(hand_object_crop({&edge}, 160, 120, 128, 96, 0.1).full);
+  const core::ImageU8 small(80, 60, 1);
+  EXPECT_THROW(hand_object_crop({&a, &small}, 160, 120, 128, 96, 0.1), core::InputError);
 }
 
 TEST(FrameSource, EvenlySpacedAndNumberedFiles) {

@@ -24,6 +24,10 @@ void DataOptions::check() const {
     if (r[0] < 16 || r[1] < 16 || r[0] % 16 != 0 || r[1] % 16 != 0)
       core::throw_input_error("data.resolutions: sizes must be multiples of 16 (>= 16), got [{}, {}]", r[0], r[1]);
   if (!(max_zoom >= 1.0 && max_zoom <= 4.0)) core::throw_input_error("data.max_zoom must be in [1, 4], got {}", max_zoom);
+  if (crop != "image" && crop != "hand_object")
+    core::throw_input_error("data.crop must be 'image' or 'hand_object', got '{}'", crop);
+  if (!(crop_margin >= 0.0 && crop_margin < 0.5))
+    core::throw_input_error("data.crop_margin must be in [0, 0.5), got {}", crop_margin);
   if (!(min_covisibility >= 0.0 && min_covisibility <= 1.0))
     core::throw_input_error("data.min_covisibility must be in [0, 1], got {}", min_covisibility);
   if (!(covisibility_depth_tolerance > 0.0))
@@ -322,23 +326,58 @@ struct ViewDraw {
   ColorJitter jitter;
 };
 
+// Hand-object crop (DataOptions::crop): the scale range of a tw x th crop centred on the
+// principal point. lo: the smallest scale at which the centred crop lies inside the scaled image;
+// fit: the largest at which every hand-object pixel lies inside the crop's inner (1 - margin)
+// part (fit = lo when the hand-object already needs the whole image, or when there is none).
+std::pair<double, double> hand_object_scale_range(const datagen::MvView& v, int tw, int th, double margin) {
+  const int w = v.camera.width, h = v.camera.height;
+  const double cx = v.camera.cx + 0.5, cy = v.camera.cy + 0.5;  // principal point, continuous pixels
+  // The centred crop spans [s cx - tw/2, s cx + tw/2] of the scaled image [0, s w] (+1 pixel of
+  // slack for the integer offset).
+  const double lo = std::max({(0.5 * tw + 1.0) / std::max(cx, 1e-9), (0.5 * tw + 1.0) / std::max(w - cx, 1e-9),
+                              (0.5 * th + 1.0) / std::max(cy, 1e-9), (0.5 * th + 1.0) / std::max(h - cy, 1e-9)});
+  double ex = 0, ey = 0;  // largest distance of a hand-object pixel's far edge from the principal point
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (hand_object_label(v.mask[size_t(y) * size_t(w) + size_t(x)])) {
+        ex = std::max(ex, std::abs(x + 0.5 - cx) + 0.5);
+        ey = std::max(ey, std::abs(y + 0.5 - cy) + 0.5);
+      }
+  double fit = lo;
+  if (ex > 0 && ey > 0) fit = std::min(0.5 * tw * (1.0 - margin) / ex, 0.5 * th * (1.0 - margin) / ey);
+  return {lo, std::max(lo, fit)};
+}
+
 ViewDraw draw_view_params(const datagen::MvView& v, int tw, int th, const DataOptions& o, core::Rng* rng) {
-  const double s_min = std::max(double(tw) / v.camera.width, double(th) / v.camera.height) * (1.0 + 1e-9);
   ViewDraw d;
-  d.scale = rng ? s_min * rng->uniform(1.0, o.max_zoom) : s_min;
-  const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
-  const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
-  HOST3R_CHECK(free_x >= 0 && free_y >= 0);
+  if (o.crop == "hand_object") {
+    const auto [lo, fit] = hand_object_scale_range(v, tw, th, o.crop_margin);
+    d.scale = rng ? std::max(lo, fit / rng->uniform(1.0, o.max_zoom)) : fit;
+    const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
+    const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
+    HOST3R_CHECK(free_x >= 0 && free_y >= 0);
+    d.x0 = std::clamp(int(std::lround(d.scale * (v.camera.cx + 0.5) - 0.5 * tw)), 0, free_x);
+    d.y0 = std::clamp(int(std::lround(d.scale * (v.camera.cy + 0.5) - 0.5 * th)), 0, free_y);
+  } else {
+    const double s_min = std::max(double(tw) / v.camera.width, double(th) / v.camera.height) * (1.0 + 1e-9);
+    d.scale = rng ? s_min * rng->uniform(1.0, o.max_zoom) : s_min;
+    const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
+    const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
+    HOST3R_CHECK(free_x >= 0 && free_y >= 0);
+    if (rng) {
+      d.x0 = int(rng->uniform_int(0, free_x));
+      d.y0 = int(rng->uniform_int(0, free_y));
+    } else {
+      d.x0 = free_x / 2;
+      d.y0 = free_y / 2;
+    }
+  }
   if (rng) {
-    d.x0 = int(rng->uniform_int(0, free_x));
-    d.y0 = int(rng->uniform_int(0, free_y));
     d.jitter.brightness = rng->uniform(1.0 - o.brightness, 1.0 + o.brightness);
     d.jitter.contrast = rng->uniform(1.0 - o.contrast, 1.0 + o.contrast);
     d.jitter.saturation = rng->uniform(1.0 - o.saturation, 1.0 + o.saturation);
     d.jitter.hue = rng->uniform(-o.hue, o.hue + 1e-12);
-  } else {
-    d.x0 = free_x / 2;
-    d.y0 = free_y / 2;
   }
   return d;
 }

@@ -67,6 +67,62 @@ TEST_F(PairDataTest, GroundTruthAndIntrinsicsStayConsistentUnderAugmentation) {
   for (int k = 0; k < 4; ++k) expect_consistent(sampler.make_pair(k, 1, 2, 0, &rng), 0.5);
 }
 
+// Largest |offset| of a valid pixel's far edge from the image centre, as a share of the
+// half-size, on the tighter axis: 1 = the hand-object touches the border.
+double fill_of(const PairSample& p, const std::vector<uint8_t>& valid) {
+  double fx = 0, fy = 0;
+  for (int v = 0; v < p.height; ++v)
+    for (int u = 0; u < p.width; ++u)
+      if (valid[size_t(v * p.width + u)]) {
+        fx = std::max(fx, (std::abs(u + 0.5 - 0.5 * p.width) + 0.5) / (0.5 * p.width));
+        fy = std::max(fy, (std::abs(v + 0.5 - 0.5 * p.height) + 0.5) / (0.5 * p.height));
+      }
+  return std::max(fx, fy);
+}
+
+TEST_F(PairDataTest, HandObjectCropKeepsThePrincipalPointCentredAndFillsTheCrop) {
+  const SceneIndex index(dir_);
+  DataOptions o = options();
+  o.crop = "hand_object";
+  o.crop_margin = 0.1;
+  o.max_zoom = 1.5;
+  const PairSampler image_crop(index, options());
+  const PairSampler sampler(index, o);
+  core::Rng rng(4);
+  for (int k = 0; k < 4; ++k) {
+    const PairSample det = sampler.make_pair(k, 0, 1, 0, nullptr);
+    const PairSample rnd = sampler.make_pair(k, 1, 2, 0, &rng);
+    for (const PairSample* p : {&det, &rnd}) {
+      // The crop is centred on the principal point up to the integer crop offset.
+      for (const core::PinholeCamera* c : {&p->camera1, &p->camera2}) {
+        EXPECT_NEAR(c->cx, 0.5 * p->width - 0.5, 0.5 + 1e-9) << "scene " << k;
+        EXPECT_NEAR(c->cy, 0.5 * p->height - 0.5, 0.5 + 1e-9) << "scene " << k;
+      }
+      // Nearest-pixel GT: a target pixel is at most half a source pixel (s / 2 target pixels)
+      // from the point it carries.
+      const double s = p->camera1.fx / index.read_view(k, p->view1).camera.fx;
+      const double s2 = p->camera2.fx / index.read_view(k, p->view2).camera.fx;
+      expect_consistent(*p, 0.5 * std::max({s, s2, 1.0}) + 1e-6);
+    }
+    // Deterministic draw: zoomed until the hand-object reaches the inner (1 - margin) part, to
+    // within a source pixel (and a target pixel of integer crop offset and nearest sampling);
+    // a random draw zooms out by at most max_zoom.
+    const double s1 = det.camera1.fx / index.read_view(k, 0).camera.fx;
+    const double f = fill_of(det, det.valid1);
+    EXPECT_LE(f, 0.9 + 1.0 / (0.5 * det.height)) << "scene " << k;
+    EXPECT_GE(f, 0.9 - 2.0 * s1 / (0.5 * det.height)) << "scene " << k;
+    EXPECT_GT(s1, image_crop.make_pair(k, 0, 1, 0, nullptr).camera1.fx / index.read_view(k, 0).camera.fx);
+    const double fr = fill_of(rnd, rnd.valid1);
+    EXPECT_LE(fr, 0.9 + 1.0 / (0.5 * rnd.height));
+    EXPECT_GE(fr, 0.9 / 1.5 - 2.0 * s1 / (0.5 * rnd.height));
+  }
+  o.crop = "box";
+  EXPECT_THROW(PairSampler(index, o), core::InputError);
+  o.crop = "hand_object";
+  o.crop_margin = 0.5;
+  EXPECT_THROW(PairSampler(index, o), core::InputError);
+}
+
 TEST_F(PairDataTest, SwappedPairIsTheOtherOrder) {
   const SceneIndex index(dir_);
   const PairSampler sampler(index, options());

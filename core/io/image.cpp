@@ -2,6 +2,8 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
+
 #include "core/util/check.h"
 
 namespace host3r::core {
@@ -93,6 +95,21 @@ Image<T> convert_channels(const Image<T>& image, int want_channels, T opaque_alp
 }
 template ImageU8 convert_channels(const ImageU8&, int, uint8_t);
 template ImageF32 convert_channels(const ImageF32&, int, float);
+
+template <typename T>
+Image<T> crop_image(const Image<T>& image, int left, int top, int width, int height) {
+  HOST3R_CHECK_MSG(left >= 0 && top >= 0 && width >= 0 && height >= 0 && left + width <= image.width &&
+                       top + height <= image.height,
+                   "crop rectangle outside the image");
+  Image<T> out(width, height, image.channels);
+  for (int y = 0; y < height; ++y) {
+    const T* src = &image.data[image.index(left, top + y)];
+    std::copy(src, src + size_t(width) * size_t(image.channels), &out.data[out.index(0, y)]);
+  }
+  return out;
+}
+template ImageU8 crop_image(const ImageU8&, int, int, int, int);
+template ImageF32 crop_image(const ImageF32&, int, int, int, int);
 
 ImageInfo read_image_info(const fs::path& path) {
   auto in = open_input(path);

@@ -55,4 +55,8 @@ void write_image(const fs::path& path, const ImageF32& image);
 template <typename T>
 Image<T> convert_channels(const Image<T>& image, int want_channels, T opaque_alpha);
 
+// The width x height sub-image at (left, top), every channel; the rectangle must lie inside.
+template <typename T>
+Image<T> crop_image(const Image<T>& image, int left, int top, int width, int height);
+
 }  // namespace host3r::core

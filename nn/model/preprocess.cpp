@@ -60,16 +60,6 @@ Taps make_taps(int in_size, int out_size, ResampleFilter filter) {
 
 uint8_t to_u8(double v) { return static_cast<uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
 
-core::ImageU8 crop(const core::ImageU8& img, int left, int top, int width, int height) {
-  HOST3R_CHECK(left >= 0 && top >= 0 && left + width <= img.width && top + height <= img.height);
-  core::ImageU8 out(width, height, img.channels);
-  for (int y = 0; y < height; ++y) {
-    const uint8_t* src = &img.data[img.index(left, top + y)];
-    std::copy(src, src + size_t(width) * img.channels, &out.data[out.index(0, y)]);
-  }
-  return out;
-}
-
 // PIL's _resize_pil_image(img, long_edge_size).
 core::ImageU8 resize_long_edge(const core::ImageU8& img, int long_edge) {
   const int S = std::max(img.width, img.height);
@@ -124,7 +114,7 @@ core::ImageU8 prepare_image(const core::ImageU8& image, const PointmapNetConfig&
     const double ratio = std::max(double(rgb.width) / rgb.height, double(rgb.height) / rgb.width);
     const core::ImageU8 r = resize_long_edge(rgb, static_cast<int>(std::lround(size * ratio)));
     const int cx = r.width / 2, cy = r.height / 2, half = std::min(cx, cy);
-    return crop(r, cx - half, cy - half, 2 * half, 2 * half);
+    return core::crop_image(r, cx - half, cy - half, 2 * half, 2 * half);
   }
   const core::ImageU8 r = resize_long_edge(rgb, size);
   const int cx = r.width / 2, cy = r.height / 2;
@@ -134,7 +124,7 @@ core::ImageU8 prepare_image(const core::ImageU8& image, const PointmapNetConfig&
   if (halfw <= 0 || halfh <= 0) {
     core::throw_input_error("prepare_image: a {}x{} image is too small for patch size {}", image.width, image.height, p);
   }
-  return crop(r, cx - halfw, cy - halfh, 2 * halfw, 2 * halfh);
+  return core::crop_image(r, cx - halfw, cy - halfh, 2 * halfw, 2 * halfh);
 }
 
 Tensor image_to_tensor(const core::ImageU8& rgb) {
