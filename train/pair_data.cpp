@@ -351,27 +351,26 @@ std::pair<double, double> hand_object_scale_range(const datagen::MvView& v, int 
 
 ViewDraw draw_view_params(const datagen::MvView& v, int tw, int th, const DataOptions& o, core::Rng* rng) {
   ViewDraw d;
-  if (o.crop == "hand_object") {
+  const bool hand_object = o.crop == "hand_object";
+  if (hand_object) {
     const auto [lo, fit] = hand_object_scale_range(v, tw, th, o.crop_margin);
     d.scale = rng ? std::max(lo, fit / rng->uniform(1.0, o.max_zoom)) : fit;
-    const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
-    const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
-    HOST3R_CHECK(free_x >= 0 && free_y >= 0);
-    d.x0 = std::clamp(int(std::lround(d.scale * (v.camera.cx + 0.5) - 0.5 * tw)), 0, free_x);
-    d.y0 = std::clamp(int(std::lround(d.scale * (v.camera.cy + 0.5) - 0.5 * th)), 0, free_y);
   } else {
     const double s_min = std::max(double(tw) / v.camera.width, double(th) / v.camera.height) * (1.0 + 1e-9);
     d.scale = rng ? s_min * rng->uniform(1.0, o.max_zoom) : s_min;
-    const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
-    const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
-    HOST3R_CHECK(free_x >= 0 && free_y >= 0);
-    if (rng) {
-      d.x0 = int(rng->uniform_int(0, free_x));
-      d.y0 = int(rng->uniform_int(0, free_y));
-    } else {
-      d.x0 = free_x / 2;
-      d.y0 = free_y / 2;
-    }
+  }
+  const int free_x = int(std::floor(v.camera.width * d.scale + 1e-6)) - tw;
+  const int free_y = int(std::floor(v.camera.height * d.scale + 1e-6)) - th;
+  HOST3R_CHECK(free_x >= 0 && free_y >= 0);
+  if (hand_object) {
+    d.x0 = std::clamp(int(std::lround(d.scale * (v.camera.cx + 0.5) - 0.5 * tw)), 0, free_x);
+    d.y0 = std::clamp(int(std::lround(d.scale * (v.camera.cy + 0.5) - 0.5 * th)), 0, free_y);
+  } else if (rng) {
+    d.x0 = int(rng->uniform_int(0, free_x));
+    d.y0 = int(rng->uniform_int(0, free_y));
+  } else {
+    d.x0 = free_x / 2;
+    d.y0 = free_y / 2;
   }
   if (rng) {
     d.jitter.brightness = rng->uniform(1.0 - o.brightness, 1.0 + o.brightness);
