@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/io/io_test_util.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "eval/ho3d.h"
@@ -17,20 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    path_ = fs::temp_directory_path() / fmt::format("host3r_eval_readers_{}_{}", ::getpid(), counter_++);
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static inline int counter_ = 0;
-  fs::path path_;
-};
+using core::testing::TempDir;
 
 void write_text(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
@@ -58,7 +46,7 @@ std::string savetxt(const Eigen::Matrix4d& m) {
 }
 
 TEST(ShowmeReader, ReadsFixtureSequence) {
-  TempDir tmp;
+  TempDir tmp("eval_readers");
   const fs::path seq = tmp.path() / "20220705173214";
   for (int i = 0; i < 5; ++i) write_text(seq / "rgb" / fmt::format("{:010d}.png", i), "");
   // Poses for frames 0, 1, 3 only (fewer than RGB frames), one folder without f_trans.txt.
@@ -88,7 +76,7 @@ TEST(ShowmeReader, ReadsFixtureSequence) {
 }
 
 TEST(ShowmeReader, MalformedPoseFileNamesTheFile) {
-  TempDir tmp;
+  TempDir tmp("eval_readers");
   const fs::path seq = tmp.path() / "seq";
   write_text(seq / "icp_res" / "0000000000" / "f_trans.txt", "1 0 0 0\n0 1 0 0\n0 0 1\n");
   try {
@@ -117,7 +105,7 @@ TEST(ShowmeReader, MillimetreMeshesAreRescaled) {
 }
 
 TEST(PoseFile, RoundTripAndBothConventions) {
-  TempDir tmp;
+  TempDir tmp("eval_readers");
   std::vector<FramePose> poses = {{7, test_pose(1)}, {3, test_pose(2)}};
   write_poses_json(tmp.path() / "p.json", poses);
   const auto back = read_poses_json(tmp.path() / "p.json");
@@ -157,7 +145,7 @@ TEST(PoseFile, BadInputsAreInputErrors) {
 }
 
 TEST(Ho3dReader, ListsFixtureFrames) {
-  TempDir tmp;
+  TempDir tmp("eval_readers");
   const fs::path seq = tmp.path() / "train" / "ABF10";
   write_text(seq / "rgb" / "0000.png", "");
   write_text(seq / "rgb" / "0002.jpg", "");

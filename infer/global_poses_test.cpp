@@ -1,23 +1,19 @@
 #include "infer/global_poses.h"
 
 #include "core/geometry/so3.h"
-#include "core/geometry/umeyama.h"
 #include "core/util/rng.h"
 #include "infer/pnp.h"
 #include "infer/synthetic_scene.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
-#include <numbers>
 
 namespace host3r::infer {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-// Errors after aligning the estimated camera centres to the ground truth with a similarity
-// (Umeyama), as the SHOWMe protocol does: max rotation error (deg) and max centre error.
+// Worst frame after the similarity alignment of the SHOWMe protocol.
 struct PoseErrors {
   double rotation_deg = 0.0;
   double position = 0.0;
@@ -25,21 +21,10 @@ struct PoseErrors {
 
 PoseErrors aligned_errors(const std::vector<std::optional<core::Rigid3d>>& est,
                           const std::vector<core::Rigid3d>& gt) {
-  const int n = static_cast<int>(gt.size());
-  Eigen::Matrix3Xd src(3, n), dst(3, n);
-  for (int i = 0; i < n; ++i) {
-    src.col(i) = est[i]->target_origin_in_source();
-    dst.col(i) = gt[i].target_origin_in_source();
-  }
-  const core::AlignmentResult a = core::umeyama(src, dst);
-  EXPECT_TRUE(a.ok());
-  PoseErrors e;
-  for (int i = 0; i < n; ++i) {
-    const core::Rigid3d aligned = a.dst_from_src.transform_pose(*est[i]);
-    e.rotation_deg = std::max(e.rotation_deg, core::rotation_distance(aligned, gt[i]) / kDeg);
-    e.position = std::max(e.position, (a.dst_from_src * src.col(i) - dst.col(i)).norm());
-  }
-  return e;
+  const AlignedPoseErrors a = aligned_pose_errors(est, gt);
+  EXPECT_TRUE(a.aligned);
+  return {*std::max_element(a.rotation_deg.begin(), a.rotation_deg.end()),
+          *std::max_element(a.position.begin(), a.position.end())};
 }
 
 double scene_size(const std::vector<core::Rigid3d>& cams) {

@@ -2,6 +2,7 @@
 
 #include "core/io/config.h"
 #include "core/io/exr.h"
+#include "core/io/image.h"
 #include "core/io/safetensors.h"
 #include "core/util/check.h"
 #include "core/util/log.h"
@@ -25,24 +26,15 @@ namespace fs = core::fs;
 using nlohmann::json;
 
 namespace {
-// The mask through the geometry of nn::prepare_image (resize so the long/short side fits, centre
-// crop), sampled nearest so it stays binary.
-core::ImageU8 prepare_mask(const core::ImageU8& mask, const nn::PointmapNetConfig& config, int out_w, int out_h) {
-  const int size = config.image_size;
-  const int S = std::max(mask.width, mask.height);
-  int long_edge = size;
-  if (config.resize == nn::ResizeMode::kShortSide) {
-    const double ratio = std::max(double(mask.width) / mask.height, double(mask.height) / mask.width);
-    long_edge = static_cast<int>(std::lround(size * ratio));
-  }
-  const int rw = static_cast<int>(std::lround(static_cast<double>(mask.width) * long_edge / S));
-  const int rh = static_cast<int>(std::lround(static_cast<double>(mask.height) * long_edge / S));
-  const int left = rw / 2 - out_w / 2, top = rh / 2 - out_h / 2;
-  core::ImageU8 out(out_w, out_h, 1);
-  for (int y = 0; y < out_h; ++y) {
-    const int sy = std::min(mask.height - 1, static_cast<int>((y + top + 0.5) * mask.height / rh));
-    for (int x = 0; x < out_w; ++x) {
-      const int sx = std::min(mask.width - 1, static_cast<int>((x + left + 0.5) * mask.width / rw));
+// The mask through the geometry of nn::prepare_image (resize, centre crop), sampled nearest so
+// it stays binary.
+core::ImageU8 prepare_mask(const core::ImageU8& mask, const nn::PointmapNetConfig& config) {
+  const nn::PrepareGeometry g = nn::prepare_geometry(mask.width, mask.height, config);
+  core::ImageU8 out(g.width, g.height, 1);
+  for (int y = 0; y < g.height; ++y) {
+    const int sy = std::min(mask.height - 1, static_cast<int>((y + g.top + 0.5) * mask.height / g.resized_height));
+    for (int x = 0; x < g.width; ++x) {
+      const int sx = std::min(mask.width - 1, static_cast<int>((x + g.left + 0.5) * mask.width / g.resized_width));
       out.at(x, y) = mask.at(sx, sy) ? 255 : 0;
     }
   }
@@ -118,18 +110,15 @@ CropRect hand_object_crop(const std::vector<const core::ImageU8*>& masks, int wi
   HOST3R_CHECK(width > 0 && height > 0 && net_w > 0 && net_h > 0 && margin >= 0 && margin < 1);
   double ex = 0, ey = 0;
   bool any = false;
-  const double cx = 0.5 * width, cy = 0.5 * height;
   for (const core::ImageU8* m : masks) {
     if (m == nullptr || m->empty()) continue;
     if (m->width != width || m->height != height)
       core::throw_input_error("mask is {}x{}, frames are {}x{}", m->width, m->height, width, height);
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x)
-        if (m->at(x, y) != 0) {
-          any = true;
-          ex = std::max(ex, std::abs(x + 0.5 - cx) + 0.5);
-          ey = std::max(ey, std::abs(y + 0.5 - cy) + 0.5);
-        }
+    const core::PixelExtent e =
+        core::pixel_extent_about(width, height, 0.5 * width, 0.5 * height, [&](int x, int y) { return m->at(x, y) != 0; });
+    any = any || e.any;
+    ex = std::max(ex, e.x);
+    ey = std::max(ey, e.y);
   }
   if (!any) return r;
   const int g = std::gcd(net_w, net_h);
@@ -202,9 +191,9 @@ InferResult run_infer_command(const InferCommand& command) {
                                   frames.front().rgb.width, frames.front().rgb.height);
         mask_ptrs.push_back(&f.mask);
       }
-      const core::ImageU8 probe = nn::prepare_image(frames.front().rgb, config);
-      crop = hand_object_crop(mask_ptrs, frames.front().rgb.width, frames.front().rgb.height, probe.width,
-                              probe.height, command.crop_margin);
+      const nn::PrepareGeometry net = nn::prepare_geometry(frames.front().rgb.width, frames.front().rgb.height, config);
+      crop = hand_object_crop(mask_ptrs, frames.front().rgb.width, frames.front().rgb.height, net.width, net.height,
+                              command.crop_margin);
       if (crop.full)
         HOST3R_LOG_INFO("infer: no hand-object crop ({})", command.masks.empty() ? "no masks" : "masks span the frame");
       else
@@ -222,8 +211,7 @@ InferResult run_infer_command(const InferCommand& command) {
         core::throw_input_error("frame {} is {}x{} after preprocessing, frame {} {}x{}: frames must share one size",
                                 f.id, images.back().width, images.back().height, ids.front(), images.front().width,
                                 images.front().height);
-      masks_img.push_back(f.mask.empty() ? core::ImageU8()
-                                         : prepare_mask(f.mask, config, images.back().width, images.back().height));
+      masks_img.push_back(f.mask.empty() ? core::ImageU8() : prepare_mask(f.mask, config));
     }
     source = std::make_unique<NetworkPointmaps>(*net, images);
     source_json = {{"kind", "network"}, {"weights", command.weights.string()}, {"model_config", config_from},

@@ -1,6 +1,7 @@
 #include "infer/synthetic_scene.h"
 
 #include "core/geometry/so3.h"
+#include "core/geometry/umeyama.h"
 #include "core/util/check.h"
 
 #include <Eigen/Geometry>
@@ -81,6 +82,28 @@ core::Pointmap sphere_pointmap(const core::PinholeCamera& camera, const core::Ri
     }
   }
   return pm;
+}
+
+AlignedPoseErrors aligned_pose_errors(const std::vector<std::optional<core::Rigid3d>>& est,
+                                      const std::vector<core::Rigid3d>& gt) {
+  HOST3R_CHECK(est.size() == gt.size());
+  const int n = static_cast<int>(gt.size());
+  Eigen::Matrix3Xd src(3, n), dst(3, n);
+  for (int i = 0; i < n; ++i) {
+    HOST3R_CHECK_MSG(est[i].has_value(), "aligned_pose_errors: frame without an estimate");
+    src.col(i) = est[i]->target_origin_in_source();
+    dst.col(i) = gt[i].target_origin_in_source();
+  }
+  const core::AlignmentResult a = core::umeyama(src, dst);
+  AlignedPoseErrors e;
+  e.aligned = a.ok();
+  for (int i = 0; i < n; ++i) {
+    const core::Rigid3d aligned = e.aligned ? a.dst_from_src.transform_pose(*est[i]) : *est[i];
+    const Eigen::Vector3d centre = e.aligned ? Eigen::Vector3d(a.dst_from_src * src.col(i)) : Eigen::Vector3d(src.col(i));
+    e.rotation_deg.push_back(core::rotation_distance(aligned, gt[i]) * 180.0 / std::numbers::pi);
+    e.position.push_back((centre - dst.col(i)).norm());
+  }
+  return e;
 }
 
 }  // namespace host3r::infer

@@ -8,6 +8,7 @@
 #include "core/util/rng.h"
 #include "infer/pair_graph.h"
 
+#include <optional>
 #include <vector>
 
 namespace host3r::infer {
@@ -40,5 +41,17 @@ std::vector<PairEdge> make_relative_edges(const std::vector<core::Rigid3d>& cam_
 // with cam_from_world; pixels that miss the sphere are invalid (0, 0, 0).
 core::Pointmap sphere_pointmap(const core::PinholeCamera& camera, const core::Rigid3d& cam_from_world,
                                const Eigen::Vector3d& center_world, double radius);
+
+// Per-frame errors of estimated poses after the similarity that best maps their camera centres
+// onto the ground-truth centres (Umeyama), as the SHOWMe protocol aligns: rotation error (deg)
+// and centre distance (ground-truth units). Every estimate must be present; aligned = false
+// when the centres are degenerate (then the errors are of the unaligned poses).
+struct AlignedPoseErrors {
+  std::vector<double> rotation_deg;
+  std::vector<double> position;
+  bool aligned = false;
+};
+AlignedPoseErrors aligned_pose_errors(const std::vector<std::optional<core::Rigid3d>>& est,
+                                      const std::vector<core::Rigid3d>& gt);
 
 }  // namespace host3r::infer

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/io/image.h"
 #include "core/util/check.h"
 #include "datagen/mv_shard.h"
 
@@ -337,15 +338,10 @@ std::pair<double, double> hand_object_scale_range(const datagen::MvView& v, int 
   // slack for the integer offset).
   const double lo = std::max({(0.5 * tw + 1.0) / std::max(cx, 1e-9), (0.5 * tw + 1.0) / std::max(w - cx, 1e-9),
                               (0.5 * th + 1.0) / std::max(cy, 1e-9), (0.5 * th + 1.0) / std::max(h - cy, 1e-9)});
-  double ex = 0, ey = 0;  // largest distance of a hand-object pixel's far edge from the principal point
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (hand_object_label(v.mask[size_t(y) * size_t(w) + size_t(x)])) {
-        ex = std::max(ex, std::abs(x + 0.5 - cx) + 0.5);
-        ey = std::max(ey, std::abs(y + 0.5 - cy) + 0.5);
-      }
+  const core::PixelExtent e = core::pixel_extent_about(
+      w, h, cx, cy, [&](int x, int y) { return hand_object_label(v.mask[size_t(y) * size_t(w) + size_t(x)]); });
   double fit = lo;
-  if (ex > 0 && ey > 0) fit = std::min(0.5 * tw * (1.0 - margin) / ex, 0.5 * th * (1.0 - margin) / ey);
+  if (e.any) fit = std::min(0.5 * tw * (1.0 - margin) / e.x, 0.5 * th * (1.0 - margin) / e.y);
   return {lo, std::max(lo, fit)};
 }
 

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <fstream>
 
+#include "core/io/image.h"
 #include "core/util/check.h"
 #include "train/testing/synthetic_shards.h"
 
@@ -70,14 +71,9 @@ TEST_F(PairDataTest, GroundTruthAndIntrinsicsStayConsistentUnderAugmentation) {
 // Largest |offset| of a valid pixel's far edge from the image centre, as a share of the
 // half-size, on the tighter axis: 1 = the hand-object touches the border.
 double fill_of(const PairSample& p, const std::vector<uint8_t>& valid) {
-  double fx = 0, fy = 0;
-  for (int v = 0; v < p.height; ++v)
-    for (int u = 0; u < p.width; ++u)
-      if (valid[size_t(v * p.width + u)]) {
-        fx = std::max(fx, (std::abs(u + 0.5 - 0.5 * p.width) + 0.5) / (0.5 * p.width));
-        fy = std::max(fy, (std::abs(v + 0.5 - 0.5 * p.height) + 0.5) / (0.5 * p.height));
-      }
-  return std::max(fx, fy);
+  const core::PixelExtent e = core::pixel_extent_about(p.width, p.height, 0.5 * p.width, 0.5 * p.height,
+                                                       [&](int u, int v) { return valid[size_t(v * p.width + u)] != 0; });
+  return std::max(e.x / (0.5 * p.width), e.y / (0.5 * p.height));
 }
 
 TEST_F(PairDataTest, HandObjectCropKeepsThePrincipalPointCentredAndFillsTheCrop) {

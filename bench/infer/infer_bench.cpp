@@ -24,7 +24,6 @@
 #include <numbers>
 
 #include "core/geometry/so3.h"
-#include "core/geometry/umeyama.h"
 #include "core/util/rng.h"
 #include "core/util/stats.h"
 #include "core/util/timer.h"
@@ -38,21 +37,12 @@ using nlohmann::json;
 namespace {
 
 json errors(const std::vector<std::optional<core::Rigid3d>>& est, const std::vector<core::Rigid3d>& gt) {
-  const int n = static_cast<int>(gt.size());
-  Eigen::Matrix3Xd src(3, n), dst(3, n);
-  for (int i = 0; i < n; ++i) {
-    src.col(i) = est[i]->target_origin_in_source();
-    dst.col(i) = gt[i].target_origin_in_source();
-  }
-  const core::AlignmentResult a = core::umeyama(src, dst);
-  std::vector<double> rot, pos;
-  for (int i = 0; i < n; ++i) {
-    const core::Rigid3d aligned = a.dst_from_src.transform_pose(*est[i]);
-    rot.push_back(core::rotation_distance(aligned, gt[i]) * 180.0 / std::numbers::pi);
-    pos.push_back((a.dst_from_src * src.col(i) - dst.col(i)).norm());
-  }
-  return {{"rotation_median_deg", core::median(rot)}, {"rotation_max_deg", *std::max_element(rot.begin(), rot.end())},
-          {"position_median_m", core::median(pos)}, {"position_max_m", *std::max_element(pos.begin(), pos.end())}};
+  const infer::AlignedPoseErrors e = infer::aligned_pose_errors(est, gt);
+  return {{"rotation_median_deg", core::median(e.rotation_deg)},
+          {"rotation_max_deg", *std::max_element(e.rotation_deg.begin(), e.rotation_deg.end())},
+          {"position_median_m", core::median(e.position)},
+          {"position_max_m", *std::max_element(e.position.begin(), e.position.end())},
+          {"aligned", e.aligned}};
 }
 
 int bench_averaging(int frames, const std::string& method, double outliers, int repeats) {

@@ -8,6 +8,8 @@
 //  - Writes pick the format from the extension of `path`, write to a temp file beside it and
 //    rename it into place (core::write_atomic_via). JPEG quality is 95.
 // Errors (missing file, unreadable, unknown format) throw core::InputError naming the file.
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -58,5 +60,26 @@ Image<T> convert_channels(const Image<T>& image, int want_channels, T opaque_alp
 // The width x height sub-image at (left, top), every channel; the rectangle must lie inside.
 template <typename T>
 Image<T> crop_image(const Image<T>& image, int left, int top, int width, int height);
+
+// How far the pixels where inside(x, y) holds reach from the continuous point (cx, cy): pixel
+// (x, y) covers [x, x + 1) x [y, y + 1), so x = max |x + 0.5 - cx| + 0.5 over those pixels (the
+// far edge of the farthest one) and y alike; any = false (and 0, 0) when none holds.
+struct PixelExtent {
+  double x = 0;
+  double y = 0;
+  bool any = false;
+};
+template <typename Inside>
+PixelExtent pixel_extent_about(int width, int height, double cx, double cy, Inside inside) {
+  PixelExtent e;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      if (inside(x, y)) {
+        e.any = true;
+        e.x = std::max(e.x, std::abs(x + 0.5 - cx) + 0.5);
+        e.y = std::max(e.y, std::abs(y + 0.5 - cy) + 0.5);
+      }
+  return e;
+}
 
 }  // namespace host3r::core

@@ -27,6 +27,31 @@ ImageU8 gradient(int w, int h, int c) {
   return im;
 }
 
+TEST(Image, CropAndPixelExtent) {
+  const ImageU8 im = gradient(9, 7, 3);
+  const ImageU8 c = crop_image(im, 2, 3, 4, 2);
+  ASSERT_EQ(c.width, 4);
+  ASSERT_EQ(c.height, 2);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x)
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(c.at(x, y, k), im.at(x + 2, y + 3, k));
+  // Pixels (1, 5) and (6, 2) about the point (4.5, 3.5): x reaches |1.5 - 4.5| + 0.5 = 3.5 and
+  // |6.5 - 4.5| + 0.5 = 2.5; y reaches |5.5 - 3.5| + 0.5 = 2.5 and |2.5 - 3.5| + 0.5 = 1.5.
+  const PixelExtent e = pixel_extent_about(9, 7, 4.5, 3.5, [](int x, int y) {
+    return (x == 1 && y == 5) || (x == 6 && y == 2);
+  });
+  EXPECT_TRUE(e.any);
+  EXPECT_DOUBLE_EQ(e.x, 3.5);
+  EXPECT_DOUBLE_EQ(e.y, 2.5);
+  // The whole image about its centre: the half-size.
+  const PixelExtent all = pixel_extent_about(9, 7, 4.5, 3.5, [](int, int) { return true; });
+  EXPECT_DOUBLE_EQ(all.x, 4.5);
+  EXPECT_DOUBLE_EQ(all.y, 3.5);
+  const PixelExtent none = pixel_extent_about(9, 7, 4.5, 3.5, [](int, int) { return false; });
+  EXPECT_FALSE(none.any);
+  EXPECT_EQ(none.x, 0.0);
+}
+
 TEST(Image, PngRoundTripIsExact) {
   TempDir dir("image");
   for (int c : {1, 3, 4}) {

@@ -266,6 +266,39 @@ TEST(Preprocess, CropRulesOf512And224Models) {
   EXPECT_NEAR(t.to_vector()[0], 100 / 255.0 * 2 - 1, 1e-6);
 }
 
+TEST(Preprocess, GeometryIsWhatPrepareImageDoes) {
+  // Every rule (long side with its 4:3 square case, short side) on odd and even sizes: the
+  // geometry's crop is the prepared image's size, and a marker pixel lands where it says.
+  for (const char* name : {"dust3r_vitl_512_dpt", "dust3r_vitl_224_linear"}) {
+    const PointmapNetConfig config = load(name);
+    for (const auto& [w, h] : std::vector<std::pair<int, int>>{{640, 480}, {1000, 700}, {300, 300}, {333, 517}}) {
+      const PrepareGeometry g = prepare_geometry(w, h, config);
+      core::ImageU8 img(w, h, 3, 0);
+      const core::ImageU8 out = prepare_image(img, config);
+      EXPECT_EQ(out.width, g.width) << name << " " << w << "x" << h;
+      EXPECT_EQ(out.height, g.height) << name << " " << w << "x" << h;
+      EXPECT_EQ(std::max(g.resized_width, g.resized_height),
+                config.resize == ResizeMode::kLongSide ? config.image_size : std::max(g.resized_width, g.resized_height));
+      EXPECT_EQ(std::min(g.resized_width, g.resized_height),
+                config.resize == ResizeMode::kShortSide ? config.image_size : std::min(g.resized_width, g.resized_height));
+      EXPECT_EQ(g.left, g.resized_width / 2 - g.width / 2);
+      EXPECT_EQ(g.top, g.resized_height / 2 - g.height / 2);
+      EXPECT_EQ(g.width % config.patch_size, 0);
+      EXPECT_EQ(g.height % config.patch_size, 0);
+      // A white block around the input pixel that maps to output (g.width / 3, g.height / 3).
+      const double sx = double(w) / g.resized_width, sy = double(h) / g.resized_height;
+      const int ox = g.width / 3, oy = g.height / 3;
+      const int ix = int((ox + g.left + 0.5) * sx), iy = int((oy + g.top + 0.5) * sy);
+      for (int y = std::max(0, iy - 8); y < std::min(h, iy + 9); ++y)
+        for (int x = std::max(0, ix - 8); x < std::min(w, ix + 9); ++x)
+          for (int c = 0; c < 3; ++c) img.at(x, y, c) = 255;
+      EXPECT_GT(prepare_image(img, config).at(ox, oy, 0), 200) << name << " " << w << "x" << h;
+    }
+  }
+  EXPECT_THROW(prepare_geometry(1000, 10, load("dust3r_vitl_512_dpt")), core::InputError);  // 512 x 5
+  EXPECT_THROW(prepare_geometry(0, 3, load("dust3r_vitl_512_dpt")), core::InputError);
+}
+
 TEST(Preprocess, ResizeKeepsAnEdgeSharpWhereItShould) {
   // A left/right split image, halved: the interior pixels keep their values, the boundary
   // column lies between them (Lanczos overshoot is clamped to [0, 255]).

@@ -60,15 +60,6 @@ Taps make_taps(int in_size, int out_size, ResampleFilter filter) {
 
 uint8_t to_u8(double v) { return static_cast<uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
 
-// PIL's _resize_pil_image(img, long_edge_size).
-core::ImageU8 resize_long_edge(const core::ImageU8& img, int long_edge) {
-  const int S = std::max(img.width, img.height);
-  const ResampleFilter f = S > long_edge ? ResampleFilter::kLanczos3 : ResampleFilter::kBicubic;
-  const int w = static_cast<int>(std::lround(static_cast<double>(img.width) * long_edge / S));
-  const int h = static_cast<int>(std::lround(static_cast<double>(img.height) * long_edge / S));
-  return resize_image(img, w, h, f);
-}
-
 }  // namespace
 
 core::ImageU8 resize_image(const core::ImageU8& image, int width, int height, ResampleFilter filter) {
@@ -106,25 +97,45 @@ core::ImageU8 resize_image(const core::ImageU8& image, int width, int height, Re
   return out;
 }
 
-core::ImageU8 prepare_image(const core::ImageU8& image, const PointmapNetConfig& config) {
-  const core::ImageU8 rgb = image.channels == 3 ? image : core::convert_channels(image, 3, uint8_t{255});
+PrepareGeometry prepare_geometry(int width, int height, const PointmapNetConfig& config) {
+  if (width <= 0 || height <= 0) core::throw_input_error("prepare_image: cannot prepare a {}x{} image", width, height);
   const int size = config.image_size;
   const int p = static_cast<int>(config.patch_size);
+  int long_edge = size;
   if (config.resize == ResizeMode::kShortSide) {
-    const double ratio = std::max(double(rgb.width) / rgb.height, double(rgb.height) / rgb.width);
-    const core::ImageU8 r = resize_long_edge(rgb, static_cast<int>(std::lround(size * ratio)));
-    const int cx = r.width / 2, cy = r.height / 2, half = std::min(cx, cy);
-    return core::crop_image(r, cx - half, cy - half, 2 * half, 2 * half);
+    const double ratio = std::max(double(width) / height, double(height) / width);
+    long_edge = static_cast<int>(std::lround(size * ratio));
   }
-  const core::ImageU8 r = resize_long_edge(rgb, size);
-  const int cx = r.width / 2, cy = r.height / 2;
-  const int halfw = ((2 * cx) / p) * p / 2;
-  int halfh = ((2 * cy) / p) * p / 2;
-  if (r.width == r.height) halfh = 3 * halfw / 4;
-  if (halfw <= 0 || halfh <= 0) {
-    core::throw_input_error("prepare_image: a {}x{} image is too small for patch size {}", image.width, image.height, p);
+  const int S = std::max(width, height);
+  PrepareGeometry g;
+  g.resized_width = static_cast<int>(std::lround(static_cast<double>(width) * long_edge / S));
+  g.resized_height = static_cast<int>(std::lround(static_cast<double>(height) * long_edge / S));
+  const int cx = g.resized_width / 2, cy = g.resized_height / 2;
+  int halfw = 0, halfh = 0;
+  if (config.resize == ResizeMode::kShortSide) {
+    halfw = halfh = std::min(cx, cy);
+  } else {
+    halfw = ((2 * cx) / p) * p / 2;
+    halfh = ((2 * cy) / p) * p / 2;
+    if (g.resized_width == g.resized_height) halfh = 3 * halfw / 4;
   }
-  return core::crop_image(r, cx - halfw, cy - halfh, 2 * halfw, 2 * halfh);
+  if (halfw <= 0 || halfh <= 0)
+    core::throw_input_error("prepare_image: a {}x{} image is too small for patch size {}", width, height, p);
+  g.left = cx - halfw;
+  g.top = cy - halfh;
+  g.width = 2 * halfw;
+  g.height = 2 * halfh;
+  return g;
+}
+
+// PIL's _resize_pil_image(img, long_edge_size) followed by the centre crop.
+core::ImageU8 prepare_image(const core::ImageU8& image, const PointmapNetConfig& config) {
+  const core::ImageU8 rgb = image.channels == 3 ? image : core::convert_channels(image, 3, uint8_t{255});
+  const PrepareGeometry g = prepare_geometry(rgb.width, rgb.height, config);
+  const int S = std::max(rgb.width, rgb.height), long_edge = std::max(g.resized_width, g.resized_height);
+  const core::ImageU8 r = resize_image(rgb, g.resized_width, g.resized_height,
+                                       S > long_edge ? ResampleFilter::kLanczos3 : ResampleFilter::kBicubic);
+  return core::crop_image(r, g.left, g.top, g.width, g.height);
 }
 
 Tensor image_to_tensor(const core::ImageU8& rgb) {

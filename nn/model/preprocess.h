@@ -19,6 +19,18 @@ enum class ResampleFilter { kBicubic, kLanczos3 };
 
 // Resize of an 8-bit image with any channel count.
 core::ImageU8 resize_image(const core::ImageU8& image, int width, int height, ResampleFilter filter);
+// The geometry of prepare_image for a width x height input: the size it is resized to and the
+// centre crop (left, top, width, height) taken from the resized image -- the network input size.
+// Throws InputError when the input is too small for one patch.
+struct PrepareGeometry {
+  int resized_width = 0;
+  int resized_height = 0;
+  int left = 0;
+  int top = 0;
+  int width = 0;
+  int height = 0;
+};
+PrepareGeometry prepare_geometry(int width, int height, const PointmapNetConfig& config);
 // Resize (filter chosen as above) and centre crop per config.resize / image_size / patch_size.
 // Grey and RGBA inputs are converted to RGB first.
 core::ImageU8 prepare_image(const core::ImageU8& image, const PointmapNetConfig& config);
