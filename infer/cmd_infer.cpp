@@ -32,6 +32,9 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--crop-margin", c.crop_margin, "hand-object crop: free share of the half-size around the masks")
       ->capture_default_str();
   app.add_flag("--shared-focal", c.options.shared_focal, "one focal (the median) for every frame");
+  app.add_option("--focal", c.focal_px,
+                 "known camera focal in pixels of the input frames (a calibrated camera): no focal estimation")
+      ->check(CLI::PositiveNumber);
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
       ->capture_default_str();

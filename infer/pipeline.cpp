@@ -17,6 +17,8 @@ void InferOptions::check() const {
   if (batch_size < 1) core::throw_input_error("batch_size: expected >= 1, got {}", batch_size);
   if (pairs != PairSelection::kComplete && pair_k < 1)
     core::throw_input_error("pairs: K must be >= 1, got {}", pair_k);
+  if (!(known_focal >= 0.0) || !std::isfinite(known_focal))
+    core::throw_input_error("known_focal: expected a finite focal >= 0 (0 = estimate), got {}", known_focal);
   if (!(relative_confidence >= 0.0 && relative_confidence < 1.0))
     core::throw_input_error("relative_confidence: expected in [0, 1), got {}", relative_confidence);
   pnp.check();
@@ -131,6 +133,11 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
     progress.finish();
     std::vector<double> all;
     for (int f = 0; f < n; ++f) {
+      if (options.known_focal > 0.0) {
+        result.frames[f].focal = options.known_focal;
+        all.push_back(options.known_focal);
+        continue;
+      }
       std::vector<double> est;
       for (int g : {f - 1, f + 1}) {
         auto it = adjacent.find({f, g});

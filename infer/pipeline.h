@@ -8,8 +8,9 @@
 //  1. Focal: every frame's own pointmap from its adjacent pairs (f, f-1) and (f, f+1) (frame
 //     order), Weiszfeld (infer/focal.h) on each, the frame's focal = their median; with
 //     shared_focal the median over all frames. A frame without a positive estimate takes the
-//     median of the others; when no frame has one, every frame fails (nothing else runs). Those adjacent predictions are kept for stage 2
-//     and for the depth maps (not recomputed).
+//     median of the others; when no frame has one, every frame fails (nothing else runs). With
+//     known_focal > 0 (a calibrated camera) every frame takes it and nothing is estimated. The
+//     adjacent predictions are kept for stage 2 and for the depth maps (not recomputed).
 //  2. Edges: each selected pair (i, j) goes through the source in both directions (batched).
 //     Direction (a, b): PnP RANSAC (infer/pnp.h) of view b's points (in camera a) against view
 //     b's pixels with camera b's focal, on the pixels whose confidence exceeds
@@ -55,6 +56,7 @@ struct InferOptions {
   PairSelection pairs = PairSelection::kComplete;
   int pair_k = 0;              // window / nearest count
   bool shared_focal = false;
+  double known_focal = 0.0;    // > 0: every frame's focal, network-input pixels (no estimation)
   int batch_size = 8;          // directed pairs per forward pass
   PnpOptions pnp;
   EdgeFilterOptions filter;

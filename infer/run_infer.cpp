@@ -156,6 +156,9 @@ InferResult run_infer_command(const InferCommand& command) {
     core::throw_input_error("--crop must be 'hand-object' or 'full', got '{}'", command.crop);
   if (!(command.crop_margin >= 0.0 && command.crop_margin < 0.9))
     core::throw_input_error("--crop-margin must be in [0, 0.9), got {}", command.crop_margin);
+  if (!(command.focal_px >= 0.0 && std::isfinite(command.focal_px)))
+    core::throw_input_error("--focal must be a focal in pixels > 0 (or 0 to estimate it), got {}", command.focal_px);
+  double net_from_frame = 1.0;  // pixel scale of the preprocessing (input frame -> network input)
   t.reset();
   if (!command.depth_dir.empty()) {
     GroundTruth gt = load_ground_truth(command.depth_dir, frames);
@@ -200,6 +203,12 @@ InferResult run_infer_command(const InferCommand& command) {
         HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}", crop.width, crop.height, crop.x, crop.y,
                         frames.front().rgb.width, frames.front().rgb.height);
     }
+    {
+      const int fw = crop.full ? frames.front().rgb.width : crop.width;
+      net_from_frame = double(nn::prepare_geometry(fw, crop.full ? frames.front().rgb.height : crop.height, config)
+                                  .resized_width) /
+                       fw;
+    }
     for (InputFrame& f : frames) {
       ids.push_back(f.id);
       if (!crop.full) {
@@ -222,6 +231,11 @@ InferResult run_infer_command(const InferCommand& command) {
   frames.clear();
   timings.emplace_back("prepare", t.seconds());
 
+  if (command.focal_px > 0.0) {
+    options.known_focal = command.focal_px * net_from_frame;
+    HOST3R_LOG_INFO("infer: known focal {:.2f} px ({:.2f} px of the network input)", command.focal_px,
+                    options.known_focal);
+  }
   InferResult result = run_inference(*source, masks, options);
   timings.insert(timings.end(), result.timings.begin(), result.timings.end());
   t.reset();
@@ -250,6 +264,8 @@ InferResult run_infer_command(const InferCommand& command) {
         {"pair_selection", selection_name(options.pairs)},
         {"pair_k", options.pair_k},
         {"shared_focal", options.shared_focal},
+        {"focal_px", command.focal_px},
+        {"known_focal_network_px", options.known_focal},
         {"batch_size", options.batch_size},
         {"pnp", {{"confidence_threshold", options.pnp.confidence_threshold},
                  {"confidence_quantile", options.pnp.confidence_quantile},

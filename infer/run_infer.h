@@ -23,6 +23,10 @@
 // patches (the trainer's data.crop = hand_object draws the same kind of crop), and poses are
 // unchanged by it (a centred crop and a rescale change only the focal). OUT/infer.json records
 // the rectangle; the output images and intrinsics are those of the network input.
+//
+// Known focal (focal_px > 0): the calibrated focal of the input frames, scaled by the
+// preprocessing resize (x axis: resized width / frame width after the crop) into
+// options.known_focal; the principal point stays the image centre.
 #include "core/util/fs.h"
 #include "infer/pipeline.h"
 #include "nn/model/pointmap_config.h"
@@ -43,6 +47,8 @@ struct InferCommand {
   std::string pairs = "all";
   std::string crop = "hand-object";  // "hand-object" (used when masks are given) or "full"
   double crop_margin = 0.1;
+  double focal_px = 0.0;  // > 0: the camera's known focal in pixels of the input frames (no
+                          // estimation; carried through the crop and resize to the network input)
   InferOptions options;
 };
 

@@ -87,6 +87,15 @@ TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
   // Focal recovered from the pointmaps (Weiszfeld) within a fraction of a pixel.
   const double fx = core::PinholeCamera::from_fov_x(width, height, M_PI / 3).fx;
   for (const FrameResult& f : r.frames) EXPECT_NEAR(f.focal, fx, 0.05 * 1.0) << "focal";
+  // The known focal, given, is used as is (ground-truth frames keep their size: scale 1).
+  {
+    InferCommand k = c;
+    k.focal_px = fx;
+    k.out = tmp / "out_known_focal";
+    const InferResult rk = run_infer_command(k);
+    EXPECT_TRUE(rk.failed.empty());
+    for (const FrameResult& f : rk.frames) EXPECT_DOUBLE_EQ(f.focal, fx);
+  }
 
   const auto gt = eval::read_poses_json(tmp / "seq" / "poses.json");
   const auto est = eval::read_poses_json(tmp / "out" / "poses.json");
@@ -216,6 +225,21 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   c.crop = "full";
   EXPECT_NO_THROW(run_infer_command(c));
   EXPECT_TRUE(json::parse(core::read_file_text(tmp / "out" / "infer.json"))["crop"].is_null());
+  // A known focal of the 96 x 72 frames reaches the 128 x 96 network input scaled by 128 / 96,
+  // for every frame, with the hand-object crop too (crop width w: scaled by 128 / w).
+  c.focal_px = 90.0;
+  const InferResult full = run_infer_command(c);
+  for (const FrameResult& f : full.frames) EXPECT_NEAR(f.focal, 90.0 * 128.0 / 96.0, 1e-9);
+  EXPECT_NEAR(json::parse(core::read_file_text(tmp / "out" / "infer.json"))["options"]["known_focal_network_px"]
+                  .get<double>(),
+              120.0, 1e-9);
+  c.crop = "hand-object";
+  const InferResult k = run_infer_command(c);
+  const int crop_w = json::parse(core::read_file_text(tmp / "out" / "infer.json"))["crop"]["width"].get<int>();
+  for (const FrameResult& f : k.frames) EXPECT_NEAR(f.focal, 90.0 * 128.0 / crop_w, 1e-9);
+  c.focal_px = -1.0;
+  EXPECT_THROW(run_infer_command(c), core::InputError);
+  c.focal_px = 0.0;
   c.crop = "box";
   EXPECT_THROW(run_infer_command(c), core::InputError);
 }

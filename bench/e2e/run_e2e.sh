@@ -2,6 +2,7 @@
 # End-to-end benchmark on held-out synthetic sequences (seeds >= 1000: objects and grasps the
 # training data, seeds 1 and 2, does not contain). Rows:
 #   host3r          the shipped model (host3r infer --weights), then host3r recon
+#   host3r-focal    the shipped model with the camera's focal known (host3r infer --focal fx)
 #   host3r-gt-pm    the same pipeline on pointmaps from GT depth (upper bound of the geometry)
 #   colmap          Debian's COLMAP 3.8 on the CPU (host3r eval colmap), poses only
 # Every row is evaluated by `host3r eval run` (SHOWMe protocol) into tables shaped like the
@@ -68,6 +69,11 @@ for ((i = 0; i < k; i++)); do
   # A reconstruction that cannot run (too few posed frames) is a result (no mesh), not an error.
   run_stage "$name" recon "$host3r" recon --input "$out/host3r/$name/infer" --method "$method" \
     --out "$out/host3r/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
+  fx=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["fx"])' "$s/intrinsics.json")
+  run_stage "$name" infer-focal "$host3r" infer --frames "$s/rgb" --masks "$s/mask" --weights "$weights" \
+    --num-frames "$frames" --focal "$fx" --out "$out/host3r-focal/$name/infer"
+  run_stage "$name" recon-focal "$host3r" recon --input "$out/host3r-focal/$name/infer" --method "$method" \
+    --out "$out/host3r-focal/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
   run_stage "$name" infer-gt-pm "$host3r" infer --frames "$s/rgb" --masks "$s/mask" \
     --pointmaps-from-depth "$s" --num-frames "$frames" --out "$out/host3r-gt-pm/$name/infer"
   run_stage "$name" recon-gt-pm "$host3r" recon --input "$out/host3r-gt-pm/$name/infer" --method "$method" \
@@ -99,6 +105,7 @@ evaluate() {
   "$host3r" eval run "${args[@]}" --method "$label" --out "$out/eval/$row"
 }
 evaluate host3r "host3r (shipped model, $method)" 1
+evaluate host3r-focal "host3r (shipped model, known focal, $method)" 1
 evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
 [ "$colmap" = 1 ] && evaluate colmap "COLMAP 3.8 (CPU)" 0
 
@@ -107,7 +114,7 @@ evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
   echo
   echo "Command: \`bench/e2e/run_e2e.sh $command_line\` ($(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
   rows=()
-  for row in host3r host3r-gt-pm colmap; do [ -f "$out/eval/$row/report.md" ] && rows+=("$out/eval/$row/report.md"); done
+  for row in host3r host3r-focal host3r-gt-pm colmap; do [ -f "$out/eval/$row/report.md" ] && rows+=("$out/eval/$row/report.md"); done
   # table N of report FILE: its header, the paper's reference rows (first report only), this run's row.
   table() {
     local n=$1; shift
@@ -134,7 +141,7 @@ evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
   echo
   echo "| stage | wall s | peak MB |"
   echo "|---|---:|---:|"
-  for stage in datagen infer recon infer-gt-pm recon-gt-pm colmap; do
+  for stage in datagen infer recon infer-focal recon-focal infer-gt-pm recon-gt-pm colmap; do
     # median of column 3 (wall) and 4 (peak) over the sequences; POSIX awk (no asort).
     w=$(awk -F'\t' -v s="$stage" 'NR > 1 && $2 == s { print $3 }' "$stages" | sort -g |
         awk '{ v[NR] = $1 } END { if (NR) print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }')
