@@ -14,6 +14,7 @@ int cmd_infer(int argc, char** argv) {
                "host3r infer"};
   infer::InferCommand c;
   std::string robust = "huber";
+  std::string direction = "mean";
   int threads = 0;
   app.add_option("--frames", c.frames, "image folder (numbered files) or video file")->required();
   app.add_option("--masks", c.masks, "mask folder (same frame numbers, non-zero = hand-object)");
@@ -35,6 +36,10 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--focal", c.focal_px,
                  "known camera focal in pixels of the input frames (a calibrated camera): no focal estimation")
       ->check(CLI::PositiveNumber);
+  app.add_option("--direction", direction,
+                 "pair measurement from the two PnP directions: mean (their midpoint) | best (more inliers)")
+      ->check(CLI::IsMember({"mean", "best"}))
+      ->capture_default_str();
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
       ->capture_default_str();
@@ -58,6 +63,7 @@ int cmd_infer(int argc, char** argv) {
   const infer::RobustKernel kernel = robust == "huber" ? infer::RobustKernel::kHuber
                                      : robust == "gm"  ? infer::RobustKernel::kGemanMcClure
                                                        : infer::RobustKernel::kNone;
+  c.options.direction = direction == "best" ? infer::EdgeDirection::kBest : infer::EdgeDirection::kMean;
   c.options.global.rotation.robust = kernel;
   c.options.global.translation.robust = kernel;
   if (threads > 0) nn::set_num_threads(threads);

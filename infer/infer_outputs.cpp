@@ -262,8 +262,9 @@ void write_infer_outputs(const fs::path& out, const std::vector<int64_t>& ids, c
   // edges.json
   json edges = json::array();
   for (const EdgeRecord& r : result.edges) {
+    const char* used = r.used_mean ? "mean" : r.used_backward ? "backward" : "forward";
     json e = {{"i", ids[r.i]}, {"j", ids[r.j]}, {"kept", r.kept}, {"forward", directed_json(r.forward)},
-              {"backward", directed_json(r.backward)}, {"direction_used", r.used_backward ? "backward" : "forward"},
+              {"backward", directed_json(r.backward)}, {"direction_used", used},
               {"inliers", r.edge.num_inliers}, {"inlier_ratio", r.edge.inlier_ratio},
               {"mean_confidence", r.edge.mean_confidence}, {"weight", r.edge.weight}};
     if (r.drop_reason.empty() || r.kept) e["cam_i_from_cam_j"] = pose_json(r.edge.cam_i_from_cam_j);

@@ -14,8 +14,14 @@
 //  2. Edges: each selected pair (i, j) goes through the source in both directions (batched).
 //     Direction (a, b): PnP RANSAC (infer/pnp.h) of view b's points (in camera a) against view
 //     b's pixels with camera b's focal, on the pixels whose confidence exceeds
-//     pnp.confidence_threshold and, with masks, inside b's mask. The edge keeps the direction
-//     with more inliers (both give cam_i_from_cam_j, one directly, one inverted).
+//     pnp.confidence_threshold and, with masks, inside b's mask. Both directions give
+//     cam_i_from_cam_j (one directly, one inverted). direction = kMean (the default): when both
+//     succeed the measurement is their mean - the geodesic midpoint of the two rotations, and
+//     the mean of the two unit translation directions with the mean of their lengths (each
+//     direction's pointmaps have their own scale); kBest: the direction with more inliers.
+//     Either way the edge's statistics (inliers, ratio, confidence) are those of the direction
+//     with more inliers. (bench/e2e, shipped model: the mean's median edge rotation error was
+//     47.5 / 44.1 / 79.9 deg on three sequences against 49.4 / 56.7 / 88.2 for kBest.)
 //  3. Edge filter (replaces the paper's learned pair classifier; the network's own outputs):
 //     drop an edge when PnP failed, when it has < filter.min_inliers inliers or an inlier
 //     ratio < filter.min_inlier_ratio, or when its mean confidence over the masks (view a's
@@ -44,6 +50,9 @@
 
 namespace host3r::infer {
 
+enum class EdgeDirection { kMean, kBest };
+const char* edge_direction_name(EdgeDirection d);
+
 struct InferOptions {
   // Defaults of the command: per-edge translation scale, Huber IRLS on rotations (its final
   // weights feed the certified Shonan solve) and translations (bench/infer: with 10% corrupted
@@ -57,6 +66,7 @@ struct InferOptions {
   int pair_k = 0;              // window / nearest count
   bool shared_focal = false;
   double known_focal = 0.0;    // > 0: every frame's focal, network-input pixels (no estimation)
+  EdgeDirection direction = EdgeDirection::kMean;  // see stage 2
   int batch_size = 8;          // directed pairs per forward pass
   PnpOptions pnp;
   EdgeFilterOptions filter;
@@ -79,7 +89,8 @@ struct EdgeRecord {
   int i = 0, j = 0;               // frame indices, i < j
   DirectedPnp forward;            // direction (i, j)
   DirectedPnp backward;           // direction (j, i)
-  bool used_backward = false;
+  bool used_backward = false;    // the direction with more inliers (the edge's statistics)
+  bool used_mean = false;        // the measurement is the mean of both directions
   PairEdge edge;                  // the measurement (cam_i_from_cam_j, weight, statistics)
   bool kept = false;
   std::string drop_reason;

@@ -5,11 +5,14 @@
 #include "core/io/image.h"
 #include "core/io/io_test_util.h"
 #include "core/io/safetensors.h"
+#include "core/geometry/so3.h"
 #include "core/util/rng.h"
 #include "eval/pose_file.h"
 #include "eval/pose_metrics.h"
 #include "infer/focal.h"
 #include "infer/frame_source.h"
+#include "infer/pipeline.h"
+#include "infer/pointmap_source.h"
 #include "nn/model/preprocess.h"
 #include "infer/synthetic_scene.h"
 #include "nn/model/weight_io.h"
@@ -242,6 +245,79 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   c.focal_px = 0.0;
   c.crop = "box";
   EXPECT_THROW(run_infer_command(c), core::InputError);
+}
+
+// Ground-truth pointmaps, except that every forward direction (a < b) has view b's points
+// rotated by `error` about camera a: its PnP pose is off by exactly that rotation.
+class RotatedForward final : public PointmapSource {
+ public:
+  RotatedForward(DepthPointmaps& gt, const Eigen::Matrix3d& error) : gt_(gt), error_(error.cast<float>()) {}
+  int width() const override { return gt_.width(); }
+  int height() const override { return gt_.height(); }
+  Eigen::Vector2d principal_point() const override { return gt_.principal_point(); }
+  std::vector<uint8_t> focal_mask(int frame) const override { return gt_.focal_mask(frame); }
+  const char* name() const override { return "rotated forward"; }
+  std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override {
+    std::vector<PairPointmaps> out = gt_.predict(pairs);
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      if (pairs[k].first >= pairs[k].second) continue;
+      core::Pointmap& pm = out[k].pts_b_in_a;
+      for (int v = 0; v < pm.height; ++v)
+        for (int u = 0; u < pm.width; ++u)
+          if (pm.at(u, v).z() > 0.0f) pm.at(u, v) = error_ * Eigen::Vector3f(pm.at(u, v));
+    }
+    return out;
+  }
+
+ private:
+  DepthPointmaps& gt_;
+  Eigen::Matrix3f error_;
+};
+
+TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {
+  core::Rng rng(11);
+  OrbitSceneOptions scene;
+  scene.num_frames = 5;
+  scene.distance_jitter = 0.0;
+  const std::vector<core::Rigid3d> cams = make_orbit_cameras(scene, rng);
+  const core::PinholeCamera cam{64, 48, 60.0, 60.0, 32.0, 24.0};
+  std::vector<std::vector<float>> depths;
+  for (const core::Rigid3d& c : cams) {
+    const core::Pointmap pm = sphere_pointmap(cam, c, Eigen::Vector3d::Zero(), 0.2);
+    std::vector<float> d(pm.num_pixels());
+    for (size_t p = 0; p < d.size(); ++p) d[p] = pm.xyz[3 * p + 2];
+    depths.push_back(std::move(d));
+  }
+  DepthPointmaps gt(depths, std::vector<core::PinholeCamera>(cams.size(), cam), cams);
+  const double delta = 12.0;  // degrees
+  RotatedForward source(gt, core::so3::exp(Eigen::Vector3d(0.3, -0.8, 0.5).normalized() * delta * M_PI / 180.0));
+  InferOptions options;
+  options.progress = false;
+  options.known_focal = cam.fx;
+  const std::vector<std::vector<uint8_t>> masks(cams.size());
+  for (const EdgeDirection direction : {EdgeDirection::kMean, EdgeDirection::kBest}) {
+    options.direction = direction;
+    const InferResult r = run_inference(source, masks, options);
+    ASSERT_EQ(r.edges.size(), 10u);
+    for (const EdgeRecord& e : r.edges) {
+      ASSERT_TRUE(e.forward.ok && e.backward.ok);
+      const core::Rigid3d truth = cams[e.i] * cams[e.j].inverse();
+      const double err = core::rotation_distance(e.edge.cam_i_from_cam_j, truth) * 180.0 / M_PI;
+      // The exact direction and the rotated one: their midpoint is delta / 2 off; the direction
+      // with more inliers is one of the two.
+      if (direction == EdgeDirection::kMean) {
+        EXPECT_TRUE(e.used_mean);
+        EXPECT_NEAR(err, 0.5 * delta, 0.3) << e.i << "-" << e.j;
+        // The translation direction is the mean of the two unit directions.
+        const Eigen::Vector3d tf = e.forward.cam_b_from_cam_a.inverse().translation.normalized();
+        const Eigen::Vector3d tb = e.backward.cam_b_from_cam_a.translation.normalized();
+        EXPECT_NEAR(e.edge.cam_i_from_cam_j.translation.normalized().dot((tf + tb).normalized()), 1.0, 1e-9);
+      } else {
+        EXPECT_FALSE(e.used_mean);
+        EXPECT_NEAR(err, e.used_backward ? 0.0 : delta, 0.3) << e.i << "-" << e.j;
+      }
+    }
+  }
 }
 
 TEST(HandObjectCrop, CentredAspectKeptAndTheUnionInside) {
