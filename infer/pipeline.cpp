@@ -1,6 +1,5 @@
 #include "infer/pipeline.h"
 
-#include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "core/util/log.h"
 #include "core/util/progress.h"
@@ -91,21 +90,6 @@ DirectedPnp directed_pnp(const PairPointmaps& pm, const core::PinholeCamera& cam
   d.num_inliers = r.num_inliers;
   d.mean_confidence = 0.5 * (mean_over_mask(pm.conf_a, mask_a) + mean_over_mask(pm.conf_b, mask_b));
   return d;
-}
-
-// Mean of two measurements of one relative pose: the geodesic midpoint of the rotations, the
-// mean unit translation direction scaled by the mean length (each has its own scale).
-core::Rigid3d mean_of_directions(const core::Rigid3d& a, const core::Rigid3d& b) {
-  const Eigen::Matrix3d r =
-      core::so3::project_to_rotation(a.rotation * core::so3::exp(0.5 * core::so3::log(a.rotation.transpose() * b.rotation)));
-  const double la = a.translation.norm(), lb = b.translation.norm();
-  Eigen::Vector3d dir = Eigen::Vector3d::Zero();
-  if (la > 0.0) dir += a.translation / la;
-  if (lb > 0.0) dir += b.translation / lb;
-  const double n = dir.norm();
-  // Opposite directions (no mean direction): keep the first measurement's translation.
-  const Eigen::Vector3d t = n > 1e-9 ? Eigen::Vector3d(dir / n * (0.5 * (la + lb))) : a.translation;
-  return core::Rigid3d(r, t);
 }
 
 struct StageTimer {
@@ -228,7 +212,7 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
       e.cam_i_from_cam_j = rec.used_backward ? d.cam_b_from_cam_a : d.cam_b_from_cam_a.inverse();
       rec.used_mean = options.direction == EdgeDirection::kMean && rec.forward.ok && rec.backward.ok;
       if (rec.used_mean)
-        e.cam_i_from_cam_j = mean_of_directions(rec.forward.cam_b_from_cam_a.inverse(), rec.backward.cam_b_from_cam_a);
+        e.cam_i_from_cam_j = mean_relative_pose(rec.forward.cam_b_from_cam_a.inverse(), rec.backward.cam_b_from_cam_a);
       e.num_correspondences = d.num_correspondences;
       e.num_inliers = d.ok ? d.num_inliers : 0;
       e.inlier_ratio = d.num_correspondences > 0 ? static_cast<double>(e.num_inliers) / d.num_correspondences : 0.0;

@@ -251,4 +251,16 @@ PnpResult relative_pose_from_pointmap(const core::Pointmap& pts3d_in_other_view,
   return solve_pnp_ransac(points, pixels, camera2, options, ids);
 }
 
+core::Rigid3d mean_relative_pose(const core::Rigid3d& a, const core::Rigid3d& b) {
+  const Eigen::Matrix3d r =
+      core::so3::project_to_rotation(a.rotation * core::so3::exp(0.5 * core::so3::log(a.rotation.transpose() * b.rotation)));
+  const double la = a.translation.norm(), lb = b.translation.norm();
+  Eigen::Vector3d dir = Eigen::Vector3d::Zero();
+  if (la > 0.0) dir += a.translation / la;
+  if (lb > 0.0) dir += b.translation / lb;
+  const double n = dir.norm();
+  const Eigen::Vector3d t = n > 1e-9 ? Eigen::Vector3d(dir / n * (0.5 * (la + lb))) : a.translation;
+  return core::Rigid3d(r, t);
+}
+
 }  // namespace host3r::infer

@@ -75,4 +75,10 @@ PnpResult relative_pose_from_pointmap(const core::Pointmap& pts3d_in_other_view,
                                       const core::PinholeCamera& camera2,
                                       const PnpOptions& options = {});
 
+// Mean of two measurements of one relative pose (e.g. a pair's two PnP directions, both as
+// cam_i_from_cam_j): the geodesic midpoint of the rotations and the mean of the two unit
+// translation directions scaled by the mean length (each measurement has its own scale).
+// Opposite translation directions have no mean direction: a's translation is kept.
+core::Rigid3d mean_relative_pose(const core::Rigid3d& a, const core::Rigid3d& b);
+
 }  // namespace host3r::infer

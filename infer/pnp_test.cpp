@@ -140,5 +140,22 @@ TEST(PnpRansac, FailuresAreReported) {
   EXPECT_THROW(relative_pose_from_pointmap(p.pts3d_in_other_view, p.conf2, p.camera, bad), core::InputError);
 }
 
+TEST(MeanRelativePose, MidpointRotationAndMeanDirection) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 2, -1).normalized();
+  const core::Rigid3d a(core::so3::exp(0.7 * axis), Eigen::Vector3d(2, 0, 0));
+  const core::Rigid3d b(core::so3::exp(0.1 * axis), Eigen::Vector3d(0, 4, 0));
+  const core::Rigid3d m = mean_relative_pose(a, b);
+  EXPECT_LT(core::so3::geodesic_distance(m.rotation, core::so3::exp(0.4 * axis)), 1e-12);
+  EXPECT_LT((m.translation - 3.0 * Eigen::Vector3d(1, 1, 0).normalized()).norm(), 1e-12);
+  // Symmetric in its arguments; the mean of a pose with itself is that pose.
+  EXPECT_LT(core::so3::geodesic_distance(mean_relative_pose(b, a).rotation, m.rotation), 1e-12);
+  const core::Rigid3d same = mean_relative_pose(a, a);
+  EXPECT_LT(core::so3::geodesic_distance(same.rotation, a.rotation), 1e-12);
+  EXPECT_LT((same.translation - a.translation).norm(), 1e-12);
+  // Opposite directions: no mean direction, a's translation stays.
+  const core::Rigid3d c(a.rotation, Eigen::Vector3d(-1, 0, 0));
+  EXPECT_EQ(mean_relative_pose(a, c).translation, a.translation);
+}
+
 }  // namespace
 }  // namespace host3r::infer

@@ -9,6 +9,7 @@
 #include "core/io/image.h"
 #include "core/util/check.h"
 #include "train/testing/synthetic_shards.h"
+#include "train/validation.h"
 
 namespace host3r::train {
 namespace {
@@ -117,6 +118,43 @@ TEST_F(PairDataTest, HandObjectCropKeepsThePrincipalPointCentredAndFillsTheCrop)
   o.crop = "hand_object";
   o.crop_margin = 0.5;
   EXPECT_THROW(PairSampler(index, o), core::InputError);
+}
+
+// Validation's pose from exact pointmaps (the GT of both orders) is the GT relative pose;
+// rotating view B's points in A by delta leaves the backward direction exact, so the
+// one-direction error is about delta and the two-direction mean's about delta / 2.
+TEST_F(PairDataTest, ValidationPoseOfExactPointmaps) {
+  const SceneIndex index(dir_);
+  DataOptions o = options();
+  o.crop = "hand_object";  // principal point at the centre, as validation's PnP assumes
+  o.resolutions = {{64, 48}};
+  const PairSampler sampler(index, o);
+  for (int k = 0; k < 3; ++k) {
+    const PairSample p = sampler.make_pair(k, 0, 2, 0, nullptr);
+    const PairSample q = p.swapped();
+    const std::vector<float> conf(size_t(p.width * p.height), 10.0f);
+    const PairPoseErrors exact =
+        pair_pose_errors(p, p.pts1.data(), p.pts2.data(), conf.data(), q.pts1.data(), q.pts2.data(), conf.data());
+    ASSERT_TRUE(exact.forward_ok) << "scene " << k;
+    // Not zero at 64 x 48: the focal comes from Weiszfeld with the principal point at
+    // (W/2, H/2), which the crop's integer offset keeps only to ~0.4 px (1.4% focal error on
+    // one of these scenes, 1.4 deg of rotation).
+    EXPECT_LT(exact.rotation_deg, 2.0) << "scene " << k;
+    EXPECT_LT(exact.rotation_both_deg, 2.0) << "scene " << k;
+    EXPECT_LT(exact.translation_both_deg, 3.0) << "scene " << k;
+    const double delta = 16.0;
+    const Eigen::Matrix3f r = Eigen::AngleAxisf(float(delta * M_PI / 180.0), Eigen::Vector3f(0.2f, 1.0f, 0.1f).normalized())
+                                  .toRotationMatrix();
+    std::vector<float> rotated = p.pts2;
+    for (size_t i = 0; i + 2 < rotated.size(); i += 3) {
+      const Eigen::Vector3f x = r * Eigen::Vector3f(rotated[i], rotated[i + 1], rotated[i + 2]);
+      for (int c = 0; c < 3; ++c) rotated[i + size_t(c)] = x[c];
+    }
+    const PairPoseErrors off =
+        pair_pose_errors(p, p.pts1.data(), rotated.data(), conf.data(), q.pts1.data(), q.pts2.data(), conf.data());
+    EXPECT_NEAR(off.rotation_deg, delta, 2.0) << "scene " << k;
+    EXPECT_NEAR(off.rotation_both_deg, 0.5 * delta, 2.0) << "scene " << k;
+  }
 }
 
 TEST_F(PairDataTest, SwappedPairIsTheOtherOrder) {

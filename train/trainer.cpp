@@ -107,6 +107,9 @@ nlohmann::json val_record(int64_t step, const ValidationResult& v) {
           {"rotation_under_15", v.rotation_under_15},
           {"translation_median_deg", v.translation_median_deg},
           {"pnp_failures", v.pnp_failures},
+          {"rotation_both_median_deg", v.rotation_both_median_deg},
+          {"rotation_both_under_15", v.rotation_both_under_15},
+          {"translation_both_median_deg", v.translation_both_median_deg},
           {"seconds", v.seconds}};
 }
 

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
+#include "core/geometry/so3.h"
 #include "core/util/timer.h"
 #include "core/util/stats.h"
 #include "infer/focal.h"
@@ -23,12 +25,64 @@ double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.dot(b) / (na * nb), -1.0, 1.0)) * 180.0 / M_PI;
 }
 
+double share_under_15(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : double(std::count_if(v.begin(), v.end(), [](double x) { return x < 15.0; })) / v.size();
+}
+
+// cam_A_from_cam_B by PnP from one order (A, B) of a pair: view B's own pointmap `own_b` (from
+// the other order) gives its focal by Weiszfeld over B's valid pixels, then PnP-RANSAC of
+// `b_in_a` over those pixels whose confidence exceeds min(3, their median); nullopt = failed.
+std::optional<core::Rigid3d> pnp_pose(const float* own_b, const float* b_in_a, const float* conf_b,
+                                      const std::vector<uint8_t>& valid_b, int w, int h) {
+  const int n = w * h;
+  core::Pointmap own(w, h), other(w, h);
+  std::copy(own_b, own_b + 3 * n, own.xyz.begin());
+  std::copy(b_in_a, b_in_a + 3 * n, other.xyz.begin());
+  const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(own, valid_b);
+  if (!f.ok()) return std::nullopt;
+  std::vector<float> conf(size_t(n), 0.0f), masked;
+  for (int i = 0; i < n; ++i)
+    if (valid_b[size_t(i)]) masked.push_back(conf_b[i]);
+  if (masked.empty()) return std::nullopt;
+  std::nth_element(masked.begin(), masked.begin() + long(masked.size() / 2), masked.end());
+  infer::PnpOptions po;
+  po.confidence_threshold = std::min(3.0, double(masked[masked.size() / 2]) - 1e-6);
+  for (int i = 0; i < n; ++i) conf[size_t(i)] = valid_b[size_t(i)] ? conf_b[i] : 0.0f;
+  const core::PinholeCamera cam{w, h, f.focal, f.focal, w / 2.0, h / 2.0};
+  const infer::PnpResult pnp = infer::relative_pose_from_pointmap(other, conf, cam, po);
+  if (!pnp.ok) return std::nullopt;
+  return pnp.cam1_from_cam2;
+}
+
 }  // namespace
+
+PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
+                                const float* own_b, const float* a_in_b, const float* conf_a) {
+  const int w = p.width, h = p.height;
+  const std::optional<core::Rigid3d> forward = pnp_pose(own_b, b_in_a, conf_b, p.valid2, w, h);
+  std::optional<core::Rigid3d> backward = pnp_pose(own_a, a_in_b, conf_a, p.valid1, w, h);
+  if (backward) backward = backward->inverse();
+  const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t_gt = p.cam1_from_cam2.topRightCorner<3, 1>();
+  PairPoseErrors e;
+  e.forward_ok = forward.has_value();
+  std::optional<core::Rigid3d> both = forward ? forward : backward;
+  if (forward && backward) both = infer::mean_relative_pose(*forward, *backward);
+  if (forward) {
+    e.rotation_deg = core::so3::geodesic_distance(forward->rotation, r_gt) * 180.0 / M_PI;
+    e.translation_deg = angle_deg(forward->translation, t_gt);
+  }
+  if (both) {
+    e.rotation_both_deg = core::so3::geodesic_distance(both->rotation, r_gt) * 180.0 / M_PI;
+    e.translation_both_deg = angle_deg(both->translation, t_gt);
+  }
+  return e;
+}
 
 ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha) {
   core::Timer timer;
   ValidationResult r;
-  std::vector<double> rot, trans;
+  std::vector<double> rot, trans, rot_both, trans_both;
   for (const PairSample& p : pairs) {
     const Batch b = collate({p, p.swapped()}, false);
     const nn::PairOutput out = net.infer(b.img1, b.img2);
@@ -67,39 +121,15 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
       r.pointmap_rel_error += err / mag;
       r.pointmap_error_mm += err / double(cnt) * 1000.0;
     }
-    // Relative pose: focal of view B from the swapped order's first view (B's own frame).
-    core::Pointmap own_b(w, h), b_in_a(w, h);
-    std::copy(pr1 + 3 * n, pr1 + 6 * n, own_b.xyz.begin());
-    std::copy(pr2, pr2 + 3 * n, b_in_a.xyz.begin());
-    const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(own_b, p.valid2);
-    bool ok = false;
-    if (f.ok()) {
-      std::vector<float> conf(size_t(n), 0.0f), masked;
-      const nn::Tensor conf2 = out.view2.conf.contiguous();
-      const float* c2 = conf2.data();
-      for (int i = 0; i < n; ++i)
-        if (p.valid2[size_t(i)]) masked.push_back(c2[i]);
-      if (!masked.empty()) {
-        std::nth_element(masked.begin(), masked.begin() + long(masked.size() / 2), masked.end());
-        infer::PnpOptions po;
-        po.confidence_threshold = std::min(3.0, double(masked[masked.size() / 2]) - 1e-6);
-        for (int i = 0; i < n; ++i) conf[size_t(i)] = p.valid2[size_t(i)] ? c2[i] : 0.0f;
-        const core::PinholeCamera cam2{w, h, f.focal, f.focal, w / 2.0, h / 2.0};
-        const infer::PnpResult pnp = infer::relative_pose_from_pointmap(b_in_a, conf, cam2, po);
-        if (pnp.ok) {
-          ok = true;
-          const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
-          const Eigen::Matrix3d dr = pnp.cam1_from_cam2.rotation.transpose() * r_gt;
-          rot.push_back(std::acos(std::clamp((dr.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI);
-          trans.push_back(angle_deg(pnp.cam1_from_cam2.translation, p.cam1_from_cam2.topRightCorner<3, 1>()));
-        }
-      }
-    }
-    if (!ok) {
-      ++r.pnp_failures;
-      rot.push_back(180.0);
-      trans.push_back(180.0);
-    }
+    // Relative pose, both directions: order (A, B) in batch item 0, (B, A) in item 1.
+    const nn::Tensor conf2 = out.view2.conf.contiguous();
+    const float* c2 = conf2.data();
+    const PairPoseErrors e = pair_pose_errors(p, pr1, pr2, c2, pr1 + 3 * n, pr2 + 3 * n, c2 + n);
+    if (!e.forward_ok) ++r.pnp_failures;
+    rot.push_back(e.rotation_deg);
+    trans.push_back(e.translation_deg);
+    rot_both.push_back(e.rotation_both_deg);
+    trans_both.push_back(e.translation_both_deg);
     ++r.pairs;
   }
   if (r.pairs > 0) {
@@ -108,7 +138,10 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     r.pointmap_error_mm /= r.pairs;
     r.rotation_median_deg = median(rot);
     r.translation_median_deg = median(trans);
-    r.rotation_under_15 = double(std::count_if(rot.begin(), rot.end(), [](double x) { return x < 15.0; })) / r.pairs;
+    r.rotation_under_15 = share_under_15(rot);
+    r.rotation_both_median_deg = median(rot_both);
+    r.rotation_both_under_15 = share_under_15(rot_both);
+    r.translation_both_median_deg = median(trans_both);
   }
   r.seconds = timer.seconds();
   return r;
@@ -117,9 +150,11 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
 std::string validation_summary(const ValidationResult& r) {
   return fmt::format(
       "{} pairs: loss {:.4f}, pointmap error {:.4f} (rel) {:.1f} mm, rotation median {:.2f} deg, under 15 deg "
-      "{:.1f}%, translation-direction median {:.2f} deg, PnP failures {}",
+      "{:.1f}%, translation-direction median {:.2f} deg, PnP failures {}; both directions (as infer): rotation "
+      "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg",
       r.pairs, r.loss, r.pointmap_rel_error, r.pointmap_error_mm, r.rotation_median_deg, 100.0 * r.rotation_under_15,
-      r.translation_median_deg, r.pnp_failures);
+      r.translation_median_deg, r.pnp_failures, r.rotation_both_median_deg, 100.0 * r.rotation_both_under_15,
+      r.translation_both_median_deg);
 }
 
 }  // namespace host3r::train

@@ -11,6 +11,11 @@
 //    confidence exceeds min(3, median confidence there); errors against the GT
 //    cam1_from_cam2: rotation angle and translation-direction angle, degrees. A failed PnP
 //    counts as 180 degrees.
+//  - relative pose from both directions, as `host3r infer` measures a pair: the same PnP on
+//    the swapped order (view 1's points in view 2's frame, focal of view 1) inverted, and the
+//    mean of the two (infer::mean_relative_pose); one direction alone when the other fails,
+//    180 degrees when both do. (rotation_median_deg stays the one-direction number of earlier
+//    logs.)
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -28,9 +33,23 @@ struct ValidationResult {
   double rotation_median_deg = 0;
   double rotation_under_15 = 0;    // share of pairs
   double translation_median_deg = 0;
-  int pnp_failures = 0;
+  int pnp_failures = 0;              // of the one-direction PnP
+  double rotation_both_median_deg = 0;
+  double rotation_both_under_15 = 0;
+  double translation_both_median_deg = 0;
   double seconds = 0;
 };
+
+// The pose errors of one pair from its two orders' predictions (H x W x 3 point arrays and
+// H x W confidences): order (A, B) gives own_a (A in A), b_in_a and conf_b; order (B, A) gives
+// own_b, a_in_b and conf_a. A failed PnP counts as 180 degrees.
+struct PairPoseErrors {
+  bool forward_ok = false;
+  double rotation_deg = 180, translation_deg = 180;            // order (A, B) alone
+  double rotation_both_deg = 180, translation_both_deg = 180;  // mean of both directions
+};
+PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
+                                const float* own_b, const float* a_in_b, const float* conf_a);
 
 ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha);
 
