@@ -13,7 +13,7 @@ int cmd_infer(int argc, char** argv) {
                "poses.json, intrinsics.json, edges.json, colmap/, points.ply, scene.glb, infer.json.",
                "host3r infer"};
   infer::InferCommand c;
-  std::string robust = "huber";
+  std::string robust, rotation_robust = "none", translation_robust = "huber", translation_scale = "measured";
   std::string direction = "mean";
   int threads = 0;
   app.add_option("--frames", c.frames, "image folder (numbered files) or video file")->required();
@@ -53,19 +53,37 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--relative-confidence", c.options.relative_confidence,
                  "edge filter: drop edges whose mean mask confidence is below this x the median")
       ->capture_default_str();
-  app.add_option("--robust", robust, "robust IRLS kernel for rotation and translation averaging: none | huber | gm")
+  app.add_option("--robust", robust,
+                 "robust IRLS kernel for both rotation and translation averaging: none | huber | gm")
+      ->check(CLI::IsMember({"none", "huber", "gm"}));
+  app.add_option("--rotation-robust", rotation_robust,
+                 "robust IRLS kernel of the rotation averaging (overrides --robust): none | huber | gm")
       ->check(CLI::IsMember({"none", "huber", "gm"}))
+      ->capture_default_str();
+  app.add_option("--translation-robust", translation_robust,
+                 "robust IRLS kernel of the translation averaging (overrides --robust): none | huber | gm")
+      ->check(CLI::IsMember({"none", "huber", "gm"}))
+      ->capture_default_str();
+  app.add_option("--translation-scale", translation_scale,
+                 "pairwise translation scale: per-edge (one unknown scale per pair) | measured (the pairs' own "
+                 "scales taken as consistent)")
+      ->check(CLI::IsMember({"per-edge", "measured"}))
       ->capture_default_str();
   app.add_option("--threads", threads, "network threads (0 = default)");
   CLI11_PARSE(app, argc, argv);
   if (c.weights.empty() && c.depth_dir.empty())
     core::throw_input_error("host3r infer: give --weights FILE (or --pointmaps-from-depth DIR)");
-  const infer::RobustKernel kernel = robust == "huber" ? infer::RobustKernel::kHuber
-                                     : robust == "gm"  ? infer::RobustKernel::kGemanMcClure
-                                                       : infer::RobustKernel::kNone;
-  c.options.direction = direction == "best" ? infer::EdgeDirection::kBest : infer::EdgeDirection::kMean;
-  c.options.global.rotation.robust = kernel;
-  c.options.global.translation.robust = kernel;
+  auto kernel = [](const std::string& name) {
+    return name == "huber" ? infer::RobustKernel::kHuber
+           : name == "gm"  ? infer::RobustKernel::kGemanMcClure
+                           : infer::RobustKernel::kNone;
+  };
+  // --robust sets both unless a stage's own flag was given.
+  const bool rot_given = app.count("--rotation-robust") > 0, trans_given = app.count("--translation-robust") > 0;
+  c.options.global.rotation.robust = kernel(!robust.empty() && !rot_given ? robust : rotation_robust);
+  c.options.global.translation.robust = kernel(!robust.empty() && !trans_given ? robust : translation_robust);
+  c.options.global.translation.scale =
+      translation_scale == "measured" ? infer::TranslationScale::kMeasured : infer::TranslationScale::kPerEdge;
   if (threads > 0) nn::set_num_threads(threads);
   infer::run_infer_command(c);
   return 0;

@@ -54,12 +54,17 @@ enum class EdgeDirection { kMean, kBest };
 const char* edge_direction_name(EdgeDirection d);
 
 struct InferOptions {
-  // Defaults of the command: per-edge translation scale, Huber IRLS on rotations (its final
-  // weights feed the certified Shonan solve) and translations (bench/infer: with 10% corrupted
-  // edges the robust scheme is ~7x more accurate than the plain certified solve).
+  // Defaults of the command, chosen on the network's own edges (held-out tuning sequences,
+  // seeds 2001-2002, not bench/e2e's): plain certified Shonan on the rotations (no IRLS),
+  // Huber IRLS on the translations, the pairs' translations taken at their measured scale.
+  // The shipped model's edges are broadly noisy rather than a few gross outliers, and there
+  // Huber IRLS on rotations (annealed to 5 deg) followed a consistent wrong subset (seq_2001:
+  // 65.6 deg RRE with it, 47.6 without) and per-edge scales let the centres collapse (RTE
+  // 0.48 -> 0.21 m with measured scales on seq_2002). With few gross outliers (bench/infer:
+  // 10% corrupted edges) --rotation-robust huber is ~7x more accurate than the plain solve.
   InferOptions() {
-    global.translation.scale = TranslationScale::kPerEdge;
-    global.rotation.robust = RobustKernel::kHuber;
+    global.translation.scale = TranslationScale::kMeasured;
+    global.rotation.robust = RobustKernel::kNone;
     global.translation.robust = RobustKernel::kHuber;
   }
   PairSelection pairs = PairSelection::kComplete;
