@@ -20,8 +20,8 @@
 //     the mean of the two unit translation directions with the mean of their lengths (each
 //     direction's pointmaps have their own scale); kBest: the direction with more inliers.
 //     Either way the edge's statistics (inliers, ratio, confidence) are those of the direction
-//     with more inliers. (bench/e2e, shipped model: the mean's median edge rotation error was
-//     47.5 / 44.1 / 79.9 deg on three sequences against 49.4 / 56.7 / 88.2 for kBest.)
+//     with more inliers. (bench/e2e, phase-3 step-41,000 model: the mean's median edge
+//     rotation error was 47.5 / 44.1 / 79.9 deg on three sequences, 49.4 / 56.7 / 88.2 kBest.)
 //  3. Edge filter (replaces the paper's learned pair classifier; the network's own outputs):
 //     drop an edge when PnP failed, when it has < filter.min_inliers inliers or an inlier
 //     ratio < filter.min_inlier_ratio, or when its mean confidence over the masks (view a's
@@ -57,10 +57,10 @@ struct InferOptions {
   // Defaults of the command, chosen on the network's own edges (held-out tuning sequences,
   // seeds 2001-2002, not bench/e2e's): plain certified Shonan on the rotations (no IRLS),
   // Huber IRLS on the translations, the pairs' translations taken at their measured scale.
-  // The shipped model's edges are broadly noisy rather than a few gross outliers, and there
-  // Huber IRLS on rotations (annealed to 5 deg) followed a consistent wrong subset (seq_2001:
-  // 65.6 deg RRE with it, 47.6 without) and per-edge scales let the centres collapse (RTE
-  // 0.48 -> 0.21 m with measured scales on seq_2002). With few gross outliers (bench/infer:
+  // The phase-3 step-41,000 model's edges are broadly noisy rather than a few gross
+  // outliers, and there Huber IRLS on rotations (annealed to 5 deg) followed a consistent
+  // wrong subset (seq_2001: 65.6 deg RRE with it, 47.6 without) and per-edge scales let the
+  // centres collapse (RTE 0.48 -> 0.21 m with measured scales on seq_2002). With few gross outliers (bench/infer:
   // 10% corrupted edges) --rotation-robust huber is ~7x more accurate than the plain solve.
   InferOptions() {
     global.translation.scale = TranslationScale::kMeasured;
