@@ -31,7 +31,8 @@ double share_under_15(const std::vector<double>& v) {
 
 // cam_A_from_cam_B by PnP from one order (A, B) of a pair: view B's own pointmap `own_b` (from
 // the other order) gives its focal by Weiszfeld over B's valid pixels, then PnP-RANSAC of
-// `b_in_a` over those pixels whose confidence exceeds min(3, their median); nullopt = failed.
+// `b_in_a` over those pixels whose confidence exceeds min(3, their median) (infer/pnp.h's
+// confidence_threshold and confidence_quantile defaults); nullopt = failed.
 std::optional<core::Rigid3d> pnp_pose(const float* own_b, const float* b_in_a, const float* conf_b,
                                       const std::vector<uint8_t>& valid_b, int w, int h) {
   const int n = w * h;
@@ -40,16 +41,10 @@ std::optional<core::Rigid3d> pnp_pose(const float* own_b, const float* b_in_a, c
   std::copy(b_in_a, b_in_a + 3 * n, other.xyz.begin());
   const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(own, valid_b);
   if (!f.ok()) return std::nullopt;
-  std::vector<float> conf(size_t(n), 0.0f), masked;
-  for (int i = 0; i < n; ++i)
-    if (valid_b[size_t(i)]) masked.push_back(conf_b[i]);
-  if (masked.empty()) return std::nullopt;
-  std::nth_element(masked.begin(), masked.begin() + long(masked.size() / 2), masked.end());
-  infer::PnpOptions po;
-  po.confidence_threshold = std::min(3.0, double(masked[masked.size() / 2]) - 1e-6);
+  std::vector<float> conf(size_t(n), 0.0f);
   for (int i = 0; i < n; ++i) conf[size_t(i)] = valid_b[size_t(i)] ? conf_b[i] : 0.0f;
   const core::PinholeCamera cam{w, h, f.focal, f.focal, w / 2.0, h / 2.0};
-  const infer::PnpResult pnp = infer::relative_pose_from_pointmap(other, conf, cam, po);
+  const infer::PnpResult pnp = infer::relative_pose_from_pointmap(other, conf, cam, infer::PnpOptions{});
   if (!pnp.ok) return std::nullopt;
   return pnp.cam1_from_cam2;
 }
