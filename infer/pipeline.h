@@ -60,8 +60,9 @@ struct InferOptions {
   // The phase-3 step-41,000 model's edges are broadly noisy rather than a few gross
   // outliers, and there Huber IRLS on rotations (annealed to 5 deg) followed a consistent
   // wrong subset (seq_2001: 65.6 deg RRE with it, 47.6 without) and per-edge scales let the
-  // centres collapse (RTE 0.48 -> 0.21 m with measured scales on seq_2002). With few gross outliers (bench/infer:
-  // 10% corrupted edges) --rotation-robust huber is ~7x more accurate than the plain solve.
+  // centres collapse (RTE 0.48 -> 0.21 m with measured scales on seq_2002). With few gross
+  // outliers (bench/infer: 10% corrupted edges) --rotation-robust huber is ~7x more accurate
+  // than the plain solve.
   InferOptions() {
     global.translation.scale = TranslationScale::kMeasured;
     global.rotation.robust = RobustKernel::kNone;

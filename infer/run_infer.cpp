@@ -203,12 +203,9 @@ InferResult run_infer_command(const InferCommand& command) {
         HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}", crop.width, crop.height, crop.x, crop.y,
                         frames.front().rgb.width, frames.front().rgb.height);
     }
-    {
-      const int fw = crop.full ? frames.front().rgb.width : crop.width;
-      net_from_frame = double(nn::prepare_geometry(fw, crop.full ? frames.front().rgb.height : crop.height, config)
-                                  .resized_width) /
-                       fw;
-    }
+    const int input_w = crop.full ? frames.front().rgb.width : crop.width;
+    const int input_h = crop.full ? frames.front().rgb.height : crop.height;
+    net_from_frame = double(nn::prepare_geometry(input_w, input_h, config).resized_width) / input_w;
     for (InputFrame& f : frames) {
       ids.push_back(f.id);
       if (!crop.full) {
