@@ -154,6 +154,30 @@ TEST_F(PairDataTest, ValidationPoseOfExactPointmaps) {
         pair_pose_errors(p, p.pts1.data(), rotated.data(), conf.data(), q.pts1.data(), q.pts2.data(), conf.data());
     EXPECT_NEAR(off.rotation_deg, delta, 2.0) << "scene " << k;
     EXPECT_NEAR(off.rotation_both_deg, 0.5 * delta, 2.0) << "scene " << k;
+    // Estimated angle: the true one for exact pointmaps, half of it when both orders'
+    // pointmaps carry the pose with its rotation angle halved (the shrinkage that
+    // ValidationResult::rotation_both_scale reports).
+    ASSERT_GT(exact.gt_rotation_deg, 10.0) << "scene " << k;
+    EXPECT_NEAR(exact.rotation_both_angle_deg, exact.gt_rotation_deg, 2.0) << "scene " << k;
+    const Eigen::Matrix3d r_ab = p.cam1_from_cam2.topLeftCorner<3, 3>().cast<double>();
+    const Eigen::Vector3d t_ab = p.cam1_from_cam2.topRightCorner<3, 1>().cast<double>();
+    const Eigen::AngleAxisd aa(r_ab);
+    const Eigen::Matrix3d r_half = Eigen::AngleAxisd(0.5 * aa.angle(), aa.axis()).toRotationMatrix();
+    auto transformed = [](const std::vector<float>& pts, const Eigen::Matrix3d& rot, const Eigen::Vector3d& pre,
+                          const Eigen::Vector3d& post) {
+      std::vector<float> out = pts;
+      for (size_t i = 0; i + 2 < out.size(); i += 3) {
+        const Eigen::Vector3d x = rot * (Eigen::Vector3d(out[i], out[i + 1], out[i + 2]) + pre) + post;
+        for (int c = 0; c < 3; ++c) out[i + size_t(c)] = float(x[c]);
+      }
+      return out;
+    };
+    const std::vector<float> b_in_a_half = transformed(q.pts1, r_half, Eigen::Vector3d::Zero(), t_ab);
+    const std::vector<float> a_in_b_half = transformed(p.pts1, r_half.transpose(), -t_ab, Eigen::Vector3d::Zero());
+    const PairPoseErrors shrunk = pair_pose_errors(p, p.pts1.data(), b_in_a_half.data(), conf.data(), q.pts1.data(),
+                                                   a_in_b_half.data(), conf.data());
+    EXPECT_NEAR(shrunk.rotation_both_angle_deg, 0.5 * exact.gt_rotation_deg, 2.0) << "scene " << k;
+    EXPECT_NEAR(shrunk.rotation_both_deg, 0.5 * exact.gt_rotation_deg, 2.0) << "scene " << k;
   }
 }
 

@@ -110,6 +110,7 @@ nlohmann::json val_record(int64_t step, const ValidationResult& v) {
           {"rotation_both_median_deg", v.rotation_both_median_deg},
           {"rotation_both_under_15", v.rotation_both_under_15},
           {"translation_both_median_deg", v.translation_both_median_deg},
+          {"rotation_both_scale", v.rotation_both_scale},
           {"seconds", v.seconds}};
 }
 

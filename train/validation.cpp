@@ -61,6 +61,7 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
   const Eigen::Vector3d t_gt = p.cam1_from_cam2.topRightCorner<3, 1>();
   PairPoseErrors e;
   e.forward_ok = forward.has_value();
+  e.gt_rotation_deg = Eigen::AngleAxisd(r_gt).angle() * 180.0 / M_PI;
   std::optional<core::Rigid3d> both = forward ? forward : backward;
   if (forward && backward) both = infer::mean_relative_pose(*forward, *backward);
   if (forward) {
@@ -70,6 +71,7 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
   if (both) {
     e.rotation_both_deg = core::so3::geodesic_distance(both->rotation, r_gt) * 180.0 / M_PI;
     e.translation_both_deg = angle_deg(both->translation, t_gt);
+    e.rotation_both_angle_deg = Eigen::AngleAxisd(both->rotation).angle() * 180.0 / M_PI;
   }
   return e;
 }
@@ -77,7 +79,7 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
 ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha) {
   core::Timer timer;
   ValidationResult r;
-  std::vector<double> rot, trans, rot_both, trans_both;
+  std::vector<double> rot, trans, rot_both, trans_both, scale_both;
   for (const PairSample& p : pairs) {
     const Batch b = collate({p, p.swapped()}, false);
     const nn::PairOutput out = net.infer(b.img1, b.img2);
@@ -125,6 +127,8 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     trans.push_back(e.translation_deg);
     rot_both.push_back(e.rotation_both_deg);
     trans_both.push_back(e.translation_both_deg);
+    if (e.gt_rotation_deg >= 5.0 && e.rotation_both_angle_deg >= 0.0)
+      scale_both.push_back(e.rotation_both_angle_deg / e.gt_rotation_deg);
     ++r.pairs;
   }
   if (r.pairs > 0) {
@@ -137,6 +141,7 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     r.rotation_both_median_deg = median(rot_both);
     r.rotation_both_under_15 = share_under_15(rot_both);
     r.translation_both_median_deg = median(trans_both);
+    r.rotation_both_scale = median(scale_both);
   }
   r.seconds = timer.seconds();
   return r;
@@ -146,10 +151,11 @@ std::string validation_summary(const ValidationResult& r) {
   return fmt::format(
       "{} pairs: loss {:.4f}, pointmap error {:.4f} (rel) {:.1f} mm, rotation median {:.2f} deg, under 15 deg "
       "{:.1f}%, translation-direction median {:.2f} deg, PnP failures {}; both directions (as infer): rotation "
-      "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg",
+      "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale "
+      "(estimated / true angle, median) {:.2f}",
       r.pairs, r.loss, r.pointmap_rel_error, r.pointmap_error_mm, r.rotation_median_deg, 100.0 * r.rotation_under_15,
       r.translation_median_deg, r.pnp_failures, r.rotation_both_median_deg, 100.0 * r.rotation_both_under_15,
-      r.translation_both_median_deg);
+      r.translation_both_median_deg, r.rotation_both_scale);
 }
 
 }  // namespace host3r::train

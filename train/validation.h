@@ -37,6 +37,9 @@ struct ValidationResult {
   double rotation_both_median_deg = 0;
   double rotation_both_under_15 = 0;
   double translation_both_median_deg = 0;
+  // Median over pairs >= 5 deg apart of (estimated / true) rotation angle, both directions:
+  // 1 = unbiased; below 1 = the network shrinks rotations (0 when no pair qualifies).
+  double rotation_both_scale = 0;
   double seconds = 0;
 };
 
@@ -47,6 +50,8 @@ struct PairPoseErrors {
   bool forward_ok = false;
   double rotation_deg = 180, translation_deg = 180;            // order (A, B) alone
   double rotation_both_deg = 180, translation_both_deg = 180;  // mean of both directions
+  double gt_rotation_deg = 0;         // angle of the true relative rotation
+  double rotation_both_angle_deg = -1;  // angle of the both-directions estimate (-1 = both failed)
 };
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
                                 const float* own_b, const float* a_in_b, const float* conf_a);
