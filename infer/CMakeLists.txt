@@ -5,6 +5,7 @@ host3r_add_library(infer
     global_poses.cpp
     pair_graph.cpp
     pnp.cpp
+    procrustes.cpp
     robust_kernel.cpp
     rotation_averaging.cpp
     synthetic_scene.cpp
@@ -31,6 +32,7 @@ host3r_add_test(infer
     global_poses_test.cpp
     pair_graph_test.cpp
     pnp_test.cpp
+    procrustes_test.cpp
     rotation_averaging_test.cpp
     translation_averaging_test.cpp
   DEPS host3r::infer
@@ -42,6 +44,11 @@ host3r_add_test(infer_run
   TIMEOUT 120)
 if(TARGET test_infer_run)
   target_compile_definitions(test_infer_run PRIVATE HOST3R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
+  add_test(NAME infer_cli COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
+           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_infer_test.cmake)
+  set_tests_properties(infer_cli PROPERTIES LABELS "infer;cli" TIMEOUT 120)
 endif()
 
 # GCC 12 reports false (maybe-)uninitialized warnings inside Eigen's AVX-512 kernels

@@ -15,6 +15,7 @@ int cmd_infer(int argc, char** argv) {
   infer::InferCommand c;
   std::string robust, rotation_robust = "none", translation_robust = "huber", translation_scale = "measured";
   std::string direction = "mean";
+  std::string relative_pose = "procrustes";
   int threads = 0;
   app.add_option("--frames", c.frames, "image folder (numbered files) or video file")->required();
   app.add_option("--masks", c.masks, "mask folder (same frame numbers, non-zero = hand-object)");
@@ -39,6 +40,11 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--direction", direction,
                  "pair measurement from the two PnP directions: mean (their midpoint) | best (more inliers)")
       ->check(CLI::IsMember({"mean", "best"}))
+      ->capture_default_str();
+  app.add_option("--relative-pose", relative_pose,
+                 "pose of a directed pair: pnp (PnP RANSAC of view b's points in camera a on b's pixels) | procrustes "
+                 "(3-D alignment of view b's two pointmaps; PnP still verifies the pair)")
+      ->check(CLI::IsMember({"pnp", "procrustes"}))
       ->capture_default_str();
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
@@ -84,6 +90,8 @@ int cmd_infer(int argc, char** argv) {
   c.options.global.translation.robust = kernel(!robust.empty() && !trans_given ? robust : translation_robust);
   c.options.global.translation.scale =
       translation_scale == "measured" ? infer::TranslationScale::kMeasured : infer::TranslationScale::kPerEdge;
+  c.options.direction = direction == "best" ? infer::EdgeDirection::kBest : infer::EdgeDirection::kMean;
+  c.options.relative_pose = relative_pose == "procrustes" ? infer::RelativePose::kProcrustes : infer::RelativePose::kPnp;
   if (threads > 0) nn::set_num_threads(threads);
   infer::run_infer_command(c);
   return 0;

@@ -203,6 +203,8 @@ json directed_json(const DirectedPnp& d) {
   json j = {{"ok", d.ok}, {"correspondences", d.num_correspondences}, {"inliers", d.num_inliers},
             {"mean_confidence", d.mean_confidence}};
   if (d.ok) j["cam_b_from_cam_a"] = pose_json(d.cam_b_from_cam_a);
+  if (d.ok) j["pose_from"] = relative_pose_name(d.pose_from);
+  if (!d.procrustes_failure.empty()) j["procrustes_failure"] = d.procrustes_failure;
   if (!d.ok) j["failure"] = d.failure;
   return j;
 }

@@ -6,6 +6,7 @@
 #include "core/util/timer.h"
 #include "core/util/stats.h"
 #include "infer/focal.h"
+#include "infer/procrustes.h"
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +15,7 @@
 namespace host3r::infer {
 
 const char* edge_direction_name(EdgeDirection d) { return d == EdgeDirection::kMean ? "mean" : "best"; }
+const char* relative_pose_name(RelativePose p) { return p == RelativePose::kPnp ? "pnp" : "procrustes"; }
 
 void InferOptions::check() const {
   if (batch_size < 1) core::throw_input_error("batch_size: expected >= 1, got {}", batch_size);
@@ -90,6 +92,20 @@ DirectedPnp directed_pnp(const PairPointmaps& pm, const core::PinholeCamera& cam
   d.num_inliers = r.num_inliers;
   d.mean_confidence = 0.5 * (mean_over_mask(pm.conf_a, mask_a) + mean_over_mask(pm.conf_b, mask_b));
   return d;
+}
+
+// Direction (a, b) whose PnP succeeded: its pose from the alignment of view b's pointmaps of
+// the orders (a, b) and (b, a) (stage 2, kProcrustes).
+void apply_procrustes(DirectedPnp& d, const PairPointmaps& ab, const PairPointmaps& ba,
+                      const std::vector<uint8_t>& mask_b) {
+  if (!d.ok) return;
+  const ProcrustesPose a = relative_pose_by_alignment(ba.pts_a, ab.pts_b_in_a, ab.conf_b, mask_b);
+  if (!a.ok) {
+    d.procrustes_failure = a.failure;
+    return;
+  }
+  d.cam_b_from_cam_a = a.cam_a_from_cam_b.inverse();
+  d.pose_from = RelativePose::kProcrustes;
 }
 
 struct StageTimer {
@@ -177,8 +193,29 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
     }
     core::Progress progress("pairs (network + PnP)", static_cast<int64_t>(todo.size()), progress_options);
     std::vector<std::pair<int, int>> batch;
+    // kProcrustes: a direction's pointmaps wait here until its reverse is handled (both
+    // directions of a pair are queued together, so this holds at most a batch).
+    std::map<std::pair<int, int>, PairPointmaps> waiting;
+    auto align = [&](const std::pair<int, int>& d, const PairPointmaps& ab, const PairPointmaps& ba) {
+      apply_procrustes(pnp[d], ab, ba, masks[d.second]);
+    };
     auto handle = [&](const std::pair<int, int>& d, const PairPointmaps& pm) {
       pnp[d] = directed_pnp(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
+      if (options.relative_pose == RelativePose::kProcrustes) {
+        const std::pair<int, int> rev{d.second, d.first};
+        if (pnp.count(rev)) {
+          auto w = waiting.find(rev);
+          const PairPointmaps* other = w != waiting.end() ? &w->second : nullptr;
+          if (!other)
+            if (auto a = adjacent.find(rev); a != adjacent.end()) other = &a->second;
+          HOST3R_CHECK(other != nullptr);
+          align(d, pm, *other);
+          align(rev, *other, pm);
+          if (w != waiting.end()) waiting.erase(w);
+        } else if (!adjacent.count(d)) {
+          waiting.emplace(d, pm);
+        }
+      }
       progress.advance();
     };
     auto flush = [&]() {
@@ -197,6 +234,7 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
     }
     flush();
     progress.finish();
+    HOST3R_CHECK(waiting.empty());
     for (auto [i, j] : pairs) {
       EdgeRecord rec;
       rec.i = i;
@@ -284,9 +322,15 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
         auto it = adjacent.find({f, g});
         if (it == adjacent.end() || !result.frames[g].cam_from_world) continue;
         auto known = pnp.find({f, g});
-        const DirectedPnp d = known != pnp.end()
-                                  ? known->second
-                                  : directed_pnp(it->second, result.camera(g), masks[f], masks[g], options.pnp);
+        DirectedPnp d;
+        if (known != pnp.end()) {
+          d = known->second;
+        } else {
+          d = directed_pnp(it->second, result.camera(g), masks[f], masks[g], options.pnp);
+          if (options.relative_pose == RelativePose::kProcrustes)
+            if (auto rev = adjacent.find({g, f}); rev != adjacent.end())
+              apply_procrustes(d, it->second, rev->second, masks[g]);
+        }
         const double t_pair = d.cam_b_from_cam_a.translation.norm();
         if (!d.ok || !(t_pair > 0.0)) continue;
         const Eigen::Vector3d cf = fr.cam_from_world->inverse().translation;

@@ -22,6 +22,11 @@
 //     Either way the edge's statistics (inliers, ratio, confidence) are those of the direction
 //     with more inliers. (bench/e2e, phase-3 step-41,000 model: the mean's median edge
 //     rotation error was 47.5 / 44.1 / 79.9 deg on three sequences, 49.4 / 56.7 / 88.2 kBest.)
+//     relative_pose = kProcrustes: a direction whose PnP succeeded takes its pose (rotation and
+//     translation, same units) from the 3-D alignment of view b's two pointmaps instead
+//     (infer/procrustes.h: b in camera b from the order (b, a) onto b in camera a from (a, b));
+//     PnP's inliers still verify the pair (the edge filter below); a failed alignment keeps
+//     the PnP pose (DirectedPnp::pose_from says which).
 //  3. Edge filter (replaces the paper's learned pair classifier; the network's own outputs):
 //     drop an edge when PnP failed, when it has < filter.min_inliers inliers or an inlier
 //     ratio < filter.min_inlier_ratio, or when its mean confidence over the masks (view a's
@@ -52,6 +57,8 @@ namespace host3r::infer {
 
 enum class EdgeDirection { kMean, kBest };
 const char* edge_direction_name(EdgeDirection d);
+enum class RelativePose { kPnp, kProcrustes };
+const char* relative_pose_name(RelativePose p);
 
 struct InferOptions {
   // Defaults of the command, chosen on the network's own edges (held-out tuning sequences,
@@ -73,6 +80,9 @@ struct InferOptions {
   bool shared_focal = false;
   double known_focal = 0.0;    // > 0: every frame's focal, network-input pixels (no estimation)
   EdgeDirection direction = EdgeDirection::kMean;  // see stage 2
+  // See stage 2. kProcrustes, measured on the tuning sequences with the shipped model:
+  // RRE 39.0 -> 30.6 deg (seq_2001) and 66.6 -> 39.1 deg (seq_2002) against kPnp.
+  RelativePose relative_pose = RelativePose::kProcrustes;
   int batch_size = 8;          // directed pairs per forward pass
   PnpOptions pnp;
   EdgeFilterOptions filter;
@@ -89,6 +99,8 @@ struct DirectedPnp {
   int num_inliers = 0;
   double mean_confidence = 0.0;
   std::string failure;
+  RelativePose pose_from = RelativePose::kPnp;  // what gave cam_b_from_cam_a
+  std::string procrustes_failure;               // relative_pose = kProcrustes and it failed
 };
 
 struct EdgeRecord {

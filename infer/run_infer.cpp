@@ -261,6 +261,7 @@ InferResult run_infer_command(const InferCommand& command) {
         {"pair_selection", selection_name(options.pairs)},
         {"pair_k", options.pair_k},
         {"direction", edge_direction_name(options.direction)},
+        {"relative_pose", relative_pose_name(options.relative_pose)},
         {"shared_focal", options.shared_focal},
         {"focal_px", command.focal_px},
         {"known_focal_network_px", options.known_focal},

@@ -274,20 +274,34 @@ class RotatedForward final : public PointmapSource {
   Eigen::Matrix3f error_;
 };
 
-TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {
-  core::Rng rng(11);
-  OrbitSceneOptions scene;
-  scene.num_frames = 5;
-  scene.distance_jitter = 0.0;
-  const std::vector<core::Rigid3d> cams = make_orbit_cameras(scene, rng);
-  const core::PinholeCamera cam{64, 48, 60.0, 60.0, 32.0, 24.0};
+// GT pointmaps of a sphere (radius 0.2 about `centre`) seen by `frames` orbit cameras,
+// 64 x 48 with focal 60.
+struct OrbitSphere {
+  std::vector<core::Rigid3d> cams;
+  core::PinholeCamera cam{64, 48, 60.0, 60.0, 32.0, 24.0};
   std::vector<std::vector<float>> depths;
-  for (const core::Rigid3d& c : cams) {
-    const core::Pointmap pm = sphere_pointmap(cam, c, Eigen::Vector3d::Zero(), 0.2);
+};
+OrbitSphere orbit_sphere(int frames, uint64_t seed, const Eigen::Vector3d& centre) {
+  core::Rng rng(seed);
+  OrbitSceneOptions scene;
+  scene.num_frames = frames;
+  scene.distance_jitter = 0.0;
+  OrbitSphere o;
+  o.cams = make_orbit_cameras(scene, rng);
+  for (const core::Rigid3d& c : o.cams) {
+    const core::Pointmap pm = sphere_pointmap(o.cam, c, centre, 0.2);
     std::vector<float> d(pm.num_pixels());
     for (size_t p = 0; p < d.size(); ++p) d[p] = pm.xyz[3 * p + 2];
-    depths.push_back(std::move(d));
+    o.depths.push_back(std::move(d));
   }
+  return o;
+}
+
+TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {
+  const OrbitSphere o = orbit_sphere(5, 11, Eigen::Vector3d::Zero());
+  const std::vector<core::Rigid3d>& cams = o.cams;
+  const core::PinholeCamera& cam = o.cam;
+  const std::vector<std::vector<float>>& depths = o.depths;
   DepthPointmaps gt(depths, std::vector<core::PinholeCamera>(cams.size(), cam), cams);
   const double delta = 12.0;  // degrees
   RotatedForward source(gt, core::so3::exp(Eigen::Vector3d(0.3, -0.8, 0.5).normalized() * delta * M_PI / 180.0));
@@ -318,6 +332,47 @@ TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {
       }
     }
   }
+}
+
+// A wrong focal biases PnP (it reprojects view b's points with the wrong camera) but not the
+// 3-D alignment of view b's two pointmaps, which needs none.
+TEST(InferPipeline, ProcrustesPoseNeedsNoFocal) {
+  const OrbitSphere o = orbit_sphere(4, 12, Eigen::Vector3d(0.02, -0.01, 0.0));
+  const std::vector<core::Rigid3d>& cams = o.cams;
+  const core::PinholeCamera& cam = o.cam;
+  const std::vector<std::vector<float>>& depths = o.depths;
+  DepthPointmaps gt(depths, std::vector<core::PinholeCamera>(cams.size(), cam), cams);
+  InferOptions options;
+  options.progress = false;
+  options.known_focal = 0.7 * cam.fx;
+  options.pnp.reprojection_px = 50.0;  // keep the wrong-focal PnP's pixels as inliers
+  const std::vector<std::vector<uint8_t>> masks(cams.size());
+  double worst_pnp = 0.0, worst_procrustes = 0.0;
+  for (const RelativePose pose : {RelativePose::kPnp, RelativePose::kProcrustes}) {
+    options.relative_pose = pose;
+    const InferResult r = run_inference(gt, masks, options);
+    ASSERT_EQ(r.edges.size(), 6u);
+    for (const EdgeRecord& e : r.edges) {
+      ASSERT_TRUE(e.forward.ok && e.backward.ok) << e.i << "-" << e.j;
+      EXPECT_EQ(e.forward.pose_from, pose);
+      EXPECT_EQ(e.backward.pose_from, pose);
+      const core::Rigid3d truth = cams[e.i] * cams[e.j].inverse();
+      const double err = core::rotation_distance(e.edge.cam_i_from_cam_j, truth) * 180.0 / M_PI;
+      const double terr = std::acos(std::clamp(
+          e.edge.cam_i_from_cam_j.translation.normalized().dot(truth.translation.normalized()), -1.0, 1.0));
+      double& worst = pose == RelativePose::kPnp ? worst_pnp : worst_procrustes;
+      worst = std::max(worst, err);
+      if (pose == RelativePose::kProcrustes) {
+        EXPECT_LT(err, 0.05) << e.i << "-" << e.j;
+        EXPECT_LT(terr * 180.0 / M_PI, 0.05) << e.i << "-" << e.j;
+        // Units: GT pointmaps are metric, so the translation is the true one.
+        EXPECT_NEAR(e.edge.cam_i_from_cam_j.translation.norm(), truth.translation.norm(), 1e-4);
+      }
+    }
+  }
+  // The premise: the wrong focal does bias PnP (0.54 deg at worst on these edges).
+  EXPECT_GT(worst_pnp, 0.3);
+  EXPECT_GT(worst_pnp, 10.0 * worst_procrustes);
 }
 
 TEST(HandObjectCrop, CentredAspectKeptAndTheUnionInside) {

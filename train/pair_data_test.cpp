@@ -159,6 +159,9 @@ TEST_F(PairDataTest, ValidationPoseOfExactPointmaps) {
     // ValidationResult::rotation_both_scale reports).
     ASSERT_GT(exact.gt_rotation_deg, 10.0) << "scene " << k;
     EXPECT_NEAR(exact.rotation_both_angle_deg, exact.gt_rotation_deg, 2.0) << "scene " << k;
+    // 3-D alignment needs no focal or principal point: exact up to float rounding.
+    EXPECT_LT(exact.rotation_procrustes_deg, 0.05) << "scene " << k;
+    EXPECT_LT(exact.translation_procrustes_deg, 0.05) << "scene " << k;
     const Eigen::Matrix3d r_ab = p.cam1_from_cam2.topLeftCorner<3, 3>().cast<double>();
     const Eigen::Vector3d t_ab = p.cam1_from_cam2.topRightCorner<3, 1>().cast<double>();
     const Eigen::AngleAxisd aa(r_ab);
@@ -178,6 +181,9 @@ TEST_F(PairDataTest, ValidationPoseOfExactPointmaps) {
                                                    a_in_b_half.data(), conf.data());
     EXPECT_NEAR(shrunk.rotation_both_angle_deg, 0.5 * exact.gt_rotation_deg, 2.0) << "scene " << k;
     EXPECT_NEAR(shrunk.rotation_both_deg, 0.5 * exact.gt_rotation_deg, 2.0) << "scene " << k;
+    EXPECT_NEAR(shrunk.rotation_procrustes_angle_deg, 0.5 * exact.gt_rotation_deg, 0.05) << "scene " << k;
+    // One direction off by `delta` (the rotated forward pointmap): the average is delta / 2 off.
+    EXPECT_NEAR(off.rotation_procrustes_deg, 0.5 * delta, 1.0) << "scene " << k;
   }
 }
 

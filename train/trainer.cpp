@@ -111,6 +111,10 @@ nlohmann::json val_record(int64_t step, const ValidationResult& v) {
           {"rotation_both_under_15", v.rotation_both_under_15},
           {"translation_both_median_deg", v.translation_both_median_deg},
           {"rotation_both_scale", v.rotation_both_scale},
+          {"rotation_procrustes_median_deg", v.rotation_procrustes_median_deg},
+          {"rotation_procrustes_under_15", v.rotation_procrustes_under_15},
+          {"translation_procrustes_median_deg", v.translation_procrustes_median_deg},
+          {"rotation_procrustes_scale", v.rotation_procrustes_scale},
           {"seconds", v.seconds}};
 }
 

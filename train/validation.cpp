@@ -11,6 +11,7 @@
 #include "core/util/stats.h"
 #include "infer/focal.h"
 #include "infer/pnp.h"
+#include "infer/procrustes.h"
 #include "train/loss.h"
 
 namespace host3r::train {
@@ -29,6 +30,12 @@ double share_under_15(const std::vector<double>& v) {
   return v.empty() ? 0.0 : double(std::count_if(v.begin(), v.end(), [](double x) { return x < 15.0; })) / v.size();
 }
 
+core::Pointmap to_pointmap(const float* xyz, int w, int h) {
+  core::Pointmap pm(w, h);
+  std::copy(xyz, xyz + 3 * size_t(w) * size_t(h), pm.xyz.begin());
+  return pm;
+}
+
 // cam_A_from_cam_B by PnP from one order (A, B) of a pair: view B's own pointmap `own_b` (from
 // the other order) gives its focal by Weiszfeld over B's valid pixels, then PnP-RANSAC of
 // `b_in_a` over those pixels whose confidence exceeds min(3, their median) (infer/pnp.h's
@@ -36,9 +43,7 @@ double share_under_15(const std::vector<double>& v) {
 std::optional<core::Rigid3d> pnp_pose(const float* own_b, const float* b_in_a, const float* conf_b,
                                       const std::vector<uint8_t>& valid_b, int w, int h) {
   const int n = w * h;
-  core::Pointmap own(w, h), other(w, h);
-  std::copy(own_b, own_b + 3 * n, own.xyz.begin());
-  std::copy(b_in_a, b_in_a + 3 * n, other.xyz.begin());
+  const core::Pointmap own = to_pointmap(own_b, w, h), other = to_pointmap(b_in_a, w, h);
   const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(own, valid_b);
   if (!f.ok()) return std::nullopt;
   std::vector<float> conf(size_t(n), 0.0f);
@@ -47,6 +52,17 @@ std::optional<core::Rigid3d> pnp_pose(const float* own_b, const float* b_in_a, c
   const infer::PnpResult pnp = infer::relative_pose_from_pointmap(other, conf, cam, infer::PnpOptions{});
   if (!pnp.ok) return std::nullopt;
   return pnp.cam1_from_cam2;
+}
+
+// cam_A_from_cam_B by 3-D alignment of view B's own pointmap onto its points in camera A.
+std::optional<core::Rigid3d> procrustes_pose(const float* own_b, const float* b_in_a, const float* conf_b,
+                                             const std::vector<uint8_t>& valid_b, int w, int h) {
+  const int n = w * h;
+  const core::Pointmap own = to_pointmap(own_b, w, h), other = to_pointmap(b_in_a, w, h);
+  const infer::ProcrustesPose a =
+      infer::relative_pose_by_alignment(own, other, std::span<const float>(conf_b, size_t(n)), valid_b);
+  if (!a.ok) return std::nullopt;
+  return a.cam_a_from_cam_b;
 }
 
 }  // namespace
@@ -68,6 +84,20 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
     e.rotation_deg = core::so3::geodesic_distance(forward->rotation, r_gt) * 180.0 / M_PI;
     e.translation_deg = angle_deg(forward->translation, t_gt);
   }
+  // As infer --relative-pose procrustes: the alignment pose where PnP succeeded (PnP's where the
+  // alignment fails), then both directions averaged.
+  std::optional<core::Rigid3d> pf = forward, pb = backward;
+  if (forward)
+    if (auto a = procrustes_pose(own_b, b_in_a, conf_b, p.valid2, w, h)) pf = *a;
+  if (backward)
+    if (auto a = procrustes_pose(own_a, a_in_b, conf_a, p.valid1, w, h)) pb = a->inverse();
+  std::optional<core::Rigid3d> proc = pf ? pf : pb;
+  if (pf && pb) proc = infer::mean_relative_pose(*pf, *pb);
+  if (proc) {
+    e.rotation_procrustes_deg = core::so3::geodesic_distance(proc->rotation, r_gt) * 180.0 / M_PI;
+    e.translation_procrustes_deg = angle_deg(proc->translation, t_gt);
+    e.rotation_procrustes_angle_deg = Eigen::AngleAxisd(proc->rotation).angle() * 180.0 / M_PI;
+  }
   if (both) {
     e.rotation_both_deg = core::so3::geodesic_distance(both->rotation, r_gt) * 180.0 / M_PI;
     e.translation_both_deg = angle_deg(both->translation, t_gt);
@@ -79,7 +109,7 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
 ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha) {
   core::Timer timer;
   ValidationResult r;
-  std::vector<double> rot, trans, rot_both, trans_both, scale_both;
+  std::vector<double> rot, trans, rot_both, trans_both, scale_both, rot_proc, trans_proc, scale_proc;
   for (const PairSample& p : pairs) {
     const Batch b = collate({p, p.swapped()}, false);
     const nn::PairOutput out = net.infer(b.img1, b.img2);
@@ -129,6 +159,10 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     trans_both.push_back(e.translation_both_deg);
     if (e.gt_rotation_deg >= 5.0 && e.rotation_both_angle_deg >= 0.0)
       scale_both.push_back(e.rotation_both_angle_deg / e.gt_rotation_deg);
+    rot_proc.push_back(e.rotation_procrustes_deg);
+    trans_proc.push_back(e.translation_procrustes_deg);
+    if (e.gt_rotation_deg >= 5.0 && e.rotation_procrustes_angle_deg >= 0.0)
+      scale_proc.push_back(e.rotation_procrustes_angle_deg / e.gt_rotation_deg);
     ++r.pairs;
   }
   if (r.pairs > 0) {
@@ -142,6 +176,10 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     r.rotation_both_under_15 = share_under_15(rot_both);
     r.translation_both_median_deg = median(trans_both);
     r.rotation_both_scale = median(scale_both);
+    r.rotation_procrustes_median_deg = median(rot_proc);
+    r.rotation_procrustes_under_15 = share_under_15(rot_proc);
+    r.translation_procrustes_median_deg = median(trans_proc);
+    r.rotation_procrustes_scale = median(scale_proc);
   }
   r.seconds = timer.seconds();
   return r;
@@ -152,10 +190,12 @@ std::string validation_summary(const ValidationResult& r) {
       "{} pairs: loss {:.4f}, pointmap error {:.4f} (rel) {:.1f} mm, rotation median {:.2f} deg, under 15 deg "
       "{:.1f}%, translation-direction median {:.2f} deg, PnP failures {}; both directions (as infer): rotation "
       "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale "
-      "(estimated / true angle, median) {:.2f}",
+      "(estimated / true angle, median) {:.2f}; by 3-D alignment (infer --relative-pose procrustes): rotation "
+      "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale {:.2f}",
       r.pairs, r.loss, r.pointmap_rel_error, r.pointmap_error_mm, r.rotation_median_deg, 100.0 * r.rotation_under_15,
       r.translation_median_deg, r.pnp_failures, r.rotation_both_median_deg, 100.0 * r.rotation_both_under_15,
-      r.translation_both_median_deg, r.rotation_both_scale);
+      r.translation_both_median_deg, r.rotation_both_scale, r.rotation_procrustes_median_deg,
+      100.0 * r.rotation_procrustes_under_15, r.translation_procrustes_median_deg, r.rotation_procrustes_scale);
 }
 
 }  // namespace host3r::train

@@ -40,6 +40,13 @@ struct ValidationResult {
   // Median over pairs >= 5 deg apart of (estimated / true) rotation angle, both directions:
   // 1 = unbiased; below 1 = the network shrinks rotations (0 when no pair qualifies).
   double rotation_both_scale = 0;
+  // The same pairs measured as `host3r infer --relative-pose procrustes` measures them: each
+  // direction whose PnP succeeded takes the 3-D alignment pose (infer/procrustes.h), then
+  // both directions averaged.
+  double rotation_procrustes_median_deg = 0;
+  double rotation_procrustes_under_15 = 0;
+  double translation_procrustes_median_deg = 0;
+  double rotation_procrustes_scale = 0;
   double seconds = 0;
 };
 
@@ -52,6 +59,9 @@ struct PairPoseErrors {
   double rotation_both_deg = 180, translation_both_deg = 180;  // mean of both directions
   double gt_rotation_deg = 0;         // angle of the true relative rotation
   double rotation_both_angle_deg = -1;  // angle of the both-directions estimate (-1 = both failed)
+  // Both directions, each by 3-D alignment where its PnP succeeded (see ValidationResult).
+  double rotation_procrustes_deg = 180, translation_procrustes_deg = 180;
+  double rotation_procrustes_angle_deg = -1;
 };
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
                                 const float* own_b, const float* a_in_b, const float* conf_a);
