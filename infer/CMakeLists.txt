@@ -41,7 +41,7 @@ host3r_add_test(infer
 host3r_add_test(infer_run
   SOURCES run_infer_test.cpp
   DEPS host3r::infer_run host3r::eval nlohmann_json::nlohmann_json PkgConfig::HOST3R_LIBAV
-  TIMEOUT 120)
+  TIMEOUT 300)  # ~10 s here; 100+ s under ASan + UBSan on a loaded machine
 if(TARGET test_infer_run)
   target_compile_definitions(test_infer_run PRIVATE HOST3R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

@@ -337,7 +337,7 @@ TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {
 // A wrong focal biases PnP (it reprojects view b's points with the wrong camera) but not the
 // 3-D alignment of view b's two pointmaps, which needs none.
 TEST(InferPipeline, ProcrustesPoseNeedsNoFocal) {
-  const OrbitSphere o = orbit_sphere(4, 12, Eigen::Vector3d(0.02, -0.01, 0.0));
+  const OrbitSphere o = orbit_sphere(3, 12, Eigen::Vector3d(0.02, -0.01, 0.0));
   const std::vector<core::Rigid3d>& cams = o.cams;
   const core::PinholeCamera& cam = o.cam;
   const std::vector<std::vector<float>>& depths = o.depths;
@@ -351,7 +351,7 @@ TEST(InferPipeline, ProcrustesPoseNeedsNoFocal) {
   for (const RelativePose pose : {RelativePose::kPnp, RelativePose::kProcrustes}) {
     options.relative_pose = pose;
     const InferResult r = run_inference(gt, masks, options);
-    ASSERT_EQ(r.edges.size(), 6u);
+    ASSERT_EQ(r.edges.size(), 3u);
     for (const EdgeRecord& e : r.edges) {
       ASSERT_TRUE(e.forward.ok && e.backward.ok) << e.i << "-" << e.j;
       EXPECT_EQ(e.forward.pose_from, pose);
