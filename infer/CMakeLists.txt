@@ -36,7 +36,7 @@ host3r_add_test(infer
     rotation_averaging_test.cpp
     translation_averaging_test.cpp
   DEPS host3r::infer
-  TIMEOUT 120)
+  TIMEOUT 300)  # ~3 s here; 120+ s under ASan + UBSan on a loaded machine
 
 host3r_add_test(infer_run
   SOURCES run_infer_test.cpp
