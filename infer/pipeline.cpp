@@ -196,9 +196,6 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
     // kProcrustes: a direction's pointmaps wait here until its reverse is handled (both
     // directions of a pair are queued together, so this holds at most a batch).
     std::map<std::pair<int, int>, PairPointmaps> waiting;
-    auto align = [&](const std::pair<int, int>& d, const PairPointmaps& ab, const PairPointmaps& ba) {
-      apply_procrustes(pnp[d], ab, ba, masks[d.second]);
-    };
     auto handle = [&](const std::pair<int, int>& d, const PairPointmaps& pm) {
       pnp[d] = directed_pnp(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
       if (options.relative_pose == RelativePose::kProcrustes) {
@@ -209,8 +206,8 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
           if (!other)
             if (auto a = adjacent.find(rev); a != adjacent.end()) other = &a->second;
           HOST3R_CHECK(other != nullptr);
-          align(d, pm, *other);
-          align(rev, *other, pm);
+          apply_procrustes(pnp[d], pm, *other, masks[d.second]);
+          apply_procrustes(pnp[rev], *other, pm, masks[rev.second]);
           if (w != waiting.end()) waiting.erase(w);
         } else if (!adjacent.count(d)) {
           waiting.emplace(d, pm);

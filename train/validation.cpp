@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <span>
+#include <utility>
 
 #include "core/geometry/so3.h"
 #include "core/util/timer.h"
@@ -36,73 +38,78 @@ core::Pointmap to_pointmap(const float* xyz, int w, int h) {
   return pm;
 }
 
-// cam_A_from_cam_B by PnP from one order (A, B) of a pair: view B's own pointmap `own_b` (from
-// the other order) gives its focal by Weiszfeld over B's valid pixels, then PnP-RANSAC of
-// `b_in_a` over those pixels whose confidence exceeds min(3, their median) (infer/pnp.h's
-// confidence_threshold and confidence_quantile defaults); nullopt = failed.
-std::optional<core::Rigid3d> pnp_pose(const float* own_b, const float* b_in_a, const float* conf_b,
-                                      const std::vector<uint8_t>& valid_b, int w, int h) {
-  const int n = w * h;
-  const core::Pointmap own = to_pointmap(own_b, w, h), other = to_pointmap(b_in_a, w, h);
-  const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(own, valid_b);
+// One order (A, B) of a pair, as both pose rules read it: view B's own pointmap (from the
+// other order), its points in camera A, their confidences and B's valid pixels.
+struct Direction {
+  core::Pointmap own_b, b_in_a;
+  std::span<const float> conf_b;
+  const std::vector<uint8_t>& valid_b;
+  Direction(const float* own, const float* other, const float* conf, const std::vector<uint8_t>& valid, int w, int h)
+      : own_b(to_pointmap(own, w, h)), b_in_a(to_pointmap(other, w, h)), conf_b(conf, size_t(w) * size_t(h)),
+        valid_b(valid) {}
+};
+
+// cam_A_from_cam_B by PnP: view B's own pointmap gives its focal by Weiszfeld over B's valid
+// pixels, then PnP-RANSAC of b_in_a over those pixels whose confidence exceeds min(3, their
+// median) (infer/pnp.h's confidence_threshold and confidence_quantile defaults); nullopt = failed.
+std::optional<core::Rigid3d> pnp_pose(const Direction& d) {
+  const int w = d.own_b.width, h = d.own_b.height;
+  const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(d.own_b, d.valid_b);
   if (!f.ok()) return std::nullopt;
-  std::vector<float> conf(size_t(n), 0.0f);
-  for (int i = 0; i < n; ++i) conf[size_t(i)] = valid_b[size_t(i)] ? conf_b[i] : 0.0f;
+  std::vector<float> conf(d.conf_b.size(), 0.0f);
+  for (size_t i = 0; i < conf.size(); ++i) conf[i] = d.valid_b[i] ? d.conf_b[i] : 0.0f;
   const core::PinholeCamera cam{w, h, f.focal, f.focal, w / 2.0, h / 2.0};
-  const infer::PnpResult pnp = infer::relative_pose_from_pointmap(other, conf, cam, infer::PnpOptions{});
+  const infer::PnpResult pnp = infer::relative_pose_from_pointmap(d.b_in_a, conf, cam, infer::PnpOptions{});
   if (!pnp.ok) return std::nullopt;
   return pnp.cam1_from_cam2;
 }
 
-// cam_A_from_cam_B by 3-D alignment of view B's own pointmap onto its points in camera A.
-std::optional<core::Rigid3d> procrustes_pose(const float* own_b, const float* b_in_a, const float* conf_b,
-                                             const std::vector<uint8_t>& valid_b, int w, int h) {
-  const int n = w * h;
-  const core::Pointmap own = to_pointmap(own_b, w, h), other = to_pointmap(b_in_a, w, h);
-  const infer::ProcrustesPose a =
-      infer::relative_pose_by_alignment(own, other, std::span<const float>(conf_b, size_t(n)), valid_b);
-  if (!a.ok) return std::nullopt;
-  return a.cam_a_from_cam_b;
+// As infer --relative-pose procrustes: where PnP succeeded, cam_A_from_cam_B by 3-D alignment
+// of view B's own pointmap onto its points in camera A (PnP's pose where the alignment fails).
+std::optional<core::Rigid3d> procrustes_pose(const Direction& d, const std::optional<core::Rigid3d>& pnp) {
+  if (!pnp) return std::nullopt;
+  const infer::ProcrustesPose a = infer::relative_pose_by_alignment(d.own_b, d.b_in_a, d.conf_b, d.valid_b);
+  return a.ok ? a.cam_a_from_cam_b : *pnp;
 }
+
+// The pair's measurement from its two directions (both as cam_A_from_cam_B): their mean, or
+// the one that exists.
+std::optional<core::Rigid3d> averaged(const std::optional<core::Rigid3d>& forward,
+                                      const std::optional<core::Rigid3d>& backward) {
+  if (forward && backward) return infer::mean_relative_pose(*forward, *backward);
+  return forward ? forward : backward;
+}
+
+std::optional<core::Rigid3d> inverted(const std::optional<core::Rigid3d>& pose) {
+  return pose ? std::optional<core::Rigid3d>(pose->inverse()) : std::nullopt;
+}
+
+double angle_of_deg(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle() * 180.0 / M_PI; }
 
 }  // namespace
 
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
                                 const float* own_b, const float* a_in_b, const float* conf_a) {
   const int w = p.width, h = p.height;
-  const std::optional<core::Rigid3d> forward = pnp_pose(own_b, b_in_a, conf_b, p.valid2, w, h);
-  std::optional<core::Rigid3d> backward = pnp_pose(own_a, a_in_b, conf_a, p.valid1, w, h);
-  if (backward) backward = backward->inverse();
+  const Direction ab(own_b, b_in_a, conf_b, p.valid2, w, h), ba(own_a, a_in_b, conf_a, p.valid1, w, h);
+  const std::optional<core::Rigid3d> forward = pnp_pose(ab), backward_ba = pnp_pose(ba);
+  const std::optional<core::Rigid3d> backward = inverted(backward_ba);
   const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
   const Eigen::Vector3d t_gt = p.cam1_from_cam2.topRightCorner<3, 1>();
   PairPoseErrors e;
   e.forward_ok = forward.has_value();
-  e.gt_rotation_deg = Eigen::AngleAxisd(r_gt).angle() * 180.0 / M_PI;
-  std::optional<core::Rigid3d> both = forward ? forward : backward;
-  if (forward && backward) both = infer::mean_relative_pose(*forward, *backward);
-  if (forward) {
-    e.rotation_deg = core::so3::geodesic_distance(forward->rotation, r_gt) * 180.0 / M_PI;
-    e.translation_deg = angle_deg(forward->translation, t_gt);
-  }
-  // As infer --relative-pose procrustes: the alignment pose where PnP succeeded (PnP's where the
-  // alignment fails), then both directions averaged.
-  std::optional<core::Rigid3d> pf = forward, pb = backward;
-  if (forward)
-    if (auto a = procrustes_pose(own_b, b_in_a, conf_b, p.valid2, w, h)) pf = *a;
-  if (backward)
-    if (auto a = procrustes_pose(own_a, a_in_b, conf_a, p.valid1, w, h)) pb = a->inverse();
-  std::optional<core::Rigid3d> proc = pf ? pf : pb;
-  if (pf && pb) proc = infer::mean_relative_pose(*pf, *pb);
-  if (proc) {
-    e.rotation_procrustes_deg = core::so3::geodesic_distance(proc->rotation, r_gt) * 180.0 / M_PI;
-    e.translation_procrustes_deg = angle_deg(proc->translation, t_gt);
-    e.rotation_procrustes_angle_deg = Eigen::AngleAxisd(proc->rotation).angle() * 180.0 / M_PI;
-  }
-  if (both) {
-    e.rotation_both_deg = core::so3::geodesic_distance(both->rotation, r_gt) * 180.0 / M_PI;
-    e.translation_both_deg = angle_deg(both->translation, t_gt);
-    e.rotation_both_angle_deg = Eigen::AngleAxisd(both->rotation).angle() * 180.0 / M_PI;
-  }
+  e.gt_rotation_deg = angle_of_deg(r_gt);
+  // Errors of a measurement: rotation, translation direction and its rotation angle.
+  auto score = [&](const std::optional<core::Rigid3d>& pose, double& rot, double& trans, double* angle) {
+    if (!pose) return;
+    rot = core::so3::geodesic_distance(pose->rotation, r_gt) * 180.0 / M_PI;
+    trans = angle_deg(pose->translation, t_gt);
+    if (angle) *angle = angle_of_deg(pose->rotation);
+  };
+  score(forward, e.rotation_deg, e.translation_deg, nullptr);
+  score(averaged(forward, backward), e.rotation_both_deg, e.translation_both_deg, &e.rotation_both_angle_deg);
+  score(averaged(procrustes_pose(ab, forward), inverted(procrustes_pose(ba, backward_ba))), e.rotation_procrustes_deg,
+        e.translation_procrustes_deg, &e.rotation_procrustes_angle_deg);
   return e;
 }
 
@@ -157,12 +164,12 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     trans.push_back(e.translation_deg);
     rot_both.push_back(e.rotation_both_deg);
     trans_both.push_back(e.translation_both_deg);
-    if (e.gt_rotation_deg >= 5.0 && e.rotation_both_angle_deg >= 0.0)
-      scale_both.push_back(e.rotation_both_angle_deg / e.gt_rotation_deg);
     rot_proc.push_back(e.rotation_procrustes_deg);
     trans_proc.push_back(e.translation_procrustes_deg);
-    if (e.gt_rotation_deg >= 5.0 && e.rotation_procrustes_angle_deg >= 0.0)
-      scale_proc.push_back(e.rotation_procrustes_angle_deg / e.gt_rotation_deg);
+    // Estimated / true angle, for pairs at least 5 deg apart whose measurement exists.
+    for (auto [angle, scales] : {std::pair{e.rotation_both_angle_deg, &scale_both},
+                                 std::pair{e.rotation_procrustes_angle_deg, &scale_proc}})
+      if (e.gt_rotation_deg >= 5.0 && angle >= 0.0) scales->push_back(angle / e.gt_rotation_deg);
     ++r.pairs;
   }
   if (r.pairs > 0) {
