@@ -22,13 +22,14 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(host3r_helpers)
 include(host3r_dependencies)
+include(host3r_layers)
 
 if(HOST3R_BUILD_TESTS)
   enable_testing()
 endif()
 
 # Modules in dependency order; links point downward only.
-set(HOST3R_MODULES core render datagen nn train infer eval recon cli bench)
+set(HOST3R_MODULES core render datagen nn infer train recon eval cli bench)
 foreach(module IN LISTS HOST3R_MODULES)
   if(module STREQUAL "bench" AND NOT HOST3R_BUILD_BENCH)
     continue()
@@ -37,3 +38,6 @@ foreach(module IN LISTS HOST3R_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# Fails the configure step when a library links or includes upward (cmake/host3r_layers.cmake).
+host3r_check_layers()

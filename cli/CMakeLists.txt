@@ -1,16 +1,19 @@
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h @ONLY)
 
+# Every command's body is here (cmd_<name>.cpp, the table in commands.cpp); the libraries below
+# know nothing of the executable.
 add_executable(host3r
   main.cpp
+  commands.cpp
+  cmd_convert.cpp
+  cmd_datagen.cpp
+  cmd_eval.cpp
+  cmd_infer.cpp
   cmd_info.cpp
-  ${PROJECT_SOURCE_DIR}/core/io/cmd_inspect.cpp
-  ${PROJECT_SOURCE_DIR}/eval/cmd_eval.cpp
-  ${PROJECT_SOURCE_DIR}/datagen/cmd_datagen.cpp
-  ${PROJECT_SOURCE_DIR}/render/cmd_render.cpp
-  ${PROJECT_SOURCE_DIR}/nn/model/cmd_convert.cpp
-  ${PROJECT_SOURCE_DIR}/train/cmd_train.cpp
-  ${PROJECT_SOURCE_DIR}/recon/cmd_recon.cpp
-  ${PROJECT_SOURCE_DIR}/infer/cmd_infer.cpp)
+  cmd_inspect.cpp
+  cmd_recon.cpp
+  cmd_render.cpp
+  cmd_train.cpp)
 target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Same -march as the libraries: Eigen's fixed-size types must have one layout across the link.
 target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
@@ -21,4 +24,10 @@ if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
   add_test(NAME cli_help COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r>
            -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
   set_tests_properties(cli_help PROPERTIES LABELS "cli")
+  add_test(NAME render_cli COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render_test.cmake)
+  set_tests_properties(render_cli PROPERTIES LABELS "render;cli" TIMEOUT 60)
+  add_test(NAME infer_cli COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
+           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_infer_test.cmake)
+  set_tests_properties(infer_cli PROPERTIES LABELS "infer;cli" TIMEOUT 120)
 endif()

@@ -13,7 +13,7 @@
 namespace host3r::cli {
 
 int cmd_info(int argc, char** argv) {
-  CLI::App app{"Print version, build options, thread settings and library versions", argv[0]};
+  CLI::App app{command_description("info"), argv[0]};
   bool json = false;
   app.add_flag("--json", json, "Print as JSON");
   CLI11_PARSE(app, argc, argv);

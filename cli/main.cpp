@@ -1,6 +1,5 @@
 #include <fmt/format.h>
 
-#include <array>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -8,25 +7,12 @@
 #include <algorithm>
 #include <vector>
 
-#include "cli/command.h"
 #include "cli/commands.h"
 #include "cli/version.h"
 #include "core/util/check.h"
 
 namespace host3r::cli {
 namespace {
-
-constexpr std::array kCommands = {
-    Command{"info", "Print version, build options, thread settings and library versions", cmd_info},
-    Command{"inspect", "Summarise .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh files (names, shapes, dtypes, stats)", cmd_inspect},
-    Command{"eval", "Evaluate poses and meshes against ground truth (SHOWMe protocol): eval poses|recon|run", cmd_eval},
-    Command{"datagen", "Synthetic data: hand asset, objects, grasps, Multi-View ObMan shards, sequences (see --help)", cmd_datagen},
-    Command{"render", "Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files headless (EGL)", cmd_render},
-    Command{"recon", "Reconstruct a coloured mesh (PLY/OBJ/GLB) from frames, masks, depth and poses: --method vh|tsdf|neural", cmd_recon},
-    Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)", cmd_convert},
-    Command{"train", "Train the pointmap network on Multi-View ObMan shards (resume, validation), or --eval-only a model", cmd_train},
-    Command{"infer", "Global hand-object poses from frames: pairwise pointmaps, PnP, Shonan + translation averaging", cmd_infer},
-};
 
 void print_help(std::FILE* out) {
   std::fprintf(out,
@@ -35,7 +21,7 @@ void print_help(std::FILE* out) {
                "       host3r <command> --help\n\n"
                "Commands:\n",
                kVersion);
-  for (const auto& c : kCommands) {
+  for (const Command& c : commands()) {
     std::fprintf(out, "  %-14.*s %.*s\n", static_cast<int>(c.name.size()), c.name.data(),
                  static_cast<int>(c.summary.size()), c.summary.data());
   }
@@ -72,7 +58,7 @@ int run(int argc, char** argv) {
     std::printf("host3r %s\n", kVersion);
     return 0;
   }
-  for (const auto& c : kCommands) {
+  for (const Command& c : commands()) {
     if (c.name == first) {
       std::string name = fmt::format("host3r {}", c.name);
       argv[1] = name.data();
@@ -81,7 +67,7 @@ int run(int argc, char** argv) {
   }
   std::string hint;
   size_t best = 3;
-  for (const auto& c : kCommands) {
+  for (const Command& c : commands()) {
     const size_t d = edit_distance(first, c.name);
     if (d < best) {
       best = d;

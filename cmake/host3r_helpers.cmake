@@ -21,6 +21,9 @@ function(host3r_add_library name)
   target_include_directories(host3r_${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_compile_options(host3r_${name} PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
   target_link_libraries(host3r_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  if(NOT name MATCHES "_testing$")
+    set_property(GLOBAL APPEND PROPERTY HOST3R_PRODUCT_LIBRARIES host3r_${name})  # cmake/host3r_layers.cmake
+  endif()
 endfunction()
 
 function(host3r_add_test name)

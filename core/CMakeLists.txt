@@ -6,6 +6,7 @@ host3r_add_library(core_util
     util/progress.cpp
     util/rng.cpp
     util/stats.cpp
+    util/svg_plot.cpp
     util/timer.cpp
   DEPS fmt::fmt spdlog::spdlog Threads::Threads)
 

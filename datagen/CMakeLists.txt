@@ -39,14 +39,14 @@ host3r_add_test(datagen_preview
   LABELS render
   TIMEOUT 120)
 # --- Multi-View ObMan generator (scenes, shards, sequences): a separate library because it
-# --- needs the renderer and eval's poses file, which the hand/object/grasp code does not.
+# --- needs the renderer and the poses file, which the hand/object/grasp code does not.
 host3r_add_library(datagen_mv
   SOURCES
     mv_obman.cpp
     mv_shard.cpp
     mv_generate.cpp
     mv_sequence.cpp
-  DEPS host3r::datagen host3r::render host3r::core_io host3r::core_geometry host3r::eval Eigen3::Eigen
+  DEPS host3r::datagen host3r::render host3r::core_io host3r::core_geometry Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
 host3r_add_test(datagen_mv_config

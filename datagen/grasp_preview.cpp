@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/geometry/angles.h"
 #include "core/util/check.h"
 
 namespace host3r::datagen {
@@ -37,8 +38,8 @@ core::ImageU8 grasp_contact_sheet(render::Renderer& renderer, const HandModel& h
   const int cols = static_cast<int>(directions.size());
   const int rows = static_cast<int>(items.size());
   core::ImageU8 sheet(cols * o.tile + (cols + 1) * o.border, rows * o.tile + (rows + 1) * o.border, 3, 255);
-  const render::Intrinsics k = core::PinholeCamera::from_fov_x(o.tile, o.tile, o.fov_deg * std::numbers::pi / 180.0);
-  const double half_fov = 0.5 * o.fov_deg * std::numbers::pi / 180.0;
+  const render::Intrinsics k = core::PinholeCamera::from_fov_x(o.tile, o.tile, core::deg_to_rad(o.fov_deg));
+  const double half_fov = core::deg_to_rad(0.5 * o.fov_deg);
 
   core::TriangleMesh hand_template = hand_mesh(hand, hand.forward(HandPose::Zero()), hand.skin_colors({}, 0));
   const render::MeshId hand_id = renderer.add_mesh(hand_template);

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/geometry/angles.h"
+#include "core/geometry/rigid3.h"
 #include "core/geometry/so3.h"
 #include "core/io/mesh_io.h"
 #include "core/util/check.h"
@@ -22,7 +24,6 @@ namespace host3r::datagen {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 double draw(core::Rng& rng, const std::pair<double, double>& range) {
   return range.first == range.second ? range.first : rng.uniform(range.first, range.second);
@@ -40,17 +41,6 @@ bool is_mesh_file(const std::filesystem::path& p) {
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   return ext == ".obj" || ext == ".ply" || ext == ".off" || ext == ".stl" || ext == ".glb" || ext == ".gltf" ||
          ext == ".fbx" || ext == ".dae";
-}
-
-Eigen::Matrix4d to4(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() = r;
-  m.topRightCorner<3, 1>() = t;
-  return m;
-}
-
-Eigen::Vector3d apply(const Eigen::Matrix4d& m, const Eigen::Vector3d& p) {
-  return m.topLeftCorner<3, 3>() * p + m.topRightCorner<3, 1>();
 }
 
 render::Lighting sample_lighting(core::Rng& rng, const MvAppearanceOptions& o) {
@@ -180,7 +170,7 @@ Eigen::Matrix4d look_at_cam_from_world(const Eigen::Vector3d& eye, const Eigen::
   Eigen::Matrix3d world_from_cam;
   world_from_cam << x, y, z;
   const Eigen::Matrix3d r = world_from_cam.transpose();
-  return to4(r, -(r * eye));
+  return core::Rigid3d(r, -(r * eye)).matrix();
 }
 
 MvSceneGenerator::MvSceneGenerator(const MvObmanOptions& options) : options_(options) {
@@ -289,7 +279,7 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
   s.hand_material.specular = float(look.uniform(0.0, 0.1));
 
   core::Rng pose_rng = rng.substream(4);
-  s.world_from_object = to4(core::so3::random_rotation(pose_rng), Eigen::Vector3d::Zero());
+  s.world_from_object = core::Rigid3d(core::so3::random_rotation(pose_rng), Eigen::Vector3d::Zero()).matrix();
   s.world_from_hand = s.world_from_object * s.grasp.object_from_hand;
   const auto& res = o.intrinsics.resolutions;
   s.resolution = res[size_t(pose_rng.uniform_int(0, int64_t(res.size()) - 1))];
@@ -305,12 +295,14 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
     const Eigen::Vector3d start = posed.joints[0] + 0.01 * dir;
     const Eigen::Vector3d centre = start + (0.5 * length + radius) * dir;
     const Eigen::Matrix3d r = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), dir).toRotationMatrix();
-    s.world_from_forearm = s.world_from_hand * to4(r, centre);
+    s.world_from_forearm = s.world_from_hand * core::Rigid3d(r, centre).matrix();
   }
 
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& v : s.object.vertices) sum += apply(s.world_from_object, v.cast<double>());
-  for (const auto& v : s.hand.vertices) sum += apply(s.world_from_hand, v.cast<double>());
+  const core::Rigid3d world_from_object = core::Rigid3d::from_matrix(s.world_from_object);
+  const core::Rigid3d world_from_hand = core::Rigid3d::from_matrix(s.world_from_hand);
+  for (const auto& v : s.object.vertices) sum += world_from_object * v.cast<double>();
+  for (const auto& v : s.hand.vertices) sum += world_from_hand * v.cast<double>();
   s.centroid = sum / double(s.object.vertices.size() + s.hand.vertices.size());
   return s;
 }
@@ -339,16 +331,16 @@ MvView MvSceneGenerator::sample_view(const MvSceneSpec& spec, int view, int draw
   v.azimuth_deg = draw(rng, c.azimuth_deg);
   v.elevation_deg = draw(rng, c.elevation_deg);
   v.roll_deg = draw(rng, c.roll_deg);
-  const double az = v.azimuth_deg * kDeg, el = v.elevation_deg * kDeg;
+  const double az = v.azimuth_deg * core::kRadPerDeg, el = v.elevation_deg * core::kRadPerDeg;
   const Eigen::Vector3d eye =
       spec.centroid + v.distance_m * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
   const Eigen::Vector3d jitter(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-  v.cam_from_world = look_at_cam_from_world(eye, spec.centroid + c.look_at_jitter_m * jitter, v.roll_deg * kDeg);
+  v.cam_from_world = look_at_cam_from_world(eye, spec.centroid + c.look_at_jitter_m * jitter, v.roll_deg * core::kRadPerDeg);
   v.fov_deg = draw(rng, k.fov_deg);
   const int w = spec.resolution[0], h = spec.resolution[1];
   v.camera.width = w;
   v.camera.height = h;
-  v.camera.fx = v.camera.fy = core::focal_from_fov(v.fov_deg * kDeg, w);
+  v.camera.fx = v.camera.fy = core::focal_from_fov(v.fov_deg * core::kRadPerDeg, w);
   v.camera.cx = 0.5 * (w - 1) + k.principal_point_jitter * w * rng.uniform(-1, 1);
   v.camera.cy = 0.5 * (h - 1) + k.principal_point_jitter * h * rng.uniform(-1, 1);
   return v;
@@ -451,9 +443,9 @@ core::TriangleMesh hand_object_mesh(const MvSceneSpec& spec) {
   const Eigen::Vector3f grey(0.7f, 0.7f, 0.7f);
   m.colors.assign(m.vertices.size(), grey);
   const int offset = int(m.vertices.size());
-  const Eigen::Matrix4d object_from_hand = spec.grasp.object_from_hand;
+  const core::Rigid3d object_from_hand = core::Rigid3d::from_matrix(spec.grasp.object_from_hand);
   for (size_t i = 0; i < spec.hand.vertices.size(); ++i) {
-    m.vertices.push_back(apply(object_from_hand, spec.hand.vertices[i].cast<double>()).cast<float>());
+    m.vertices.push_back((object_from_hand * spec.hand.vertices[i].cast<double>()).cast<float>());
     m.colors.push_back(i < spec.hand.colors.size() ? spec.hand.colors[i] : grey);
   }
   for (const auto& f : spec.hand.faces) m.faces.push_back(f + Eigen::Vector3i::Constant(offset));

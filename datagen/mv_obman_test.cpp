@@ -20,7 +20,7 @@
 #include "datagen/mv_obman.h"
 #include "datagen/mv_sequence.h"
 #include "datagen/mv_shard.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "render/renderer.h"
 
 namespace host3r::datagen {
@@ -292,7 +292,7 @@ TEST(MvObman, SequenceLayoutAndGroundTruth) {
   const fs::path d = fresh_dir("seq");
   const MvSequenceReport rep = write_mv_sequence(gen, renderer, d);
   EXPECT_EQ(rep.frames, o.sequence.frames);
-  const auto poses = eval::read_poses_json(d / "poses.json");
+  const auto poses = core::read_poses_json(d / "poses.json");
   ASSERT_EQ(int(poses.size()), o.sequence.frames);
   const core::TriangleMesh mesh = core::load_mesh(d / "gt_mesh" / "ho" / "homesh.ply");
   const MeshSdf sdf(mesh);

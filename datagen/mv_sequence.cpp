@@ -7,13 +7,14 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/geometry/angles.h"
 #include "core/io/config.h"
 #include "core/io/exr.h"
 #include "core/io/image.h"
 #include "core/io/mesh_io.h"
 #include "core/util/fs.h"
 #include "core/util/timer.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "render/renderer.h"
 
 namespace host3r::datagen {
@@ -21,10 +22,9 @@ namespace host3r::datagen {
 namespace fs = std::filesystem;
 
 Eigen::Matrix4d sequence_cam_from_object(const MvSequenceOptions& o, const Eigen::Vector3d& centroid_object, int frame) {
-  constexpr double kDeg = std::numbers::pi / 180.0;
   const double phase = double(frame) / double(o.frames);
   const double theta = 2.0 * std::numbers::pi * o.turns * phase;
-  const double tilt = o.tilt_deg * kDeg + o.wobble_deg * kDeg * std::sin(2.0 * std::numbers::pi * phase);
+  const double tilt = o.tilt_deg * core::kRadPerDeg + o.wobble_deg * core::kRadPerDeg * std::sin(2.0 * std::numbers::pi * phase);
   // Camera up is -y; the axis leans towards the camera (about x) by the tilt.
   const Eigen::Vector3d axis = Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()) * Eigen::Vector3d(0, -1, 0);
   const Eigen::Matrix3d r = Eigen::AngleAxisd(theta, axis).toRotationMatrix();
@@ -54,16 +54,16 @@ MvSequenceReport write_mv_sequence(const MvSceneGenerator& generator, render::Re
 
   for (const char* sub : {"rgb", "mask", "labels", "depth", "icp_res", "gt_mesh/ho", "gt_mesh/obj_mesh"})
     core::ensure_directory(dir / sub);
-  core::PinholeCamera cam = core::PinholeCamera::from_fov_x(so.resolution[0], so.resolution[1], so.fov_deg * std::numbers::pi / 180.0);
+  core::PinholeCamera cam = core::PinholeCamera::from_fov_x(so.resolution[0], so.resolution[1], core::deg_to_rad(so.fov_deg));
 
   MvSceneGenerator::Uploaded up;
   const render::Scene scene = generator.make_render_scene(renderer, spec, up);
   std::vector<render::View> views;
-  std::vector<eval::FramePose> poses;
+  std::vector<core::FramePose> poses;
   for (int t = 0; t < so.frames; ++t) {
     const Eigen::Matrix4d cam_from_object = sequence_cam_from_object(so, centroid, t);
     views.push_back(render::View{cam, cam_from_object, std::nullopt});
-    poses.push_back(eval::FramePose{t, cam_from_object.inverse()});
+    poses.push_back(core::FramePose{t, cam_from_object.inverse()});
   }
   const int w = cam.width, h = cam.height;
   renderer.render_batch(scene, views, render::Outputs{}, [&](size_t t, render::RenderedView&& r) {
@@ -87,7 +87,7 @@ MvSequenceReport write_mv_sequence(const MvSceneGenerator& generator, render::Re
   });
   MvSceneGenerator::release(renderer, up);
 
-  eval::write_poses_json(dir / "poses.json", poses);
+  core::write_poses_json(dir / "poses.json", poses);
   const Eigen::Matrix3d k = cam.K();
   nlohmann::json intr = {{"width", w}, {"height", h}, {"fx", cam.fx}, {"fy", cam.fy}, {"cx", cam.cx}, {"cy", cam.cy},
                          {"K", {{k(0, 0), k(0, 1), k(0, 2)}, {k(1, 0), k(1, 1), k(1, 2)}, {k(2, 0), k(2, 1), k(2, 2)}}}};

@@ -1,5 +1,7 @@
 #include "datagen/objects.h"
 
+#include "core/geometry/angles.h"
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -19,7 +21,6 @@ namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
-constexpr double kPi = std::numbers::pi;
 
 struct Part {
   std::vector<Vector3d> v;
@@ -63,7 +64,7 @@ Part revolve(const std::vector<Vector2d>& profile, int segments) {
   std::vector<std::vector<int>> idx(m, std::vector<int>(segments + 1));
   for (int i = 0; i < m; ++i) {
     for (int j = 0; j <= segments; ++j) {
-      const double th = 2.0 * kPi * (j % segments) / segments;
+      const double th = 2.0 * core::kPi * (j % segments) / segments;
       const double r = profile[i].x();
       const Vector3d pos(r * std::cos(th), r * std::sin(th), profile[i].y());
       const double u = (i == 0 || i == m - 1) ? std::min(1.0, (j + 0.5) / segments) : static_cast<double>(j) / segments;
@@ -191,7 +192,7 @@ Part sweep_tube(const std::vector<Vector3d>& path, double radius, int sides) {
     prev_normal = nrm;
     const Vector3d bin = t.cross(nrm);
     for (int k = 0; k <= sides; ++k) {
-      const double a = 2.0 * kPi * (k % sides) / sides;
+      const double a = 2.0 * core::kPi * (k % sides) / sides;
       ring[i][k] = p.add(path[i] + radius * (std::cos(a) * nrm + std::sin(a) * bin), static_cast<double>(k) / sides,
                          static_cast<double>(i) / (m - 1));
     }
@@ -271,7 +272,7 @@ std::vector<Vector2d> rounded_rectangle(double length, double width, double radi
   const Vector2d centers[4] = {{hx, -hy}, {hx, hy}, {-hx, hy}, {-hx, -hy}};
   for (int c = 0; c < 4; ++c)
     for (int k = 0; k <= corner_steps; ++k) {
-      const double a = -kPi / 2 + c * kPi / 2 + (kPi / 2) * k / corner_steps;
+      const double a = -core::kPi / 2 + c * core::kPi / 2 + (core::kPi / 2) * k / corner_steps;
       out.push_back(centers[c] + radius * Vector2d(std::cos(a), std::sin(a)));
     }
   return out;
@@ -367,7 +368,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       const double rc = rn * 1.15;
       std::vector<Vector2d> prof = {{0, 0}, {r - 0.004, 0}, {r, 0.004}, {r, zs}};
       for (int k = 1; k <= 8; ++k) {
-        const double t = k / 8.0, s = 0.5 - 0.5 * std::cos(kPi * t);
+        const double t = k / 8.0, s = 0.5 - 0.5 * std::cos(core::kPi * t);
         prof.emplace_back(r + (rn - r) * s, zs + (zn - zs) * t);
       }
       prof.insert(prof.end(), {{rn, zc}, {rc, zc}, {rc, h - 0.002}, {rc - 0.002, h}, {0, h}});
@@ -389,7 +390,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       const double zc = 0.5 * h, hz = h * rng.uniform(0.25, 0.33);
       std::vector<Vector3d> path;
       for (int k = 0; k <= 16; ++k) {
-        const double a = kPi * k / 16.0;
+        const double a = core::kPi * k / 16.0;
         path.emplace_back(r - 0.002 + reach * std::sin(a), 0.0, zc - hz * std::cos(a));
       }
       append_part(mesh, sweep_tube(path, tube, 16), 0, 0.8, 1, 1.0);
@@ -428,11 +429,11 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       std::vector<Vector2d> prof = {{0, 0}, {rf, 0}};
       const double z0 = 1 - std::cos(phi0);
       for (int k = 0; k <= 12; ++k) {
-        const double phi = phi0 + (kPi / 2 - phi0) * k / 12.0;
+        const double phi = phi0 + (core::kPi / 2 - phi0) * k / 12.0;
         prof.emplace_back(r * std::sin(phi), 0.004 + (h - 0.004) * (1 - std::cos(phi) - z0) / (1 - z0));
       }
       for (int k = 12; k >= 1; --k) {
-        const double phi = (kPi / 2) * k / 12.0;
+        const double phi = (core::kPi / 2) * k / 12.0;
         prof.emplace_back((r - t) * std::sin(phi), tb + (h - tb) * (1 - std::cos(phi)));
       }
       prof.emplace_back(0, tb);

@@ -9,13 +9,11 @@ host3r_add_library(eval
     nearest_neighbors.cpp
     oriented_box.cpp
     pose_eval_run.cpp
-    pose_file.cpp
     pose_metrics.cpp
     recon_eval_run.cpp
     recon_metrics.cpp
     report.cpp
     showme.cpp
-    svg_plot.cpp
     synthetic.cpp
   DEPS host3r::core_util host3r::core_geometry host3r::core_io Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS nanoflann::nanoflann OpenMP::OpenMP_CXX)

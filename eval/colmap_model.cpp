@@ -142,17 +142,17 @@ ColmapPoses colmap_frame_poses(const ColmapModel& model) {
     const auto first = std::find_if(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; });
     const auto last = std::find_if(first, stem.end(), [](char c) { return c < '0' || c > '9'; });
     if (first == stem.end()) core::throw_input_error("COLMAP image '{}': no frame number in its name", im.name);
-    const int64_t id = parse_frame_id(std::string(first, last), "COLMAP image " + im.name);
+    const int64_t id = core::parse_frame_id(std::string(first, last), "COLMAP image " + im.name);
     if (out.camera_of.count(id)) core::throw_input_error("COLMAP model: two images with frame number {} ('{}')", id, im.name);
     out.camera_of[id] = im.camera_id;
     const Eigen::Matrix4d c = im.cam_from_world();
-    FramePose p;
+    core::FramePose p;
     p.id = id;
     p.world_from_cam.topLeftCorner<3, 3>() = c.topLeftCorner<3, 3>().transpose();
     p.world_from_cam.topRightCorner<3, 1>() = -c.topLeftCorner<3, 3>().transpose() * c.topRightCorner<3, 1>();
     out.poses.push_back(p);
   }
-  std::sort(out.poses.begin(), out.poses.end(), [](const FramePose& a, const FramePose& b) { return a.id < b.id; });
+  std::sort(out.poses.begin(), out.poses.end(), [](const core::FramePose& a, const core::FramePose& b) { return a.id < b.id; });
   return out;
 }
 

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 namespace host3r::eval {
 
@@ -59,7 +59,7 @@ struct ColmapModel {
 ColmapModel read_colmap_text_model(const std::filesystem::path& dir);
 
 struct ColmapPoses {
-  std::vector<FramePose> poses;            // world_from_cam per registered frame, increasing id
+  std::vector<core::FramePose> poses;            // world_from_cam per registered frame, increasing id
   std::map<int64_t, int64_t> camera_of;    // frame id -> COLMAP camera id
 };
 

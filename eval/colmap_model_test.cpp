@@ -110,12 +110,12 @@ TEST_F(ColmapModelTest, MalformedLinesNameFileAndLine) {
 
 TEST_F(ColmapModelTest, ASimilarityOfTheGtScoresZeroThroughThePoseMetrics) {
   // A COLMAP-style model of a GT trajectory in another similarity frame: the evaluator sees no error.
-  std::vector<FramePose> gt;
+  std::vector<core::FramePose> gt;
   std::string images;
   const core::Sim3d colmap_from_gt(3.0, Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix(),
                                    Eigen::Vector3d(2, 0, -1));
   for (int i = 0; i < 8; ++i) {
-    FramePose g{i, Eigen::Matrix4d::Identity()};
+    core::FramePose g{i, Eigen::Matrix4d::Identity()};
     g.world_from_cam.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3 * i, Eigen::Vector3d::UnitY()).toRotationMatrix();
     g.world_from_cam.topRightCorner<3, 1>() = Eigen::Vector3d(0.4 * std::sin(0.3 * i), 0.01 * i, -0.4 * std::cos(0.3 * i));
     gt.push_back(g);

@@ -16,7 +16,7 @@
 #include "core/util/log.h"
 #include "core/util/timer.h"
 #include "eval/colmap_model.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 extern char** environ;
 
@@ -60,7 +60,7 @@ int64_t frame_number(const std::string& name) {
   const auto first = std::find_if(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; });
   const auto last = std::find_if(first, stem.end(), [](char c) { return c < '0' || c > '9'; });
   if (first == stem.end()) core::throw_input_error("frame '{}': no frame number in its name", name);
-  return parse_frame_id(std::string(first, last), "frame " + name);
+  return core::parse_frame_id(std::string(first, last), "frame " + name);
 }
 
 }  // namespace

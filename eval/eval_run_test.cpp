@@ -34,7 +34,7 @@ TEST(EvalRun, ShowmeRootPosesThenMeshesThroughTheSimilarity) {
   const fs::path showme = root / "showme", est_dir = root / "est";
   core::Sim3d est_from_gt(2.0, Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),
                           Eigen::Vector3d(0.3, -0.1, 1.0));
-  std::vector<FramePose> est;
+  std::vector<core::FramePose> est;
   for (int i = 0; i < 12; ++i) {
     const double a = 2 * M_PI * i / 12;
     Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
@@ -45,14 +45,14 @@ TEST(EvalRun, ShowmeRootPosesThenMeshesThroughTheSimilarity) {
     std::ofstream f(d / "f_trans.txt");
     for (int r = 0; r < 4; ++r) f << fmt::format("{} {} {} {}\n", t(r, 0), t(r, 1), t(r, 2), t(r, 3));
     if (i == 4) continue;  // one missed frame
-    FramePose p{i, t};
+    core::FramePose p{i, t};
     p.world_from_cam.topLeftCorner<3, 3>() = est_from_gt.rotation * t.topLeftCorner<3, 3>();
     p.world_from_cam.topRightCorner<3, 1>() = est_from_gt * Eigen::Vector3d(t.topRightCorner<3, 1>());
     est.push_back(p);
   }
   fs::create_directories(showme / "seqB" / "icp_res" / "0000000000");
   std::ofstream(showme / "seqB" / "icp_res" / "0000000000" / "f_trans.txt") << "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
-  write_poses_json(est_dir / "seqA.json", est);
+  core::write_poses_json(est_dir / "seqA.json", est);
 
   // GT scan in millimetres (the SHOWMe rule rescales it); the prediction lives in the estimate's frame.
   const core::TriangleMesh gt_m = box_mesh({0.06, 0.04, 0.02}, {0.01, 0.0, 0.02});

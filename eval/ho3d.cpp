@@ -25,7 +25,7 @@ std::optional<int64_t> four_digit_id(const fs::path& p, std::initializer_list<co
   if (stem.empty() || !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; })) {
     return std::nullopt;
   }
-  return parse_frame_id(stem, p.string());
+  return core::parse_frame_id(stem, p.string());
 }
 
 using PickleKind = core::PickleNode::Kind;
@@ -144,9 +144,9 @@ Eigen::Matrix4d ho3d_cam_from_obj(const Ho3dMeta& meta) {
   return opengl_to_opencv(gl);
 }
 
-FramePose ho3d_gt_pose(int64_t frame, const Ho3dMeta& meta) {
+core::FramePose ho3d_gt_pose(int64_t frame, const Ho3dMeta& meta) {
   const Eigen::Matrix4d c = ho3d_cam_from_obj(meta);
-  FramePose p;
+  core::FramePose p;
   p.id = frame;
   p.world_from_cam.topLeftCorner<3, 3>() = c.topLeftCorner<3, 3>().transpose();
   p.world_from_cam.topRightCorner<3, 1>() = -c.topLeftCorner<3, 3>().transpose() * c.topRightCorner<3, 1>();
@@ -207,14 +207,14 @@ bool is_ho3d_sequence(const fs::path& dir) {
   return false;
 }
 
-std::vector<FramePose> read_ho3d_gt_poses(const fs::path& dir) {
+std::vector<core::FramePose> read_ho3d_gt_poses(const fs::path& dir) {
   core::require_exists(dir / "meta", "HO3D meta folder");
   std::vector<std::pair<int64_t, fs::path>> files;
   for (const auto& e : fs::directory_iterator(dir / "meta")) {
     if (const auto id = four_digit_id(e.path(), {".pkl"})) files.emplace_back(*id, e.path());
   }
   std::sort(files.begin(), files.end());
-  std::vector<FramePose> poses;
+  std::vector<core::FramePose> poses;
   for (const auto& [id, path] : files) {
     const Ho3dMeta meta = read_ho3d_meta(path);
     if (meta.has_object_pose) poses.push_back(ho3d_gt_pose(id, meta));

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 namespace host3r::eval {
 
@@ -78,12 +78,12 @@ Ho3dMeta read_ho3d_meta(const std::filesystem::path& pkl);
 bool is_ho3d_sequence(const std::filesystem::path& dir);
 // GT poses of an HO3D sequence folder (<root>/<split>/<SEQ>): one per meta/%04d.pkl with an
 // object pose, world = object frame, OpenCV camera convention. InputError when none has one.
-std::vector<FramePose> read_ho3d_gt_poses(const std::filesystem::path& sequence_dir);
+std::vector<core::FramePose> read_ho3d_gt_poses(const std::filesystem::path& sequence_dir);
 
 // The OpenCV cam_from_obj of a frame: diag(1,-1,-1) [Rodrigues(objRot) | objTrans].
 Eigen::Matrix4d ho3d_cam_from_obj(const Ho3dMeta& meta);
 // The GT pose of a frame in the evaluator's form (world = object frame).
-FramePose ho3d_gt_pose(int64_t frame, const Ho3dMeta& meta);
+core::FramePose ho3d_gt_pose(int64_t frame, const Ho3dMeta& meta);
 // <models_root>/<objName>/textured_simple.obj
 std::filesystem::path ho3d_object_mesh_path(const std::filesystem::path& models_root, const std::string& obj_name);
 

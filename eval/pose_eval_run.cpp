@@ -10,7 +10,7 @@ namespace host3r::eval {
 
 namespace fs = std::filesystem;
 
-std::vector<FramePose> read_gt_poses(const fs::path& gt) {
+std::vector<core::FramePose> read_gt_poses(const fs::path& gt) {
   core::require_exists(gt, "GT poses");
   if (fs::is_directory(gt)) {
     if (is_ho3d_sequence(gt) && !is_synthetic_sequence(gt)) return read_ho3d_gt_poses(gt);
@@ -18,7 +18,7 @@ std::vector<FramePose> read_gt_poses(const fs::path& gt) {
     if (seq.gt_poses.empty()) core::throw_input_error("{}: no icp_res/%010d/f_trans.txt GT poses", gt.string());
     return std::move(seq.gt_poses);
   }
-  return read_poses_json(gt);
+  return core::read_poses_json(gt);
 }
 
 std::vector<PoseSequenceInput> showme_root_inputs(const fs::path& showme_root, const fs::path& est_dir) {
@@ -50,9 +50,9 @@ EvalReport run_pose_evaluation(const std::vector<PoseSequenceInput>& inputs, con
                              : fs::is_directory(in.gt) ? in.gt.filename().string()
                                                        : in.gt.stem().string();
     const auto gt = read_gt_poses(in.gt);
-    std::vector<FramePose> est;
+    std::vector<core::FramePose> est;
     if (in.estimate) {
-      est = read_poses_json(*in.estimate);
+      est = core::read_poses_json(*in.estimate);
     } else {
       HOST3R_LOG_WARN("{}: no estimate, every frame counts as missed", name);
     }

@@ -24,7 +24,7 @@ struct PoseSequenceInput {
 };
 
 // GT poses from a poses JSON file or a SHOWMe, synthetic or HO3D sequence folder.
-std::vector<FramePose> read_gt_poses(const std::filesystem::path& gt);
+std::vector<core::FramePose> read_gt_poses(const std::filesystem::path& gt);
 
 // Pairs every sequence of a SHOWMe root with <est_dir>/<seq>.json or <est_dir>/<seq>/poses.json
 // (nullopt when neither exists).

@@ -11,6 +11,8 @@
 #include <numeric>
 #include <set>
 
+#include "core/geometry/angles.h"
+#include "core/geometry/rigid3.h"
 #include "core/geometry/so3.h"
 #include "core/geometry/umeyama.h"
 #include "core/util/check.h"
@@ -21,14 +23,12 @@ namespace host3r::eval {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 double median(std::vector<double> v) { return v.empty() ? kNaN : core::median(std::move(v)); }
 
 Eigen::Vector3d position_of(const Eigen::Matrix4d& world_from_cam, PositionSource source) {
   if (source == PositionSource::kCameraCentre) return world_from_cam.topRightCorner<3, 1>();
-  const Eigen::Matrix3d r = world_from_cam.topLeftCorner<3, 3>();
-  return -r.transpose() * world_from_cam.topRightCorner<3, 1>();
+  return core::Rigid3d::from_matrix(world_from_cam).target_origin_in_source();
 }
 
 // The protocol's similarity: Umeyama with scale. When it is not determined (M < 3 or collinear
@@ -109,18 +109,18 @@ void PoseEvalOptions::check() const {
   }
 }
 
-SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::vector<FramePose>& est,
+SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const std::vector<core::FramePose>& est,
                                   const PoseEvalOptions& options, std::string name) {
   options.check();
   SequencePoseResult out;
   out.name = std::move(name);
-  std::map<int64_t, const FramePose*> gt_by_id;
+  std::map<int64_t, const core::FramePose*> gt_by_id;
   for (const auto& p : gt) {
     if (!gt_by_id.emplace(p.id, &p).second) {
       core::throw_input_error("{}: GT frame id {} appears twice", out.name, p.id);
     }
   }
-  std::map<int64_t, const FramePose*> est_by_id;
+  std::map<int64_t, const core::FramePose*> est_by_id;
   for (const auto& p : est) {
     if (!est_by_id.emplace(p.id, &p).second) {
       core::throw_input_error("{}: estimated frame id {} appears twice", out.name, p.id);
@@ -199,7 +199,7 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
     delta[i] = c_gt[i] - out.est_positions_aligned[i];
     out.frame_abs_trans_m.push_back(delta[i].norm());
     out.frame_abs_rot_deg.push_back(
-        core::so3::geodesic_distance(r_gt[i], out.est_to_gt.rotation * r_est[i]) * kRadToDeg);
+        core::so3::geodesic_distance(r_gt[i], out.est_to_gt.rotation * r_est[i]) * core::kDegPerRad);
   }
 
   const int curve_n = options.curve_max_deg;
@@ -212,7 +212,7 @@ SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::v
     for (size_t j = 0; j < m; ++j) {
       const Eigen::Matrix3d rel_gt = r_gt[i].transpose() * r_gt[j];
       const Eigen::Matrix3d rel_est = r_est[i].transpose() * r_est[j];
-      const double rre = i == j ? 0.0 : core::so3::geodesic_distance(rel_gt, rel_est) * kRadToDeg;
+      const double rre = i == j ? 0.0 : core::so3::geodesic_distance(rel_gt, rel_est) * core::kDegPerRad;
       const double rte = i == j ? 0.0 : (delta[i] - delta[j]).norm();
       rre_all[i * m + j] = rre;
       rte_all[i * m + j] = rte;

@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "core/geometry/sim3.h"
 
 namespace host3r::eval {
@@ -107,7 +107,7 @@ struct SequencePoseResult {
 
 // Evaluates one sequence. GT ids must be unique (InputError otherwise); est frames whose id is
 // not in GT are counted in num_est_without_gt, ignored and named in deviations.
-SequencePoseResult evaluate_poses(const std::vector<FramePose>& gt, const std::vector<FramePose>& est,
+SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const std::vector<core::FramePose>& est,
                                   const PoseEvalOptions& options = {}, std::string name = {});
 
 struct AggregatePoseResult {

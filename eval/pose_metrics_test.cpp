@@ -12,11 +12,11 @@
 namespace host3r::eval {
 namespace {
 
-std::vector<FramePose> make_trajectory(int n, uint64_t seed) {
+std::vector<core::FramePose> make_trajectory(int n, uint64_t seed) {
   core::Rng rng(seed);
-  std::vector<FramePose> poses;
+  std::vector<core::FramePose> poses;
   for (int i = 0; i < n; ++i) {
-    FramePose p;
+    core::FramePose p;
     p.id = 100 + i;
     p.world_from_cam.topLeftCorner<3, 3>() = core::so3::random_rotation(rng);
     p.world_from_cam.topRightCorner<3, 1>() = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 0.4;
@@ -77,7 +77,7 @@ TEST(PoseMetrics, KnownRotationOffsetOnOneFrameGivesHandComputedRre) {
 
 TEST(PoseMetrics, MissingFramesLowerDetectionAndDivideByNSquared) {
   const auto gt = make_trajectory(10, 3);
-  std::vector<FramePose> est;
+  std::vector<core::FramePose> est;
   for (int i = 0; i < 10; ++i) {
     if (i != 3 && i != 7) est.push_back(gt[static_cast<size_t>(i)]);
   }
@@ -143,7 +143,7 @@ TEST(PoseMetrics, SimilarityInvarianceOfNoisyEstimate) {
 TEST(PoseMetrics, RteByHandAfterAlignment) {
   // Three collinear GT camera centres and an estimate with the middle one displaced
   // orthogonally: the alignment is not identity, so compare with a direct computation.
-  std::vector<FramePose> gt(4), est(4);
+  std::vector<core::FramePose> gt(4), est(4);
   const Eigen::Vector3d c[4] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
   for (int i = 0; i < 4; ++i) {
     gt[i].id = est[i].id = i;
@@ -181,7 +181,7 @@ TEST(PoseMetrics, FirstFrameVariantIsNamedAndExactOnSimilarity) {
 TEST(PoseMetrics, ExtraEstimatesAreIgnoredAndNamed) {
   const auto gt = make_trajectory(4, 9);
   auto est = gt;
-  FramePose extra = gt[0];
+  core::FramePose extra = gt[0];
   extra.id = 999;
   est.push_back(extra);
   const auto r = evaluate_poses(gt, est);
@@ -204,7 +204,7 @@ TEST(PoseMetrics, AggregateIsMeanOfSequenceMeans) {
   auto est_b = gt_b;
   est_b[1].world_from_cam.topLeftCorner<3, 3>() =
       est_b[1].world_from_cam.topLeftCorner<3, 3>() * Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  std::vector<FramePose> est_a(gt_a.begin(), gt_a.begin() + 2);
+  std::vector<core::FramePose> est_a(gt_a.begin(), gt_a.begin() + 2);
   const auto a = evaluate_poses(gt_a, est_a, {}, "a");
   const auto b = evaluate_poses(gt_b, est_b, {}, "b");
   const auto c = evaluate_poses(gt_a, {}, {}, "c");

@@ -10,7 +10,7 @@
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "eval/ho3d.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "eval/showme.h"
 
 namespace host3r::eval {
@@ -106,9 +106,9 @@ TEST(ShowmeReader, MillimetreMeshesAreRescaled) {
 
 TEST(PoseFile, RoundTripAndBothConventions) {
   TempDir tmp("eval_readers");
-  std::vector<FramePose> poses = {{7, test_pose(1)}, {3, test_pose(2)}};
-  write_poses_json(tmp.path() / "p.json", poses);
-  const auto back = read_poses_json(tmp.path() / "p.json");
+  std::vector<core::FramePose> poses = {{7, test_pose(1)}, {3, test_pose(2)}};
+  core::write_poses_json(tmp.path() / "p.json", poses);
+  const auto back = core::read_poses_json(tmp.path() / "p.json");
   ASSERT_EQ(back.size(), 2u);
   EXPECT_EQ(back[0].id, 7);
   EXPECT_LT(max_abs_diff(back[1].world_from_cam, poses[1].world_from_cam), 1e-12);
@@ -116,7 +116,7 @@ TEST(PoseFile, RoundTripAndBothConventions) {
   const Eigen::Matrix4d c = test_pose(3).inverse();
   std::string flat;
   for (int k = 0; k < 16; ++k) flat += fmt::format("{}{:.17g}", k ? ", " : "", c(k / 4, k % 4));
-  const auto parsed = parse_poses_json(fmt::format(R"({{"frames": [{{"id": "0000000042", "cam_from_obj": [{}]}}]}})", flat), "t");
+  const auto parsed = core::parse_poses_json(fmt::format(R"({{"frames": [{{"id": "0000000042", "cam_from_obj": [{}]}}]}})", flat), "t");
   ASSERT_EQ(parsed.size(), 1u);
   EXPECT_EQ(parsed[0].id, 42);
   EXPECT_LT(max_abs_diff(parsed[0].world_from_cam, test_pose(3)), 1e-12);
@@ -124,20 +124,20 @@ TEST(PoseFile, RoundTripAndBothConventions) {
 
 TEST(PoseFile, BadInputsAreInputErrors) {
   const std::string eye = "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]";
-  EXPECT_THROW(parse_poses_json("{", "t"), core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"poses": []})", "t"), core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"frames": [{"id": 1}]})", "t"), core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"frames": [{"id": "x1", "world_from_cam": )" + eye + "}]}", "t"), core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": )" + eye + R"(, "cam_from_obj": )" + eye + "}]}", "t"),
+  EXPECT_THROW(core::parse_poses_json("{", "t"), core::InputError);
+  EXPECT_THROW(core::parse_poses_json(R"({"poses": []})", "t"), core::InputError);
+  EXPECT_THROW(core::parse_poses_json(R"({"frames": [{"id": 1}]})", "t"), core::InputError);
+  EXPECT_THROW(core::parse_poses_json(R"({"frames": [{"id": "x1", "world_from_cam": )" + eye + "}]}", "t"), core::InputError);
+  EXPECT_THROW(core::parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": )" + eye + R"(, "cam_from_obj": )" + eye + "}]}", "t"),
                core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]})", "t"),
+  EXPECT_THROW(core::parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]})", "t"),
                core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,1,1]]}]})", "t"),
+  EXPECT_THROW(core::parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,1,1]]}]})", "t"),
                core::InputError);
-  EXPECT_THROW(parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": )" + eye + R"(}, {"id": 1, "world_from_cam": )" + eye + "}]}", "t"),
+  EXPECT_THROW(core::parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": )" + eye + R"(}, {"id": 1, "world_from_cam": )" + eye + "}]}", "t"),
                core::InputError);
   try {
-    parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": [1, 2, 3]}]})", "poses.json");
+    core::parse_poses_json(R"({"frames": [{"id": 1, "world_from_cam": [1, 2, 3]}]})", "poses.json");
     FAIL();
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("poses.json: frames[0].world_from_cam"), std::string::npos) << e.what();
@@ -190,7 +190,7 @@ TEST(Ho3dReader, OpenGlPoseBecomesOpenCv) {
   const Eigen::Matrix3d r_cv = c.topLeftCorner<3, 3>();
   EXPECT_NEAR(r_cv.determinant(), 1.0, 1e-12);
   EXPECT_LT(max_abs_diff(opengl_to_opencv(opengl_to_opencv(c)), c), 1e-15);
-  const FramePose p = ho3d_gt_pose(5, meta);
+  const core::FramePose p = ho3d_gt_pose(5, meta);
   EXPECT_LT(max_abs_diff(p.world_from_cam * c, Eigen::Matrix4d::Identity()), 1e-12);
 }
 

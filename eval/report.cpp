@@ -9,7 +9,7 @@
 #include <set>
 
 #include "core/util/fs.h"
-#include "eval/svg_plot.h"
+#include "core/util/svg_plot.h"
 
 namespace host3r::eval {
 
@@ -379,7 +379,7 @@ std::string md_table_to_html(const std::string& md) {
       std::string text = line.substr(c, next - c);
       while (!text.empty() && text.front() == ' ') text.erase(0, 1);
       while (!text.empty() && text.back() == ' ') text.pop_back();
-      std::string esc = html_escape(text);
+      std::string esc = core::html_escape(text);
       if (esc.starts_with("**")) {
         const size_t close = esc.find("**", 2);
         if (close != std::string::npos) esc = "<b>" + esc.substr(2, close - 2) + "</b>" + esc.substr(close + 2);
@@ -395,13 +395,13 @@ std::string md_table_to_html(const std::string& md) {
 
 std::string cdf_plot(const std::string& id, const std::string& title, const std::string& xlabel,
                      const std::vector<int64_t>& hist, double bin_width) {
-  PlotSpec p;
+  core::PlotSpec p;
   p.id = id;
   p.title = title;
   p.x_label = xlabel;
   p.y_label = "pairs below (%)";
   p.y_range = std::make_pair(0.0, 100.0);
-  PlotSeries s;
+  core::PlotSeries s;
   s.color = "#1f77b4";
   double total = 0;
   for (int64_t h : hist) total += static_cast<double>(h);
@@ -414,33 +414,33 @@ std::string cdf_plot(const std::string& id, const std::string& title, const std:
     s.y.push_back(total > 0 ? 100.0 * acc / total : 0.0);
   }
   p.series.push_back(std::move(s));
-  return svg_plot(p);
+  return core::svg_plot(p);
 }
 
 std::string curve_plot(const std::string& id, const std::string& title, const std::vector<std::pair<double, double>>& c) {
-  PlotSpec p;
+  core::PlotSpec p;
   p.id = id;
   p.title = title;
   p.x_label = "threshold d (RRE < d deg and RTE < d cm)";
   p.y_label = "score over N² pairs (%)";
   p.y_range = std::make_pair(0.0, 100.0);
-  PlotSeries s;
+  core::PlotSeries s;
   s.color = "#d62728";
   for (const auto& [d, v] : c) s.x.push_back(d), s.y.push_back(v);
   p.series.push_back(std::move(s));
-  return svg_plot(p);
+  return core::svg_plot(p);
 }
 
 std::string trajectory_plot(const std::string& id, const SequencePoseResult& s, int a, int b, const char* view) {
-  PlotSpec p;
+  core::PlotSpec p;
   p.id = id;
   p.title = fmt::format("camera positions, {} view", view);
   const char* axis[3] = {"x (m)", "y (m)", "z (m)"};
   p.x_label = axis[a];
   p.y_label = axis[b];
   p.equal_aspect = true;
-  PlotSeries gt{"GT", "#2ca02c", {}, {}};
-  PlotSeries est{"estimate (aligned)", "#d62728", {}, {}};
+  core::PlotSeries gt{"GT", "#2ca02c", {}, {}};
+  core::PlotSeries est{"estimate (aligned)", "#d62728", {}, {}};
   for (size_t i = 0; i < s.gt_positions.size(); ++i) {
     gt.x.push_back(s.gt_positions[i][a]);
     gt.y.push_back(s.gt_positions[i][b]);
@@ -448,18 +448,18 @@ std::string trajectory_plot(const std::string& id, const SequencePoseResult& s, 
     est.y.push_back(s.est_positions_aligned[i][b]);
   }
   p.series = {gt, est};
-  return svg_plot(p);
+  return core::svg_plot(p);
 }
 
 std::string per_frame_plot(const std::string& id, const SequencePoseResult& s) {
-  PlotSpec p;
+  core::PlotSpec p;
   p.id = id;
   p.title = "per-frame errors";
   p.x_label = "frame id";
   p.y_label = "deg / cm";
-  PlotSeries rre{"mean RRE to all frames (deg)", "#1f77b4", {}, {}};
-  PlotSeries ate{"abs. translation error (cm)", "#ff7f0e", {}, {}};
-  PlotSeries are{"abs. rotation error (deg)", "#2ca02c", {}, {}};
+  core::PlotSeries rre{"mean RRE to all frames (deg)", "#1f77b4", {}, {}};
+  core::PlotSeries ate{"abs. translation error (cm)", "#ff7f0e", {}, {}};
+  core::PlotSeries are{"abs. rotation error (deg)", "#2ca02c", {}, {}};
   for (size_t i = 0; i < s.recovered_ids.size(); ++i) {
     // Break the lines across missing frames.
     if (i > 0 && s.recovered_ids[i] != s.recovered_ids[i - 1] + 1) {
@@ -473,28 +473,28 @@ std::string per_frame_plot(const std::string& id, const SequencePoseResult& s) {
     are.y.push_back(s.frame_abs_rot_deg[i]);
   }
   p.series = {rre, ate, are};
-  return svg_plot(p);
+  return core::svg_plot(p);
 }
 
 std::string error_points_plot(const std::string& id, const std::string& title, const std::vector<Eigen::Vector3d>& pts,
                               const std::vector<double>& dist, double clamp_m, int a, int b) {
-  PlotSpec p;
+  core::PlotSpec p;
   p.id = id;
   p.title = title;
   const char* axis[3] = {"box x (m)", "box y (m)", "box z (m)"};
   p.x_label = axis[a];
   p.y_label = axis[b];
   p.equal_aspect = true;
-  PlotSeries s;
+  core::PlotSeries s;
   s.points = true;
   s.point_radius = 1.2;
   for (size_t i = 0; i < pts.size(); ++i) {
     s.x.push_back(pts[i][a]);
     s.y.push_back(pts[i][b]);
-    s.point_colors.push_back(error_color(dist[i] / clamp_m));
+    s.point_colors.push_back(core::error_color(dist[i] / clamp_m));
   }
   p.series.push_back(std::move(s));
-  return svg_plot(p);
+  return core::svg_plot(p);
 }
 
 // An orthographic view of an error mesh along the third axis (looking from its + side),
@@ -523,7 +523,7 @@ std::string error_mesh_svg(const std::string& title, const ErrorMesh& m, double 
   std::string out = fmt::format(
       "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" font-size=\"11\">\n"
       "<text x=\"{}\" y=\"14\" text-anchor=\"middle\" font-size=\"12\">{}</text>\n",
-      w, h, w, h, w / 2, html_escape(title));
+      w, h, w, h, w / 2, core::html_escape(title));
   for (const auto& [depth, f] : order) {
     const auto& t = m.faces[f];
     const Eigen::Vector3d& p0 = m.vertices[size_t(t[0])];
@@ -532,7 +532,7 @@ std::string error_mesh_svg(const std::string& title, const ErrorMesh& m, double 
     const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
     const double shade = n.norm() > 0 ? 0.35 + 0.65 * std::abs(n[c]) / n.norm() : 0.35;
     const double err = (m.vertex_dist_m[size_t(t[0])] + m.vertex_dist_m[size_t(t[1])] + m.vertex_dist_m[size_t(t[2])]) / 3.0;
-    const std::string hex = error_color(err / clamp_m);
+    const std::string hex = core::error_color(err / clamp_m);
     const auto channel = [&](int k) {
       return static_cast<int>(std::lround(shade * std::stoi(hex.substr(size_t(1 + 2 * k), 2), nullptr, 16)));
     };
@@ -556,11 +556,11 @@ std::string report_html(const EvalReport& report) {
       "td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}td:first-child,th:first-child{{text-align:left}}"
       "td.ref{{color:#666;font-style:italic}}.plots{{display:flex;flex-wrap:wrap;gap:8px}}"
       "h3{{margin-top:28px}}</style></head><body>\n<h1>Evaluation: {}</h1>\n<p>Protocol: {}.</p>\n",
-      html_escape(report.method), html_escape(report.method), kProtocol);
+      core::html_escape(report.method), core::html_escape(report.method), kProtocol);
   auto list = [](const std::vector<std::string>& items) {
     std::string s = "<ul>";
     if (items.empty()) s += "<li>none</li>";
-    for (const auto& i : items) s += "<li>" + html_escape(i) + "</li>";
+    for (const auto& i : items) s += "<li>" + core::html_escape(i) + "</li>";
     return s + "</ul>\n";
   };
   h += "<h2>Deviations from the protocol</h2>\n" + list(all_deviations(agg));
@@ -572,7 +572,7 @@ std::string report_html(const EvalReport& report) {
     int k = 0;
     for (const auto& s : report.poses) {
       const std::string p = fmt::format("pose{}", k++);
-      h += "<h3>" + html_escape(s.name) + "</h3>\n<div class=\"plots\">";
+      h += "<h3>" + core::html_escape(s.name) + "</h3>\n<div class=\"plots\">";
       if (s.num_recovered > 0) {
         h += per_frame_plot(p + "-frames", s);
         h += trajectory_plot(p + "-top", s, 0, 1, "top (x-y)");
@@ -594,7 +594,7 @@ std::string report_html(const EvalReport& report) {
     int k = 0;
     for (const auto& r : report.recons) {
       const std::string p = fmt::format("rec{}", k++);
-      h += "<h3>" + html_escape(r.name) + "</h3>\n<div class=\"plots\">";
+      h += "<h3>" + core::html_escape(r.name) + "</h3>\n<div class=\"plots\">";
       if (!r.has_mesh) {
         h += "<p>No mesh.</p>";
       } else {

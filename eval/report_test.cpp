@@ -8,18 +8,18 @@
 #include <filesystem>
 
 #include "core/util/fs.h"
-#include "eval/svg_plot.h"
+#include "core/util/svg_plot.h"
 
 namespace host3r::eval {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<FramePose> circle_trajectory(int n) {
-  std::vector<FramePose> poses;
+std::vector<core::FramePose> circle_trajectory(int n) {
+  std::vector<core::FramePose> poses;
   for (int i = 0; i < n; ++i) {
     const double a = 2 * M_PI * i / n;
-    FramePose p;
+    core::FramePose p;
     p.id = i;
     p.world_from_cam.topLeftCorner<3, 3>() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     p.world_from_cam.topRightCorner<3, 1>() = Eigen::Vector3d(0.5 * std::cos(a), 0.5 * std::sin(a), 0.1 * std::sin(3 * a));
@@ -103,7 +103,7 @@ TEST(Report, HtmlIsSelfContainedWithPlots) {
   EXPECT_GE(open, 1u + 6u + 4u + 2u);  // aggregate curve, six pose plots, four recon point plots, two mesh views
   EXPECT_NE(html.find("reconstruction coloured by distance to GT, front"), std::string::npos);
   EXPECT_NE(html.find("2 of 2 faces"), std::string::npos);
-  // Face at 0 mm with a full-facing normal: pure error_color(0) = #000080 at shade 1.
+  // Face at 0 mm with a full-facing normal: pure core::error_color(0) = #000080 at shade 1.
   EXPECT_NE(html.find("fill=\"#000080\"/>"), std::string::npos);
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("src=\"http"), std::string::npos);
@@ -123,13 +123,13 @@ TEST(Report, WritesThreeFiles) {
 }
 
 TEST(SvgPlot, ColoursAndEscaping) {
-  EXPECT_EQ(error_color(0.0), "#000080");
-  EXPECT_EQ(error_color(1.0), "#800000");
-  EXPECT_EQ(error_color(0.5), "#80ff80");
-  EXPECT_EQ(html_escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
-  PlotSpec p;
+  EXPECT_EQ(core::error_color(0.0), "#000080");
+  EXPECT_EQ(core::error_color(1.0), "#800000");
+  EXPECT_EQ(core::error_color(0.5), "#80ff80");
+  EXPECT_EQ(core::html_escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
+  core::PlotSpec p;
   p.series.push_back({"s", "#000", {0, 1, NAN, 3}, {0, 1, 2, 3}});
-  const std::string svg = svg_plot(p);
+  const std::string svg = core::svg_plot(p);
   EXPECT_EQ(std::count(svg.begin(), svg.end(), '\n') > 3, true);
   size_t lines = 0;
   for (size_t q = svg.find("<polyline"); q != std::string::npos; q = svg.find("<polyline", q + 1)) ++lines;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <sstream>
 
+#include "core/geometry/rigid3.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 
@@ -28,7 +29,7 @@ std::optional<int64_t> numbered(const std::string& name, const std::string& suff
   if (name.size() <= suffix.size() || !name.ends_with(suffix)) return std::nullopt;
   const std::string stem = name.substr(0, name.size() - suffix.size());
   if (!std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
-  return parse_frame_id(stem, name);
+  return core::parse_frame_id(stem, name);
 }
 
 }  // namespace
@@ -47,7 +48,7 @@ Eigen::Matrix4d read_matrix4_text(const fs::path& path) {
   }
   std::string extra;
   if (in >> extra) core::throw_input_error("{}: more than 16 numbers (expected a 4x4 matrix)", path.string());
-  return checked_rigid_transform(m, path.string());
+  return core::rigid3_nearest_from_matrix(m, path.string()).matrix();
 }
 
 std::vector<std::string> list_showme_sequences(const fs::path& root) {
@@ -85,7 +86,7 @@ ShowmeSequence read_showme_sequence(const fs::path& dir) {
       if (!id || !fs::exists(e.path() / "f_trans.txt")) continue;
       seq.gt_poses.push_back({*id, read_matrix4_text(e.path() / "f_trans.txt")});
     }
-    std::sort(seq.gt_poses.begin(), seq.gt_poses.end(), [](const FramePose& a, const FramePose& b) { return a.id < b.id; });
+    std::sort(seq.gt_poses.begin(), seq.gt_poses.end(), [](const core::FramePose& a, const core::FramePose& b) { return a.id < b.id; });
   }
   const fs::path reg = dir / "registration.json";
   if (fs::exists(reg)) {

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "core/geometry/triangle_mesh.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 namespace host3r::eval {
 
@@ -32,7 +32,7 @@ struct ShowmeSequence {
   std::filesystem::path dir;
   ShowmeIntrinsics intrinsics;
   std::vector<int64_t> rgb_frames;  // ids of rgb/%010d.png, increasing
-  std::vector<FramePose> gt_poses;  // world_from_cam = f_trans (camera pose in the scan frame), by id
+  std::vector<core::FramePose> gt_poses;  // world_from_cam = f_trans (camera pose in the scan frame), by id
   std::optional<Eigen::Matrix4d> object_pose;  // registration.json, when present
   std::filesystem::path ho_mesh_path() const { return dir / "gt_mesh" / "ho" / "homesh.obj"; }
   std::filesystem::path object_mesh_path() const { return dir / "gt_mesh" / "obj_mesh" / "objmesh.obj"; }

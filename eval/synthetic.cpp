@@ -67,9 +67,9 @@ GtSequence read_synthetic_sequence(const fs::path& dir) {
   seq.intrinsics.cx = positive_number(k, "cx", intr);
   seq.intrinsics.cy = positive_number(k, "cy", intr);
 
-  seq.gt_poses = read_poses_json(dir / "poses.json");
+  seq.gt_poses = core::read_poses_json(dir / "poses.json");
   if (seq.gt_poses.empty()) core::throw_input_error("{}: no frames", (dir / "poses.json").string());
-  std::sort(seq.gt_poses.begin(), seq.gt_poses.end(), [](const FramePose& a, const FramePose& b) { return a.id < b.id; });
+  std::sort(seq.gt_poses.begin(), seq.gt_poses.end(), [](const core::FramePose& a, const core::FramePose& b) { return a.id < b.id; });
 
   if (fs::is_directory(dir / "rgb")) {
     for (const auto& e : fs::directory_iterator(dir / "rgb")) {
@@ -78,7 +78,7 @@ GtSequence read_synthetic_sequence(const fs::path& dir) {
           !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; })) {
         continue;
       }
-      seq.rgb_frames.push_back(parse_frame_id(stem, e.path().string()));
+      seq.rgb_frames.push_back(core::parse_frame_id(stem, e.path().string()));
     }
     std::sort(seq.rgb_frames.begin(), seq.rgb_frames.end());
   }

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 namespace host3r::eval {
 
@@ -33,7 +33,7 @@ struct GtSequence {
   GtLayout layout = GtLayout::kShowme;
   SequenceIntrinsics intrinsics;
   std::vector<int64_t> rgb_frames;  // ids of rgb/%010d.png, increasing
-  std::vector<FramePose> gt_poses;  // world_from_cam, increasing id
+  std::vector<core::FramePose> gt_poses;  // world_from_cam, increasing id
   std::filesystem::path ho_mesh_path;
   bool mesh_in_showme_units = true;  // apply showme_rescale_mesh() (SHOWMe only)
 };

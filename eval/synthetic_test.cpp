@@ -29,7 +29,7 @@ core::TriangleMesh tetra_mesh() {
 
 struct Fixture {
   fs::path root, seq, infer, recon;
-  std::vector<FramePose> gt;
+  std::vector<core::FramePose> gt;
   core::Sim3d est_from_gt;
 };
 
@@ -53,7 +53,7 @@ Fixture make_fixture(const std::string& tag) {
     f.gt.push_back({i, obj_from_cam});
     std::ofstream(f.seq / "rgb" / fmt::format("{:010d}.png", i)) << "png";
   }
-  write_poses_json(f.seq / "poses.json", f.gt);
+  core::write_poses_json(f.seq / "poses.json", f.gt);
   core::write_file_atomic(f.seq / "intrinsics.json",
                           R"({"width": 96, "height": 72, "fx": 110.5, "fy": 110.5, "cx": 48, "cy": 36,)"
                           R"( "K": [[110.5, 0, 48], [0, 110.5, 36], [0, 0, 1]]})");
@@ -63,15 +63,15 @@ Fixture make_fixture(const std::string& tag) {
   // est_world = first GT camera frame, scaled: est_from_gt = S(0.3) * inv(T_gt[0]).
   const Eigen::Matrix4d cam0_from_obj = f.gt[0].world_from_cam.inverse();
   f.est_from_gt = core::Sim3d(0.3, cam0_from_obj.topLeftCorner<3, 3>(), 0.3 * cam0_from_obj.topRightCorner<3, 1>());
-  std::vector<FramePose> est;
+  std::vector<core::FramePose> est;
   for (const auto& g : f.gt) {
     if (g.id == 6) continue;
-    FramePose p{g.id, Eigen::Matrix4d::Identity()};
+    core::FramePose p{g.id, Eigen::Matrix4d::Identity()};
     p.world_from_cam.topLeftCorner<3, 3>() = f.est_from_gt.rotation * g.world_from_cam.topLeftCorner<3, 3>();
     p.world_from_cam.topRightCorner<3, 1>() = f.est_from_gt * Eigen::Vector3d(g.world_from_cam.topRightCorner<3, 1>());
     est.push_back(p);
   }
-  write_poses_json(f.infer / "poses.json", est);
+  core::write_poses_json(f.infer / "poses.json", est);
   core::TriangleMesh pred = tetra_mesh();
   for (auto& v : pred.vertices) v = (f.est_from_gt * Eigen::Vector3d(v.cast<double>())).cast<float>();
   core::save_mesh(f.recon / "mesh.ply", pred);

@@ -4,11 +4,11 @@ host3r_add_library(infer
     focal.cpp
     global_poses.cpp
     pair_graph.cpp
+    pair_measurement.cpp
     pnp.cpp
     procrustes.cpp
     robust_kernel.cpp
     rotation_averaging.cpp
-    synthetic_scene.cpp
     translation_averaging.cpp
   DEPS host3r::core_geometry Eigen3::Eigen
   PRIVATE_DEPS opencv_core opencv_calib3d Spectra::Spectra)
@@ -23,7 +23,15 @@ host3r_add_library(infer_run
     pointmap_source.cpp
     run_infer.cpp
   DEPS host3r::infer host3r::nn_model host3r::core_io
-  PRIVATE_DEPS host3r::eval nlohmann_json::nlohmann_json PkgConfig::HOST3R_LIBAV)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json PkgConfig::HOST3R_LIBAV)
+
+# Test fixture: synthetic scenes with exact pointmaps and pair graphs (tests and bench/infer;
+# the product does not link it).
+if(HOST3R_BUILD_TESTS OR HOST3R_BUILD_BENCH)
+  host3r_add_library(infer_testing
+    SOURCES testing/synthetic_scene.cpp
+    DEPS host3r::infer host3r::core_util Eigen3::Eigen)
+endif()
 
 host3r_add_test(infer
   SOURCES
@@ -35,20 +43,15 @@ host3r_add_test(infer
     procrustes_test.cpp
     rotation_averaging_test.cpp
     translation_averaging_test.cpp
-  DEPS host3r::infer
+  DEPS host3r::infer host3r::infer_testing
   TIMEOUT 300)  # ~3 s here; 120+ s under ASan + UBSan on a loaded machine
 
 host3r_add_test(infer_run
   SOURCES run_infer_test.cpp
-  DEPS host3r::infer_run host3r::eval nlohmann_json::nlohmann_json PkgConfig::HOST3R_LIBAV
+  DEPS host3r::infer_run host3r::infer_testing host3r::eval nlohmann_json::nlohmann_json PkgConfig::HOST3R_LIBAV
   TIMEOUT 300)  # ~10 s here; 100+ s under ASan + UBSan on a loaded machine
 if(TARGET test_infer_run)
   target_compile_definitions(test_infer_run PRIVATE HOST3R_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-endif()
-if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
-  add_test(NAME infer_cli COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
-           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_infer_test.cmake)
-  set_tests_properties(infer_cli PROPERTIES LABELS "infer;cli" TIMEOUT 120)
 endif()
 
 # GCC 12 reports false (maybe-)uninitialized warnings inside Eigen's AVX-512 kernels
@@ -57,6 +60,9 @@ endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(host3r_infer PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
   target_compile_options(host3r_infer_run PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+  if(TARGET host3r_infer_testing)
+    target_compile_options(host3r_infer_testing PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+  endif()
   if(TARGET test_infer)
     target_compile_options(test_infer PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
     target_compile_options(test_infer_run PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)

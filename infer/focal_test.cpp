@@ -1,7 +1,7 @@
 #include "infer/focal.h"
 
 #include "core/util/rng.h"
-#include "infer/synthetic_scene.h"
+#include "infer/testing/synthetic_scene.h"
 
 #include <gtest/gtest.h>
 

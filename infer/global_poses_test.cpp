@@ -3,7 +3,7 @@
 #include "core/geometry/so3.h"
 #include "core/util/rng.h"
 #include "infer/pnp.h"
-#include "infer/synthetic_scene.h"
+#include "infer/testing/synthetic_scene.h"
 
 #include <gtest/gtest.h>
 

@@ -248,8 +248,12 @@ void write_infer_outputs(const fs::path& out, const std::vector<int64_t>& ids, c
     per_frame[std::to_string(ids[f])] = {{"fx", fr.focal}, {"fy", fr.focal}, {"cx", result.principal_point.x()},
                                          {"cy", result.principal_point.y()}};
   }
-  json poses = {{"format", "host3r.poses"}, {"convention", "opencv"},
-                {"world", "camera frame of the first posed frame; scale arbitrary (per-edge scale)"},
+  const bool per_edge = result.translation_scale == TranslationScale::kPerEdge && !result.global.translation_fallback;
+  const std::string world = fmt::format(
+      "camera frame of the first posed frame; scale arbitrary ({})",
+      per_edge ? "translation averaging with a free scale per edge"
+               : "the pairs' translations at their measured scale, in the network's units");
+  json poses = {{"format", "host3r.poses"}, {"convention", "opencv"}, {"world", world},
                 {"frames", frames}, {"failed", failed}};
   core::write_file_atomic(out / "poses.json", std::string_view(poses.dump(2)));
   std::sort(focals.begin(), focals.end());
@@ -264,7 +268,7 @@ void write_infer_outputs(const fs::path& out, const std::vector<int64_t>& ids, c
   // edges.json
   json edges = json::array();
   for (const EdgeRecord& r : result.edges) {
-    const char* used = r.used_mean ? "mean" : r.used_backward ? "backward" : "forward";
+    const char* used = r.used_mean ? "mean" : r.backward_preferred ? "backward" : "forward";
     json e = {{"i", ids[r.i]}, {"j", ids[r.j]}, {"kept", r.kept}, {"forward", directed_json(r.forward)},
               {"backward", directed_json(r.backward)}, {"direction_used", used},
               {"inliers", r.edge.num_inliers}, {"inlier_ratio", r.edge.inlier_ratio},

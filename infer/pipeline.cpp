@@ -6,16 +6,12 @@
 #include "core/util/timer.h"
 #include "core/util/stats.h"
 #include "infer/focal.h"
-#include "infer/procrustes.h"
 
 #include <algorithm>
 #include <cmath>
 #include <map>
 
 namespace host3r::infer {
-
-const char* edge_direction_name(EdgeDirection d) { return d == EdgeDirection::kMean ? "mean" : "best"; }
-const char* relative_pose_name(RelativePose p) { return p == RelativePose::kPnp ? "pnp" : "procrustes"; }
 
 void InferOptions::check() const {
   if (batch_size < 1) core::throw_input_error("batch_size: expected >= 1, got {}", batch_size);
@@ -65,49 +61,6 @@ core::PinholeCamera InferResult::camera(int frame) const {
 namespace {
 double median(std::vector<double> v) { return v.empty() ? 0.0 : core::median(std::move(v)); }
 
-double mean_over_mask(const std::vector<float>& conf, const std::vector<uint8_t>& mask) {
-  double s = 0.0;
-  int64_t n = 0;
-  for (size_t p = 0; p < conf.size(); ++p) {
-    if (!mask.empty() && !mask[p]) continue;
-    s += conf[p];
-    ++n;
-  }
-  return n > 0 ? s / n : 0.0;
-}
-
-DirectedPnp directed_pnp(const PairPointmaps& pm, const core::PinholeCamera& camera_b,
-                         const std::vector<uint8_t>& mask_a, const std::vector<uint8_t>& mask_b,
-                         const PnpOptions& options) {
-  std::vector<float> conf = pm.conf_b;
-  if (!mask_b.empty())
-    for (size_t p = 0; p < conf.size(); ++p)
-      if (!mask_b[p]) conf[p] = 0.0f;
-  const PnpResult r = relative_pose_from_pointmap(pm.pts_b_in_a, conf, camera_b, options);
-  DirectedPnp d;
-  d.ok = r.ok;
-  d.failure = r.failure;
-  d.cam_b_from_cam_a = r.cam2_from_cam1;
-  d.num_correspondences = r.num_correspondences;
-  d.num_inliers = r.num_inliers;
-  d.mean_confidence = 0.5 * (mean_over_mask(pm.conf_a, mask_a) + mean_over_mask(pm.conf_b, mask_b));
-  return d;
-}
-
-// Direction (a, b) whose PnP succeeded: its pose from the alignment of view b's pointmaps of
-// the orders (a, b) and (b, a) (stage 2, kProcrustes).
-void apply_procrustes(DirectedPnp& d, const PairPointmaps& ab, const PairPointmaps& ba,
-                      const std::vector<uint8_t>& mask_b) {
-  if (!d.ok) return;
-  const ProcrustesPose a = relative_pose_by_alignment(ba.pts_a, ab.pts_b_in_a, ab.conf_b, mask_b);
-  if (!a.ok) {
-    d.procrustes_failure = a.failure;
-    return;
-  }
-  d.cam_b_from_cam_a = a.cam_a_from_cam_b.inverse();
-  d.pose_from = RelativePose::kProcrustes;
-}
-
 struct StageTimer {
   std::vector<std::pair<std::string, double>>& out;
   std::string name;
@@ -126,6 +79,7 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
   result.width = w;
   result.height = h;
   result.principal_point = source.principal_point();
+  result.translation_scale = options.global.translation.scale;
   result.frames.resize(n);
   for (const auto& m : masks) HOST3R_CHECK(m.empty() || m.size() == static_cast<size_t>(w) * h);
   core::ProgressOptions progress_options;
@@ -197,7 +151,7 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
     // directions of a pair are queued together, so this holds at most a batch).
     std::map<std::pair<int, int>, PairPointmaps> waiting;
     auto handle = [&](const std::pair<int, int>& d, const PairPointmaps& pm) {
-      pnp[d] = directed_pnp(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
+      pnp[d] = measure_direction(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
       if (options.relative_pose == RelativePose::kProcrustes) {
         const std::pair<int, int> rev{d.second, d.first};
         if (pnp.count(rev)) {
@@ -206,8 +160,8 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
           if (!other)
             if (auto a = adjacent.find(rev); a != adjacent.end()) other = &a->second;
           HOST3R_CHECK(other != nullptr);
-          apply_procrustes(pnp[d], pm, *other, masks[d.second]);
-          apply_procrustes(pnp[rev], *other, pm, masks[rev.second]);
+          align_direction(pnp[d], pm, *other, masks[d.second]);
+          align_direction(pnp[rev], *other, pm, masks[rev.second]);
           if (w != waiting.end()) waiting.erase(w);
         } else if (!adjacent.count(d)) {
           waiting.emplace(d, pm);
@@ -238,16 +192,14 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
       rec.j = j;
       rec.forward = pnp[{i, j}];
       rec.backward = pnp[{j, i}];
-      rec.used_backward = rec.backward.ok && (!rec.forward.ok || rec.backward.num_inliers > rec.forward.num_inliers);
-      const DirectedPnp& d = rec.used_backward ? rec.backward : rec.forward;
+      const PairMeasurement m = measure_pair(rec.forward, rec.backward, options.direction);
+      rec.backward_preferred = m.backward_preferred;
+      rec.used_mean = m.used_mean;
+      const DirectedPnp& d = rec.backward_preferred ? rec.backward : rec.forward;
       PairEdge& e = rec.edge;
       e.i = i;
       e.j = j;
-      // Forward (a = i, b = j) gives cam_j_from_cam_i; backward (a = j, b = i) gives cam_i_from_cam_j.
-      e.cam_i_from_cam_j = rec.used_backward ? d.cam_b_from_cam_a : d.cam_b_from_cam_a.inverse();
-      rec.used_mean = options.direction == EdgeDirection::kMean && rec.forward.ok && rec.backward.ok;
-      if (rec.used_mean)
-        e.cam_i_from_cam_j = mean_relative_pose(rec.forward.cam_b_from_cam_a.inverse(), rec.backward.cam_b_from_cam_a);
+      e.cam_i_from_cam_j = m.cam_i_from_cam_j;
       e.num_correspondences = d.num_correspondences;
       e.num_inliers = d.ok ? d.num_inliers : 0;
       e.inlier_ratio = d.num_correspondences > 0 ? static_cast<double>(e.num_inliers) / d.num_correspondences : 0.0;
@@ -323,10 +275,10 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
         if (known != pnp.end()) {
           d = known->second;
         } else {
-          d = directed_pnp(it->second, result.camera(g), masks[f], masks[g], options.pnp);
+          d = measure_direction(it->second, result.camera(g), masks[f], masks[g], options.pnp);
           if (options.relative_pose == RelativePose::kProcrustes)
             if (auto rev = adjacent.find({g, f}); rev != adjacent.end())
-              apply_procrustes(d, it->second, rev->second, masks[g]);
+              align_direction(d, it->second, rev->second, masks[g]);
         }
         const double t_pair = d.cam_b_from_cam_a.translation.norm();
         if (!d.ok || !(t_pair > 0.0)) continue;

@@ -11,22 +11,12 @@
 //     median of the others; when no frame has one, every frame fails (nothing else runs). With
 //     known_focal > 0 (a calibrated camera) every frame takes it and nothing is estimated. The
 //     adjacent predictions are kept for stage 2 and for the depth maps (not recomputed).
-//  2. Edges: each selected pair (i, j) goes through the source in both directions (batched).
-//     Direction (a, b): PnP RANSAC (infer/pnp.h) of view b's points (in camera a) against view
-//     b's pixels with camera b's focal, on the pixels whose confidence exceeds
-//     pnp.confidence_threshold and, with masks, inside b's mask. Both directions give
-//     cam_i_from_cam_j (one directly, one inverted). direction = kMean (the default): when both
-//     succeed the measurement is their mean - the geodesic midpoint of the two rotations, and
-//     the mean of the two unit translation directions with the mean of their lengths (each
-//     direction's pointmaps have their own scale); kBest: the direction with more inliers.
-//     Either way the edge's statistics (inliers, ratio, confidence) are those of the direction
-//     with more inliers. (bench/e2e, phase-3 step-41,000 model: the mean's median edge
-//     rotation error was 47.5 / 44.1 / 79.9 deg on three sequences, 49.4 / 56.7 / 88.2 kBest.)
-//     relative_pose = kProcrustes: a direction whose PnP succeeded takes its pose (rotation and
-//     translation, same units) from the 3-D alignment of view b's two pointmaps instead
-//     (infer/procrustes.h: b in camera b from the order (b, a) onto b in camera a from (a, b));
-//     PnP's inliers still verify the pair (the edge filter below); a failed alignment keeps
-//     the PnP pose (DirectedPnp::pose_from says which).
+//  2. Edges: each selected pair (i, j) goes through the source in both directions (batched)
+//     and is measured by the pair rule of infer/pair_measurement.h (PnP per direction with
+//     camera b's focal, inside b's mask; 3-D alignment with relative_pose = kProcrustes; the
+//     mean of both directions with direction = kMean). (bench/e2e, phase-3 step-41,000 model:
+//     the mean's median edge rotation error was 47.5 / 44.1 / 79.9 deg on three sequences,
+//     49.4 / 56.7 / 88.2 kBest.)
 //  3. Edge filter (replaces the paper's learned pair classifier; the network's own outputs):
 //     drop an edge when PnP failed, when it has < filter.min_inliers inliers or an inlier
 //     ratio < filter.min_inlier_ratio, or when its mean confidence over the masks (view a's
@@ -44,6 +34,7 @@
 #include "core/geometry/rigid3.h"
 #include "core/io/image.h"
 #include "infer/global_poses.h"
+#include "infer/pair_measurement.h"
 #include "infer/pair_graph.h"
 #include "infer/pnp.h"
 #include "infer/pointmap_source.h"
@@ -54,11 +45,6 @@
 #include <vector>
 
 namespace host3r::infer {
-
-enum class EdgeDirection { kMean, kBest };
-const char* edge_direction_name(EdgeDirection d);
-enum class RelativePose { kPnp, kProcrustes };
-const char* relative_pose_name(RelativePose p);
 
 struct InferOptions {
   // Defaults of the command, chosen on the network's own edges (held-out tuning sequences,
@@ -92,23 +78,12 @@ struct InferOptions {
   void check() const;
 };
 
-struct DirectedPnp {
-  bool ok = false;
-  core::Rigid3d cam_b_from_cam_a;
-  int num_correspondences = 0;
-  int num_inliers = 0;
-  double mean_confidence = 0.0;
-  std::string failure;
-  RelativePose pose_from = RelativePose::kPnp;  // what gave cam_b_from_cam_a
-  std::string procrustes_failure;               // relative_pose = kProcrustes and it failed
-};
-
 struct EdgeRecord {
   int i = 0, j = 0;               // frame indices, i < j
   DirectedPnp forward;            // direction (i, j)
   DirectedPnp backward;           // direction (j, i)
-  bool used_backward = false;    // the direction with more inliers (the edge's statistics)
-  bool used_mean = false;        // the measurement is the mean of both directions
+  bool backward_preferred = false;  // see PairMeasurement
+  bool used_mean = false;           // the measurement is the mean of both directions
   PairEdge edge;                  // the measurement (cam_i_from_cam_j, weight, statistics)
   bool kept = false;
   std::string drop_reason;
@@ -131,6 +106,7 @@ struct InferResult {
   std::vector<EdgeRecord> edges;
   std::vector<int> failed;                     // frame indices
   GlobalPoseResult global;
+  TranslationScale translation_scale = TranslationScale::kMeasured;  // options.global.translation.scale
   std::vector<std::pair<std::string, double>> timings;  // stage -> seconds
   core::PinholeCamera camera(int frame) const;
 };

@@ -9,6 +9,7 @@
 #include "core/geometry/pointmap.h"
 #include "core/geometry/rigid3.h"
 #include "core/io/image.h"
+#include "infer/pair_pointmaps.h"
 #include "nn/model/pointmap_net.h"
 
 #include <Eigen/Core>
@@ -18,13 +19,6 @@
 #include <vector>
 
 namespace host3r::infer {
-
-struct PairPointmaps {
-  core::Pointmap pts_a;        // view a in camera a
-  std::vector<float> conf_a;   // H * W
-  core::Pointmap pts_b_in_a;   // view b in camera a
-  std::vector<float> conf_b;   // H * W
-};
 
 class PointmapSource {
  public:

@@ -1,5 +1,6 @@
 #include "infer/rotation_averaging.h"
 
+#include "core/geometry/angles.h"
 #include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "infer/block_system.h"
@@ -460,7 +461,7 @@ std::vector<Eigen::Matrix3d> consistent_tree_rotations(int num_frames, const std
     return true;
   };
   // angle(R) < threshold <=> trace(R) > 1 + 2 cos(threshold); trace(A B^T) = <A, B>_F.
-  const double min_trace = 1.0 + 2.0 * std::cos(triangle_threshold_deg * std::numbers::pi / 180.0);
+  const double min_trace = 1.0 + 2.0 * std::cos(core::deg_to_rad(triangle_threshold_deg));
   std::vector<double> score(edges.size());
   const auto vote = [&](size_t lo, size_t hi) {
     for (size_t k = lo; k < hi; ++k) {
@@ -521,9 +522,8 @@ RotationAveragingResult average_rotations(int num_frames, const std::vector<Rota
   }
   std::vector<RotationEdge> weighted = edges;
   if (options.robust != RobustKernel::kNone) {
-    constexpr double kDeg = std::numbers::pi / 180.0;
-    const double c_final = options.robust_scale_deg * kDeg;
-    double c = options.robust_start_deg * kDeg;
+    const double c_final = options.robust_scale_deg * core::kRadPerDeg;
+    double c = options.robust_start_deg * core::kRadPerDeg;
     ChordalWorkspace ws;  // the chordal solution (the next iteration's start) and storage
     ws.x.resize(3 * (num_frames - 1), 3);
     for (int i = 1; i < num_frames; ++i) ws.x.middleRows(3 * (i - 1), 3) = rot[i].transpose();
@@ -552,7 +552,7 @@ RotationAveragingResult average_rotations(int num_frames, const std::vector<Rota
   result.edge_weights.resize(edges.size());
   for (size_t k = 0; k < edges.size(); ++k) result.edge_weights[k] = weighted[k].weight;
   result.residual_deg = rotation_residuals(edges, rot);
-  for (double& r : result.residual_deg) r *= 180.0 / std::numbers::pi;
+  for (double& r : result.residual_deg) r *= core::kDegPerRad;
   return result;
 }
 

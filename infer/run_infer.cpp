@@ -7,7 +7,7 @@
 #include "core/util/check.h"
 #include "core/util/log.h"
 #include "core/util/timer.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "infer/frame_source.h"
 #include "infer/infer_outputs.h"
 #include "nn/model/preprocess.h"
@@ -73,7 +73,7 @@ GroundTruth load_ground_truth(const fs::path& dir_in, const std::vector<InputFra
   }
   cam.check(intr_path.string());
   std::map<int64_t, Eigen::Matrix4d> poses;
-  for (const eval::FramePose& p : eval::read_poses_json(poses_path)) poses[p.id] = p.world_from_cam;
+  for (const core::FramePose& p : core::read_poses_json(poses_path)) poses[p.id] = p.world_from_cam;
   std::map<int64_t, fs::path> depth_files;
   for (auto& [id, p] : list_numbered_files(depth_dir)) depth_files.emplace(id, p);
   GroundTruth gt;
@@ -152,8 +152,7 @@ InferResult run_infer_command(const InferCommand& command) {
   std::unique_ptr<PointmapSource> source;
   json source_json;
   CropRect crop;
-  if (command.crop != "hand-object" && command.crop != "full")
-    core::throw_input_error("--crop must be 'hand-object' or 'full', got '{}'", command.crop);
+  const nn::CropMode crop_mode = nn::parse_crop_mode(command.crop, "--crop");
   if (!(command.crop_margin >= 0.0 && command.crop_margin < 0.9))
     core::throw_input_error("--crop-margin must be in [0, 0.9), got {}", command.crop_margin);
   if (!(command.focal_px >= 0.0 && std::isfinite(command.focal_px)))
@@ -185,7 +184,7 @@ InferResult run_infer_command(const InferCommand& command) {
     }
     net = std::make_unique<nn::PointmapNet>(config);
     nn::load_weights(*net, command.weights);
-    if (command.crop == "hand-object") {
+    if (crop_mode == nn::CropMode::kHandObject) {
       std::vector<const core::ImageU8*> mask_ptrs;
       for (const InputFrame& f : frames) {
         if (f.rgb.width != frames.front().rgb.width || f.rgb.height != frames.front().rgb.height)

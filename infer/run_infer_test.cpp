@@ -7,14 +7,14 @@
 #include "core/io/safetensors.h"
 #include "core/geometry/so3.h"
 #include "core/util/rng.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "eval/pose_metrics.h"
 #include "infer/focal.h"
 #include "infer/frame_source.h"
 #include "infer/pipeline.h"
 #include "infer/pointmap_source.h"
 #include "nn/model/preprocess.h"
-#include "infer/synthetic_scene.h"
+#include "infer/testing/synthetic_scene.h"
 #include "nn/model/weight_io.h"
 
 #include <gtest/gtest.h>
@@ -100,8 +100,8 @@ TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
     for (const FrameResult& f : rk.frames) EXPECT_DOUBLE_EQ(f.focal, fx);
   }
 
-  const auto gt = eval::read_poses_json(tmp / "seq" / "poses.json");
-  const auto est = eval::read_poses_json(tmp / "out" / "poses.json");
+  const auto gt = core::read_poses_json(tmp / "seq" / "poses.json");
+  const auto est = core::read_poses_json(tmp / "out" / "poses.json");
   ASSERT_EQ(est.size(), static_cast<size_t>(frames));
   const eval::SequencePoseResult m = eval::evaluate_poses(gt, est);
   EXPECT_LT(m.rre_mean_deg, 0.05);
@@ -217,7 +217,7 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   EXPECT_EQ(2 * info["crop"]["x"].get<int>() + info["crop"]["width"].get<int>(), 96);
   EXPECT_EQ(2 * info["crop"]["y"].get<int>() + info["crop"]["height"].get<int>(), 72);
   // poses.json is readable whatever the random network made of the frames.
-  const auto est = eval::read_poses_json(tmp / "out" / "poses.json");
+  const auto est = core::read_poses_json(tmp / "out" / "poses.json");
   const json poses = json::parse(core::read_file_text(tmp / "out" / "poses.json"));
   EXPECT_EQ(est.size() + poses["failed"].size(), 3u);
   // Without metadata the config must be given.
@@ -328,7 +328,7 @@ TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {
         EXPECT_NEAR(e.edge.cam_i_from_cam_j.translation.normalized().dot((tf + tb).normalized()), 1.0, 1e-9);
       } else {
         EXPECT_FALSE(e.used_mean);
-        EXPECT_NEAR(err, e.used_backward ? 0.0 : delta, 0.3) << e.i << "-" << e.j;
+        EXPECT_NEAR(err, e.backward_preferred ? 0.0 : delta, 0.3) << e.i << "-" << e.j;
       }
     }
   }

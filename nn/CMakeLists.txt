@@ -31,7 +31,6 @@ host3r_add_library(nn
     autograd/ops/unary.cpp
     autograd/ops/upsample.cpp
     autograd/ops/views.cpp
-    autograd/testing/vit_block.cpp
     optim/adamw.cpp
   DEPS host3r::core_util
   PRIVATE_DEPS host3r_openblas Threads::Threads)
@@ -46,6 +45,16 @@ endif()
 # (autograd/threads.h says why), so no OpenMP runtime is linked.
 target_compile_options(host3r_nn PRIVATE -O3 -fopenmp-simd)
 
+# Test fixtures the product does not link (shared/design/ARCHITECTURE.md): the ViT block that
+# vit_block_test, the PyTorch cross-check (tests/tools/nn_crosscheck) and bench/nn run.
+if(HOST3R_BUILD_TESTS OR HOST3R_BUILD_BENCH)
+  host3r_add_library(nn_testing
+    SOURCES autograd/testing/vit_block.cpp
+    DEPS host3r::nn
+    PRIVATE_DEPS host3r::core_util)
+  target_compile_options(host3r_nn_testing PRIVATE -O3)
+endif()
+
 host3r_add_test(nn
   SOURCES
     autograd/gemm_test.cpp
@@ -53,11 +62,19 @@ host3r_add_test(nn
     autograd/testing/vit_block_test.cpp
     autograd/ops_test.cpp
     optim/adamw_test.cpp
-  DEPS host3r::nn
+  DEPS host3r::nn host3r::nn_testing
   TIMEOUT 120)
 if(HOST3R_NN_AVX512_SGEMM AND TARGET test_nn)
   target_compile_definitions(test_nn PRIVATE HOST3R_NN_AVX512_SGEMM)  # gemm_test calls the kernel directly
 endif()
+
+# Every OpKind against a float64 reference and central differences, under every GEMM backend
+# this CPU runs (ggml's test-backend-ops design). 0.6 s optimised, 6.5 s under ASan + UBSan
+# (Debug) on the shared 2-core machine.
+host3r_add_test(nn_ops
+  SOURCES autograd/op_table_test.cpp
+  DEPS host3r::nn
+  TIMEOUT 120)
 
 # The PyTorch cross-check tool lives under tests/tools (layout in shared/design/ARCHITECTURE.md).
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)

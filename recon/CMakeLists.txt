@@ -8,7 +8,7 @@ host3r_add_library(recon
     recon_run.cpp
     tsdf.cpp
     visual_hull.cpp
-  DEPS host3r::core_util host3r::core_geometry host3r::core_io host3r::eval host3r::nn Eigen3::Eigen
+  DEPS host3r::core_util host3r::core_geometry host3r::core_io host3r::nn Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_options(host3r_recon PRIVATE -O3)
 
@@ -20,13 +20,13 @@ endif()
 
 host3r_add_test(recon
   SOURCES recon_test.cpp
-  DEPS host3r_recon_testing
+  DEPS host3r_recon_testing host3r::eval
   TIMEOUT 900)  # ~3 s optimised; the sanitizer build needs minutes
 
 # A rendered Multi-View ObMan sequence (needs EGL, like render's own tests).
 host3r_add_test(recon_sequence
   SOURCES recon_sequence_test.cpp
-  DEPS host3r::recon host3r::datagen_mv
+  DEPS host3r::recon host3r::datagen_mv host3r::eval
   LABELS render
   TIMEOUT 300)
 if(TARGET test_recon_sequence)
@@ -36,6 +36,6 @@ endif()
 # Neural SDF with pose refinement on the sphere scene (about a minute: label "slow").
 host3r_add_test(recon_neural
   SOURCES neural_sdf_test.cpp
-  DEPS host3r_recon_testing
+  DEPS host3r_recon_testing host3r::eval
   LABELS slow
   TIMEOUT 600)

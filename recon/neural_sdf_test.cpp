@@ -15,8 +15,8 @@
 namespace host3r::recon {
 namespace {
 
-std::vector<eval::FramePose> frame_poses(const ReconInput& in, const std::vector<core::Rigid3d>* poses = nullptr) {
-  std::vector<eval::FramePose> out;
+std::vector<core::FramePose> frame_poses(const ReconInput& in, const std::vector<core::Rigid3d>* poses = nullptr) {
+  std::vector<core::FramePose> out;
   for (size_t i = 0; i < in.frames.size(); ++i)
     out.push_back({in.frames[i].id, (poses ? (*poses)[i] : in.frames[i].world_from_cam).matrix()});
   return out;

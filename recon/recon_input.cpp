@@ -9,7 +9,7 @@
 #include "core/io/exr.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 namespace host3r::recon {
 namespace {
@@ -54,7 +54,7 @@ Intrinsics read_intrinsics(const std::filesystem::path& path) {
     if (!root["frames"].is_object()) core::throw_input_error("{}: 'frames' must be an object id -> intrinsics", where);
     for (const auto& [key, value] : root["frames"].items()) {
       const std::string fw = fmt::format("{}: frames.{}", where, key);
-      const int64_t id = eval::parse_frame_id(key, fw);
+      const int64_t id = core::parse_frame_id(key, fw);
       core::PinholeCamera f = c;
       f.fx = number_at(value, "fx", fw);
       f.fy = number_at(value, "fy", fw);
@@ -84,7 +84,7 @@ ReconInput read_recon_input(const std::filesystem::path& dir, const ReadInputOpt
   input.dir = dir;
   const auto poses_path = dir / "poses.json";
   core::require_exists(poses_path, "poses of the reconstruction input");
-  const auto poses = eval::read_poses_json(poses_path);
+  const auto poses = core::read_poses_json(poses_path);
   if (poses.empty()) core::throw_input_error("{}: no frames", poses_path.string());
   {
     const json root = read_json(poses_path);
@@ -92,7 +92,7 @@ ReconInput read_recon_input(const std::filesystem::path& dir, const ReadInputOpt
       if (!root["failed"].is_array()) core::throw_input_error("{}: 'failed' must be an array of ids", poses_path.string());
       for (const auto& f : root["failed"])
         input.failed.push_back(f.is_number_integer() ? f.get<int64_t>()
-                                                     : eval::parse_frame_id(f.dump(), poses_path.string() + ": failed"));
+                                                     : core::parse_frame_id(f.dump(), poses_path.string() + ": failed"));
     }
   }
   const Intrinsics intr = read_intrinsics(dir / "intrinsics.json");
@@ -101,10 +101,10 @@ ReconInput read_recon_input(const std::filesystem::path& dir, const ReadInputOpt
   const bool masks = std::filesystem::is_directory(mask_dir);
   const bool depth = options.read_depth && std::filesystem::is_directory(depth_dir);
 
-  std::vector<eval::FramePose> chosen = poses;
+  std::vector<core::FramePose> chosen = poses;
   std::sort(chosen.begin(), chosen.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
   if (options.max_frames > 0 && static_cast<int>(chosen.size()) > options.max_frames) {
-    std::vector<eval::FramePose> sub;
+    std::vector<core::FramePose> sub;
     const double step = static_cast<double>(chosen.size()) / options.max_frames;
     for (int k = 0; k < options.max_frames; ++k) sub.push_back(chosen[static_cast<size_t>(k * step)]);
     chosen = std::move(sub);

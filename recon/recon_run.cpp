@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/geometry/angles.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/log.h"
@@ -10,7 +11,7 @@
 #include "recon/frame_ops.h"
 #include "recon/mesh_export.h"
 #include "recon/recon_input.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
 #include <cmath>
 #include <memory>
@@ -103,7 +104,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
       });
       if (bar) bar->finish();
       mesh = r.mesh;
-      std::vector<eval::FramePose> poses;
+      std::vector<core::FramePose> poses;
       double max_rot = 0, max_trans = 0;
       for (size_t i = 0; i < input.frames.size(); ++i) {
         poses.push_back({input.frames[i].id, r.world_from_cam[i].matrix()});
@@ -111,7 +112,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
         max_trans = std::max(max_trans, (r.world_from_cam[i].translation - input.frames[i].world_from_cam.translation).norm());
       }
       core::ensure_directory(options.out);
-      eval::write_poses_json(options.out / "poses.json", poses);
+      core::write_poses_json(options.out / "poses.json", poses);
       opts = {{"init", init}, {"init_resolution", options.init_resolution}, {"iterations", n.iterations},
               {"rays", n.rays}, {"coarse_samples", n.coarse_samples}, {"fine_samples", n.fine_samples},
               {"frequencies", n.frequencies}, {"hidden", n.hidden}, {"sdf_layers", n.sdf_layers},
@@ -127,7 +128,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
                {"first_loss", r.stats.loss.empty() ? 0.0 : r.stats.loss.front()},
                {"final_color_loss", r.stats.color_loss.empty() ? 0.0 : r.stats.color_loss.back()},
                {"pretrain_fit", r.stats.pretrain_loss}, {"sharpness", r.stats.sharpness},
-               {"max_pose_change_deg", max_rot * 180 / M_PI}, {"max_pose_change_m", max_trans}};
+               {"max_pose_change_deg", core::rad_to_deg(max_rot)}, {"max_pose_change_m", max_trans}};
       timings["pretrain"] = r.stats.seconds_pretrain;
       timings["train"] = r.stats.seconds_train;
       timings["mesh"] = r.stats.seconds_mesh;

@@ -22,9 +22,3 @@ host3r_add_test(render
   DEPS host3r::render
   LABELS render
   TIMEOUT 120)
-
-if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
-  add_test(NAME render_cli COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
-           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render_test.cmake)
-  set_tests_properties(render_cli PROPERTIES LABELS "render;cli" TIMEOUT 60)
-endif()

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "core/geometry/angles.h"
 #include "core/io/exr.h"
 #include "core/io/image.h"
 #include "core/util/check.h"
@@ -102,7 +103,7 @@ PreviewResult render_previews(const std::vector<core::TriangleMesh>& meshes, con
     camera.cx = (*options.fx_fy_cx_cy)[2];
     camera.cy = (*options.fx_fy_cx_cy)[3];
   } else {
-    camera = core::PinholeCamera::from_fov_x(options.width, options.height, options.fov_x_deg * std::numbers::pi / 180.0);
+    camera = core::PinholeCamera::from_fov_x(options.width, options.height, core::deg_to_rad(options.fov_x_deg));
   }
   camera.check("render camera");
 
@@ -112,7 +113,7 @@ PreviewResult render_previews(const std::vector<core::TriangleMesh>& meshes, con
   const double distance = options.distance > 0 ? options.distance : 1.1 * radius / std::sin(half_fov);
   const Eigen::Vector3d side = up.unitOrthogonal();
   const Eigen::Vector3d side2 = up.cross(side);
-  const double elevation = options.elevation_deg * std::numbers::pi / 180.0;
+  const double elevation = core::deg_to_rad(options.elevation_deg);
   std::vector<View> views;
   for (int k = 0; k < options.views; ++k) {
     const double az = 2 * std::numbers::pi * k / options.views;

@@ -7,7 +7,7 @@ host3r_add_library(train
     pair_data.cpp
     trainer.cpp
     validation.cpp
-  DEPS host3r::nn_model host3r::nn host3r::datagen_mv host3r::infer host3r::eval host3r::core_io host3r::core_util
+  DEPS host3r::nn_model host3r::nn host3r::datagen_mv host3r::infer host3r::core_io host3r::core_util
        Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)
 # Data parallel training over MPI when it is installed (optional: single process otherwise).

@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/geometry/angles.h"
+#include "core/geometry/rigid3.h"
 #include "core/io/image.h"
 #include "core/util/check.h"
 #include "datagen/mv_shard.h"
+#include "nn/model/preprocess.h"
 
 namespace host3r::train {
 
@@ -25,8 +28,7 @@ void DataOptions::check() const {
     if (r[0] < 16 || r[1] < 16 || r[0] % 16 != 0 || r[1] % 16 != 0)
       core::throw_input_error("data.resolutions: sizes must be multiples of 16 (>= 16), got [{}, {}]", r[0], r[1]);
   if (!(max_zoom >= 1.0 && max_zoom <= 4.0)) core::throw_input_error("data.max_zoom must be in [1, 4], got {}", max_zoom);
-  if (crop != "image" && crop != "hand_object")
-    core::throw_input_error("data.crop must be 'image' or 'hand_object', got '{}'", crop);
+  nn::parse_crop_mode(crop, "data.crop");
   if (!(crop_margin >= 0.0 && crop_margin < 0.5))
     core::throw_input_error("data.crop_margin must be in [0, 0.5), got {}", crop_margin);
   if (!(min_covisibility >= 0.0 && min_covisibility <= 1.0))
@@ -152,20 +154,11 @@ void apply_jitter(std::vector<float>& rgb01, const std::vector<uint8_t>& fg, int
   }
 }
 
-Eigen::Matrix4d inverse_rigid(const Eigen::Matrix4d& t) {
-  Eigen::Matrix4d r = Eigen::Matrix4d::Identity();
-  r.topLeftCorner<3, 3>() = t.topLeftCorner<3, 3>().transpose();
-  r.topRightCorner<3, 1>() = -r.topLeftCorner<3, 3>() * t.topRightCorner<3, 1>();
-  return r;
-}
-
-void transform_points(std::vector<float>& pts, const std::vector<uint8_t>& valid, const Eigen::Matrix4d& t) {
-  const Eigen::Matrix3d r = t.topLeftCorner<3, 3>();
-  const Eigen::Vector3d tr = t.topRightCorner<3, 1>();
+void transform_points(std::vector<float>& pts, const std::vector<uint8_t>& valid, const core::Rigid3d& t) {
   for (size_t i = 0; i < valid.size(); ++i) {
     if (!valid[i]) continue;
     const Eigen::Vector3d p(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
-    const Eigen::Vector3d q = r * p + tr;
+    const Eigen::Vector3d q = t * p;
     for (int c = 0; c < 3; ++c) pts[3 * i + size_t(c)] = float(q[c]);
   }
 }
@@ -230,7 +223,7 @@ AugmentedView augment_view(const datagen::MvView& view, int tw, int th, double s
 
 double covisibility(const datagen::MvView& a, const datagen::MvView& b, double tol, int stride) {
   const int w = a.camera.width, h = a.camera.height;
-  const Eigen::Matrix4d b_from_a = b.cam_from_world * inverse_rigid(a.cam_from_world);
+  const Eigen::Matrix4d b_from_a = b.cam_from_world * core::Rigid3d::from_matrix(a.cam_from_world).inverse().matrix();
   const Eigen::Matrix3d r = b_from_a.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = b_from_a.topRightCorner<3, 1>();
   int64_t total = 0, seen = 0;
@@ -255,7 +248,7 @@ double covisibility(const datagen::MvView& a, const datagen::MvView& b, double t
 double relative_rotation_deg(const ViewMeta& a, const ViewMeta& b) {
   const Eigen::Matrix3d r = a.cam_from_world.topLeftCorner<3, 3>() * b.cam_from_world.topLeftCorner<3, 3>().transpose();
   const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
-  return std::acos(c) * 180.0 / M_PI;
+  return core::rad_to_deg(std::acos(c));
 }
 
 PairSample PairSample::swapped() const {
@@ -266,14 +259,14 @@ PairSample PairSample::swapped() const {
   s.img2 = img1;
   s.valid1 = valid2;
   s.valid2 = valid1;
-  const Eigen::Matrix4d cam2_from_cam1 = inverse_rigid(cam1_from_cam2);
+  const core::Rigid3d cam2_from_cam1 = core::Rigid3d::from_matrix(cam1_from_cam2).inverse();
   s.pts1 = pts2;
   s.pts2 = pts1;
   transform_points(s.pts1, s.valid1, cam2_from_cam1);
   transform_points(s.pts2, s.valid2, cam2_from_cam1);
   s.camera1 = camera2;
   s.camera2 = camera1;
-  s.cam1_from_cam2 = cam2_from_cam1;
+  s.cam1_from_cam2 = cam2_from_cam1.matrix();
   s.scene = scene;
   s.view1 = view2;
   s.view2 = view1;
@@ -347,7 +340,7 @@ std::pair<double, double> hand_object_scale_range(const datagen::MvView& v, int 
 
 ViewDraw draw_view_params(const datagen::MvView& v, int tw, int th, const DataOptions& o, core::Rng* rng) {
   ViewDraw d;
-  const bool hand_object = o.crop == "hand_object";
+  const bool hand_object = nn::parse_crop_mode(o.crop, "data.crop") == nn::CropMode::kHandObject;
   if (hand_object) {
     const auto [lo, fit] = hand_object_scale_range(v, tw, th, o.crop_margin);
     d.scale = rng ? std::max(lo, fit / rng->uniform(1.0, o.max_zoom)) : fit;
@@ -386,8 +379,8 @@ PairSample build_pair(const datagen::MvView& va, const datagen::MvView& vb, int 
   PairSample p;
   p.width = tw;
   p.height = th;
-  p.cam1_from_cam2 = va.cam_from_world * inverse_rigid(vb.cam_from_world);
-  transform_points(b.points, b.valid, p.cam1_from_cam2);
+  p.cam1_from_cam2 = va.cam_from_world * core::Rigid3d::from_matrix(vb.cam_from_world).inverse().matrix();
+  transform_points(b.points, b.valid, core::Rigid3d::from_matrix(p.cam1_from_cam2));
   p.img1 = std::move(a.rgb);
   p.img2 = std::move(b.rgb);
   p.pts1 = std::move(a.points);

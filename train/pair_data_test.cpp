@@ -80,7 +80,7 @@ double fill_of(const PairSample& p, const std::vector<uint8_t>& valid) {
 TEST_F(PairDataTest, HandObjectCropKeepsThePrincipalPointCentredAndFillsTheCrop) {
   const SceneIndex index(dir_);
   DataOptions o = options();
-  o.crop = "hand_object";
+  o.crop = "hand-object";
   o.crop_margin = 0.1;
   o.max_zoom = 1.5;
   const PairSampler image_crop(index, options());
@@ -115,7 +115,7 @@ TEST_F(PairDataTest, HandObjectCropKeepsThePrincipalPointCentredAndFillsTheCrop)
   }
   o.crop = "box";
   EXPECT_THROW(PairSampler(index, o), core::InputError);
-  o.crop = "hand_object";
+  o.crop = "hand-object";
   o.crop_margin = 0.5;
   EXPECT_THROW(PairSampler(index, o), core::InputError);
 }
@@ -126,7 +126,7 @@ TEST_F(PairDataTest, HandObjectCropKeepsThePrincipalPointCentredAndFillsTheCrop)
 TEST_F(PairDataTest, ValidationPoseOfExactPointmaps) {
   const SceneIndex index(dir_);
   DataOptions o = options();
-  o.crop = "hand_object";  // principal point at the centre, as validation's PnP assumes
+  o.crop = "hand-object";  // principal point at the centre, as validation's PnP assumes
   o.resolutions = {{64, 48}};
   const PairSampler sampler(index, o);
   for (int k = 0; k < 3; ++k) {

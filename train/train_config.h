@@ -16,13 +16,13 @@ struct DataOptions {
   // size when its aspect allows (landscape sizes take scenes with width >= height, portrait
   // sizes height >= width).
   std::vector<std::array<int, 2>> resolutions = {{128, 96}, {96, 128}};
-  // Crop rule. "image": a random rescale in [1, max_zoom] times the smallest scale that covers
-  // the crop, then a random crop position (the principal point moves with it). "hand_object":
+  // Crop rule (nn::CropMode). "full": a random rescale in [1, max_zoom] times the smallest scale that covers
+  // the crop, then a random crop position (the principal point moves with it). "hand-object":
   // the crop is centred on the principal point (kept at the image centre, the inference
   // convention) and zoomed until the hand-object pixels fill it up to `crop_margin` on the
   // tighter side; the zoom is then drawn down by up to max_zoom (never below covering the
   // crop), so the model also sees the looser crops of a whole video's mask union.
-  std::string crop = "image";
+  std::string crop = "full";
   double crop_margin = 0.05;  // fraction of the half-size left free around the hand-object
   double max_zoom = 1.3;
   // Minimum co-visibility of a pair: min over both directions of the share of a view's
@@ -49,9 +49,9 @@ struct DataOptions {
   template <typename V>
   void visit(V& v) {
     v("resolutions", resolutions, "training input sizes [width, height]");
-    v("crop", crop, "crop rule: image | hand_object");
-    v("crop_margin", crop_margin, "hand_object crop: free share of the half-size around the hand-object");
-    v("max_zoom", max_zoom, "image crop: largest zoom over the covering scale; hand_object: largest zoom-out");
+    v("crop", crop, "crop rule: full | hand-object (nn::CropMode)");
+    v("crop_margin", crop_margin, "hand-object crop: free share of the half-size around the hand-object");
+    v("max_zoom", max_zoom, "full crop: largest zoom over the covering scale; hand-object: largest zoom-out");
     v("min_covisibility", min_covisibility, "minimum pair co-visibility (0..1)");
     v("covisibility_depth_tolerance", covisibility_depth_tolerance, "relative depth tolerance of the co-visibility test");
     v("max_pair_draws", max_pair_draws, "pair redraws before a low-overlap pair is accepted");

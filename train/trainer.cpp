@@ -15,7 +15,7 @@
 #include "core/util/progress.h"
 #include "core/util/rng.h"
 #include "core/util/timer.h"
-#include "eval/svg_plot.h"
+#include "core/util/svg_plot.h"
 #include "nn/autograd/threads.h"
 #include "nn/model/weight_io.h"
 #include "train/checkpoint.h"
@@ -73,7 +73,7 @@ struct History {
 };
 
 void write_curves(const fs::path& out, const History& h) {
-  eval::PlotSpec loss;
+  core::PlotSpec loss;
   loss.id = "loss";
   loss.title = "Training loss";
   loss.x_label = "step";
@@ -82,9 +82,9 @@ void write_curves(const fs::path& out, const History& h) {
   loss.height = 360;
   loss.series.push_back({"train", "#1f77b4", h.step, h.loss});
   if (!h.val_step.empty()) loss.series.push_back({"validation", "#d62728", h.val_step, h.val_loss});
-  core::write_file_atomic(out / "curves_loss.svg", eval::svg_plot(loss) + "\n");
+  core::write_file_atomic(out / "curves_loss.svg", core::svg_plot(loss) + "\n");
   if (h.val_step.empty()) return;
-  eval::PlotSpec val;
+  core::PlotSpec val;
   val.id = "val";
   val.title = "Validation: relative pose from PnP";
   val.x_label = "step";
@@ -93,7 +93,7 @@ void write_curves(const fs::path& out, const History& h) {
   val.height = 360;
   val.series.push_back({"median rotation error (deg)", "#d62728", h.val_step, h.val_rot});
   val.series.push_back({"pairs under 15 deg (%)", "#2ca02c", h.val_step, h.val_under15});
-  core::write_file_atomic(out / "curves_val.svg", eval::svg_plot(val) + "\n");
+  core::write_file_atomic(out / "curves_val.svg", core::svg_plot(val) + "\n");
 }
 
 nlohmann::json val_record(int64_t step, const ValidationResult& v) {
@@ -283,7 +283,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
     }
     comm.allreduce_sum(&stop, 1);
     if (stop > 0) {
-      summary.stopped_by_time = true;
+      summary.stopped_early = true;
       break;
     }
     const int64_t step = state.step;
@@ -375,7 +375,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   summary.pairs_per_s = double((state.step - summary.first_step) * items_per_step) / std::max(wall.seconds(), 1e-9);
   if (killed) return summary;
   state.elapsed_s = elapsed_before + wall.seconds();
-  if (state.step >= oo.steps || summary.stopped_by_time) do_validation(state.step);
+  if (state.step >= oo.steps || summary.stopped_early) do_validation(state.step);
   checkpoint();
   comm.barrier();
   return summary;

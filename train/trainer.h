@@ -45,7 +45,7 @@ struct TrainSummary {
   int64_t skipped_steps = 0;
   double final_loss = 0;                  // mean training loss of the last log interval
   double pairs_per_s = 0;                 // items per second in this invocation
-  bool stopped_by_time = false;
+  bool stopped_early = false;  // by --max-minutes or a signal (SIGINT / SIGTERM): resumable
   std::optional<ValidationResult> validation;  // the last one
 };
 

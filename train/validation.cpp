@@ -8,12 +8,12 @@
 #include <span>
 #include <utility>
 
+#include "core/geometry/angles.h"
 #include "core/geometry/so3.h"
 #include "core/util/timer.h"
 #include "core/util/stats.h"
 #include "infer/focal.h"
-#include "infer/pnp.h"
-#include "infer/procrustes.h"
+#include "infer/pair_measurement.h"
 #include "train/loss.h"
 
 namespace host3r::train {
@@ -25,7 +25,7 @@ double median(std::vector<double> v) { return v.empty() ? 0.0 : core::median(std
 double angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double na = a.norm(), nb = b.norm();
   if (na < 1e-12 || nb < 1e-12) return 180.0;
-  return std::acos(std::clamp(a.dot(b) / (na * nb), -1.0, 1.0)) * 180.0 / M_PI;
+  return core::rad_to_deg(std::acos(std::clamp(a.dot(b) / (na * nb), -1.0, 1.0)));
 }
 
 double share_under_15(const std::vector<double>& v) {
@@ -38,78 +38,62 @@ core::Pointmap to_pointmap(const float* xyz, int w, int h) {
   return pm;
 }
 
-// One order (A, B) of a pair, as both pose rules read it: view B's own pointmap (from the
-// other order), its points in camera A, their confidences and B's valid pixels.
-struct Direction {
-  core::Pointmap own_b, b_in_a;
-  std::span<const float> conf_b;
-  const std::vector<uint8_t>& valid_b;
-  Direction(const float* own, const float* other, const float* conf, const std::vector<uint8_t>& valid, int w, int h)
-      : own_b(to_pointmap(own, w, h)), b_in_a(to_pointmap(other, w, h)), conf_b(conf, size_t(w) * size_t(h)),
-        valid_b(valid) {}
-};
-
-// cam_A_from_cam_B by PnP: view B's own pointmap gives its focal by Weiszfeld over B's valid
-// pixels, then PnP-RANSAC of b_in_a over those pixels whose confidence exceeds min(3, their
-// median) (infer/pnp.h's confidence_threshold and confidence_quantile defaults); nullopt = failed.
-std::optional<core::Rigid3d> pnp_pose(const Direction& d) {
-  const int w = d.own_b.width, h = d.own_b.height;
-  const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(d.own_b, d.valid_b);
-  if (!f.ok()) return std::nullopt;
-  std::vector<float> conf(d.conf_b.size(), 0.0f);
-  for (size_t i = 0; i < conf.size(); ++i) conf[i] = d.valid_b[i] ? d.conf_b[i] : 0.0f;
-  const core::PinholeCamera cam{w, h, f.focal, f.focal, w / 2.0, h / 2.0};
-  const infer::PnpResult pnp = infer::relative_pose_from_pointmap(d.b_in_a, conf, cam, infer::PnpOptions{});
-  if (!pnp.ok) return std::nullopt;
-  return pnp.cam1_from_cam2;
+// One order (A, B) of a pair as infer's pair rule reads it: view A's own pointmap, view B's
+// points in camera A and their confidences (view A's confidences are not used by the rule's
+// pose, only by infer's edge statistics: left empty).
+infer::PairPointmaps directed(const float* own_a, const float* b_in_a, const float* conf_b, int w, int h) {
+  infer::PairPointmaps pm;
+  pm.pts_a = to_pointmap(own_a, w, h);
+  pm.pts_b_in_a = to_pointmap(b_in_a, w, h);
+  pm.conf_b.assign(conf_b, conf_b + size_t(w) * size_t(h));
+  return pm;
 }
 
-// As infer --relative-pose procrustes: where PnP succeeded, cam_A_from_cam_B by 3-D alignment
-// of view B's own pointmap onto its points in camera A (PnP's pose where the alignment fails).
-std::optional<core::Rigid3d> procrustes_pose(const Direction& d, const std::optional<core::Rigid3d>& pnp) {
-  if (!pnp) return std::nullopt;
-  const infer::ProcrustesPose a = infer::relative_pose_by_alignment(d.own_b, d.b_in_a, d.conf_b, d.valid_b);
-  return a.ok ? a.cam_a_from_cam_b : *pnp;
+// Direction (A, B) by infer's pair rule (infer/pair_measurement.h), PnP with infer/pnp.h's
+// defaults; camera B's focal by Weiszfeld on view B's own pointmap (from the order (B, A)) over
+// its valid pixels, principal point (W/2, H/2). A failed focal fails the direction.
+infer::DirectedPnp measure(const infer::PairPointmaps& ab, const infer::PairPointmaps& ba,
+                           const std::vector<uint8_t>& valid_a, const std::vector<uint8_t>& valid_b) {
+  const int w = ab.pts_a.width, h = ab.pts_a.height;
+  const infer::FocalEstimate f = infer::estimate_focal_weiszfeld(ba.pts_a, valid_b);
+  if (!f.ok()) return {};
+  const core::PinholeCamera camera_b{w, h, f.focal, f.focal, w / 2.0, h / 2.0};
+  return infer::measure_direction(ab, camera_b, valid_a, valid_b, infer::PnpOptions{});
 }
 
-// The pair's measurement from its two directions (both as cam_A_from_cam_B): their mean, or
-// the one that exists.
-std::optional<core::Rigid3d> averaged(const std::optional<core::Rigid3d>& forward,
-                                      const std::optional<core::Rigid3d>& backward) {
-  if (forward && backward) return infer::mean_relative_pose(*forward, *backward);
-  return forward ? forward : backward;
+std::optional<core::Rigid3d> cam_a_from_cam_b(const infer::PairMeasurement& m) {
+  return m.ok ? std::optional<core::Rigid3d>(m.cam_i_from_cam_j) : std::nullopt;
 }
 
-std::optional<core::Rigid3d> inverted(const std::optional<core::Rigid3d>& pose) {
-  return pose ? std::optional<core::Rigid3d>(pose->inverse()) : std::nullopt;
-}
-
-double angle_of_deg(const Eigen::Matrix3d& r) { return Eigen::AngleAxisd(r).angle() * 180.0 / M_PI; }
+double angle_of_deg(const Eigen::Matrix3d& r) { return core::rad_to_deg(Eigen::AngleAxisd(r).angle()); }
 
 }  // namespace
 
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
                                 const float* own_b, const float* a_in_b, const float* conf_a) {
   const int w = p.width, h = p.height;
-  const Direction ab(own_b, b_in_a, conf_b, p.valid2, w, h), ba(own_a, a_in_b, conf_a, p.valid1, w, h);
-  const std::optional<core::Rigid3d> forward = pnp_pose(ab), backward_ba = pnp_pose(ba);
-  const std::optional<core::Rigid3d> backward = inverted(backward_ba);
+  const infer::PairPointmaps ab = directed(own_a, b_in_a, conf_b, w, h), ba = directed(own_b, a_in_b, conf_a, w, h);
+  infer::DirectedPnp forward = measure(ab, ba, p.valid1, p.valid2), backward = measure(ba, ab, p.valid2, p.valid1);
   const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
   const Eigen::Vector3d t_gt = p.cam1_from_cam2.topRightCorner<3, 1>();
   PairPoseErrors e;
-  e.forward_ok = forward.has_value();
+  e.forward_ok = forward.ok;
   e.gt_rotation_deg = angle_of_deg(r_gt);
   // Errors of a measurement: rotation, translation direction and its rotation angle.
   auto score = [&](const std::optional<core::Rigid3d>& pose, double& rot, double& trans, double* angle) {
     if (!pose) return;
-    rot = core::so3::geodesic_distance(pose->rotation, r_gt) * 180.0 / M_PI;
+    rot = core::rad_to_deg(core::so3::geodesic_distance(pose->rotation, r_gt));
     trans = angle_deg(pose->translation, t_gt);
     if (angle) *angle = angle_of_deg(pose->rotation);
   };
-  score(forward, e.rotation_deg, e.translation_deg, nullptr);
-  score(averaged(forward, backward), e.rotation_both_deg, e.translation_both_deg, &e.rotation_both_angle_deg);
-  score(averaged(procrustes_pose(ab, forward), inverted(procrustes_pose(ba, backward_ba))), e.rotation_procrustes_deg,
-        e.translation_procrustes_deg, &e.rotation_procrustes_angle_deg);
+  if (forward.ok) score(forward.pnp_cam_b_from_cam_a.inverse(), e.rotation_deg, e.translation_deg, nullptr);
+  score(cam_a_from_cam_b(infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kPnp)),
+        e.rotation_both_deg, e.translation_both_deg, &e.rotation_both_angle_deg);
+  infer::align_direction(forward, ab, ba, p.valid2);
+  infer::align_direction(backward, ba, ab, p.valid1);
+  score(cam_a_from_cam_b(
+            infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kProcrustes)),
+        e.rotation_procrustes_deg, e.translation_procrustes_deg, &e.rotation_procrustes_angle_deg);
   return e;
 }
 

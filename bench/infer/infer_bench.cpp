@@ -29,7 +29,7 @@
 #include "core/util/timer.h"
 #include "infer/global_poses.h"
 #include "infer/pnp.h"
-#include "infer/synthetic_scene.h"
+#include "infer/testing/synthetic_scene.h"
 
 using namespace host3r;
 using nlohmann::json;

@@ -1,6 +1,6 @@
 # Phase 3 of the shipped model's recipe (train/README.md): fine-tuned from the phase-2 weights
 # (host3r_tiny_phase2.yaml run to step 23,000: `--set init=RUN/model.safetensors`) on
-# hand-object crops (data.crop: hand_object): each view is cropped around the principal point
+# hand-object crops (data.crop: hand-object): each view is cropped around the principal point
 # and zoomed until the hand and object fill it, as `host3r infer --crop hand-object` does with
 # the masks of a video. Pairs over all relative rotations again.
 # Data: shards of configs/datagen/mv_obman_cpu.yaml (seed 1; validation seed 2), 2 CPU cores.
@@ -9,7 +9,7 @@ init: ""
 seed: 3
 data:
   resolutions: [[128, 96], [96, 128]]
-  crop: hand_object
+  crop: hand-object
   crop_margin: 0.05
   max_zoom: 1.5
   min_covisibility: 0.15

@@ -32,6 +32,12 @@ Rigid3d rigid3_from_matrix(const Eigen::Matrix4d& m, std::string_view what, doub
   return {r, m.topRightCorner<3, 1>()};
 }
 
+Rigid3d rigid3_nearest_from_matrix(const Eigen::Matrix4d& m, std::string_view what, double tol) {
+  Rigid3d t = rigid3_from_matrix(m, what, tol);
+  t.rotation = so3::project_to_rotation(t.rotation);
+  return t;
+}
+
 Rigid3d rigid3_from_row_major(std::span<const double> values, std::string_view what, double tol) {
   if (values.size() != 16)
     throw_input_error("{}: expected 16 values (4x4 row-major), got {}", what, values.size());

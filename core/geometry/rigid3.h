@@ -19,6 +19,9 @@ struct Rigid3d {
   Rigid3d(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) : rotation(r), translation(t) {}
 
   static Rigid3d identity() { return {}; }
+  // The [R t] blocks of a 4x4 matrix the project made itself, unchecked (from outside:
+  // rigid3_from_matrix).
+  static Rigid3d from_matrix(const Eigen::Matrix4d& m) { return {m.topLeftCorner<3, 3>(), m.topRightCorner<3, 1>()}; }
 
   // a_from_b.inverse() = b_from_a.
   Rigid3d inverse() const {
@@ -70,6 +73,10 @@ Rigid3d rigid3_from_row_major(std::span<const double> values, std::string_view w
                               double tol = 1e-6);
 // From a 4x4 matrix; the same checks as rigid3_from_row_major.
 Rigid3d rigid3_from_matrix(const Eigen::Matrix4d& m, std::string_view what, double tol = 1e-6);
+// For transforms written by other tools (pose files, dataset annotations): the checks of
+// rigid3_from_matrix with a looser default tolerance, then the rotation replaced by its nearest
+// rotation (SVD), so small print-precision errors do not propagate.
+Rigid3d rigid3_nearest_from_matrix(const Eigen::Matrix4d& m, std::string_view what, double tol = 1e-3);
 
 // The geodesic angle between the rotations of two transforms (radians)
 // and the distance between translations; used by pose-error metrics and tests.

@@ -10,9 +10,10 @@ host3r_add_library(core_io
     mesh_io.cpp
     npy.cpp
     pickle.cpp
+    pose_file.cpp
     safetensors.cpp
     zip.cpp
-  DEPS host3r::core_util host3r_hdf5 yaml-cpp nlohmann_json::nlohmann_json Eigen3::Eigen
+  DEPS host3r::core_util host3r::core_geometry host3r_hdf5 yaml-cpp nlohmann_json::nlohmann_json Eigen3::Eigen
   PRIVATE_DEPS OpenImageIO::OpenImageIO OpenEXR::OpenEXR assimp::assimp ZLIB::ZLIB)
 
 host3r_add_test(core_io

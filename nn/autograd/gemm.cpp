@@ -86,6 +86,10 @@ void set_gemm_backend(GemmBackend backend) {
   g_backend.store(static_cast<int>(backend), std::memory_order_relaxed);
 }
 
+ScopedGemmBackend::ScopedGemmBackend(GemmBackend backend) : previous_(gemm_backend()) { set_gemm_backend(backend); }
+
+ScopedGemmBackend::~ScopedGemmBackend() { g_backend.store(static_cast<int>(previous_), std::memory_order_relaxed); }
+
 const char* gemm_backend_name(GemmBackend backend) {
   switch (backend) {
     case GemmBackend::kOpenBlas: return "openblas";

@@ -34,6 +34,20 @@ void set_gemm_backend(GemmBackend backend);
 // "openblas", "avx512", "avx512_bf16".
 const char* gemm_backend_name(GemmBackend backend);
 
+// Sets the backend for its scope (set_gemm_backend) and restores the previous active backend at
+// exit, also when a test assertion or an exception leaves the scope. Throws like
+// set_gemm_backend; same thread-safety caveat.
+class ScopedGemmBackend {
+ public:
+  explicit ScopedGemmBackend(GemmBackend backend);
+  ~ScopedGemmBackend();
+  ScopedGemmBackend(const ScopedGemmBackend&) = delete;
+  ScopedGemmBackend& operator=(const ScopedGemmBackend&) = delete;
+
+ private:
+  GemmBackend previous_;
+};
+
 struct MatrixRef {
   const float* data;
   int64_t ld;     // elements between consecutive rows of the stored matrix

@@ -1,6 +1,8 @@
 #pragma once
 // The central list of autograd operations (ggml style): every node of the graph records which
-// op produced it; names are used by profiles, error messages and tests.
+// op produced it; names are used by profiles, error messages and tests. kCount stays last: a new
+// op needs a name in op_kind.cpp (static_assert) and a case in op_table_test.cpp, which fails for
+// any value in [0, kCount) without one.
 #include <cstdint>
 
 namespace host3r::nn {

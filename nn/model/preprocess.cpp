@@ -7,6 +7,14 @@
 #include "core/util/check.h"
 
 namespace host3r::nn {
+
+CropMode parse_crop_mode(std::string_view text, std::string_view what) {
+  if (text == "full" || text == "image") return CropMode::kFull;
+  if (text == "hand-object" || text == "hand_object") return CropMode::kHandObject;
+  core::throw_input_error("{}: expected 'full' or 'hand-object', got '{}'", what, text);
+}
+
+const char* crop_mode_name(CropMode mode) { return mode == CropMode::kFull ? "full" : "hand-object"; }
 namespace {
 
 double sinc(double x) {

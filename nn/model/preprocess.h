@@ -13,7 +13,19 @@
 #include "nn/autograd/tensor.h"
 #include "nn/model/pointmap_config.h"
 
+#include <string_view>
+
 namespace host3r::nn {
+
+// How a frame is cropped before the network, one spelling for the trainer (data.crop) and
+// `host3r infer --crop`: kFull = the whole image (the trainer draws a random rescale and crop
+// position, infer takes the centred crop of the input aspect), kHandObject = a crop about the
+// principal point zoomed until the hand and object fill it.
+enum class CropMode { kFull, kHandObject };
+// "full" | "hand-object" (also the trainer's earlier "image" | "hand_object", so older configs
+// and runs still load); throws InputError naming `what` otherwise.
+CropMode parse_crop_mode(std::string_view text, std::string_view what);
+const char* crop_mode_name(CropMode mode);
 
 enum class ResampleFilter { kBicubic, kLanczos3 };
 

@@ -7,7 +7,7 @@
 
 #include "core/io/exr.h"
 #include "core/util/fs.h"
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 #include "render/shapes.h"
 
 namespace host3r::recon::testing {
@@ -65,7 +65,7 @@ void write_input_folder(const ReconInput& input, const std::filesystem::path& di
   core::ensure_directory(dir / "rgb");
   core::ensure_directory(dir / "mask");
   core::ensure_directory(dir / "depth");
-  std::vector<eval::FramePose> poses;
+  std::vector<core::FramePose> poses;
   for (const auto& f : input.frames) {
     core::write_image(dir / "rgb" / frame_file_name(f.id, "png"), f.rgb);
     if (f.has_mask()) {
@@ -81,7 +81,7 @@ void write_input_folder(const ReconInput& input, const std::filesystem::path& di
     }
     poses.push_back({f.id, f.world_from_cam.matrix()});
   }
-  eval::write_poses_json(dir / "poses.json", poses);
+  core::write_poses_json(dir / "poses.json", poses);
   const auto& c = input.frames.at(0).camera;
   nlohmann::json intr = {{"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy}, {"cx", c.cx}, {"cy", c.cy}};
   core::write_file_atomic(dir / "intrinsics.json", intr.dump(1));

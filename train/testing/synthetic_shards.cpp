@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/geometry/angles.h"
 #include "core/util/rng.h"
 #include "datagen/mv_shard.h"
 
@@ -15,7 +16,7 @@ namespace {
 datagen::MvView render_view(const Eigen::Matrix4d& cam_from_world, int w, int h) {
   const Eigen::Vector3d axes(0.06, 0.04, 0.03);
   datagen::MvView v;
-  v.camera = core::PinholeCamera::from_fov_x(w, h, 50.0 * M_PI / 180.0);
+  v.camera = core::PinholeCamera::from_fov_x(w, h, core::deg_to_rad(50.0));
   v.cam_from_world = cam_from_world;
   const Eigen::Matrix3d r = cam_from_world.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = cam_from_world.topRightCorner<3, 1>();

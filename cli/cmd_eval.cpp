@@ -82,7 +82,7 @@ void finish(const eval::EvalReport& report, const std::string& out) {
 }  // namespace
 
 int cmd_eval(int argc, char** argv) {
-  CLI::App app{"Evaluate against ground truth with the SHOWMe protocol (shared/spec/evaluation.md)", argv[0]};
+  CLI::App app{command_description("eval"), argv[0]};
   app.require_subcommand(1);
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off");

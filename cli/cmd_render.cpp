@@ -31,7 +31,7 @@ std::vector<double> parse_numbers(const std::string& text, size_t count, const c
 }  // namespace
 
 int cmd_render(int argc, char** argv) {
-  CLI::App app{"Render PNG/EXR previews (RGB, mask, depth, normals) of mesh files with the EGL renderer", argv[0]};
+  CLI::App app{command_description("render"), argv[0]};
   std::vector<std::string> mesh_files;
   std::string out_dir, camera, size, background, platforms = "auto";
   render::PreviewOptions options;

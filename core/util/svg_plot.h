@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-namespace host3r::eval {
+namespace host3r::core {
 
 struct PlotSeries {
   std::string label;
@@ -35,4 +35,4 @@ std::string error_color(double t);
 // Escapes &, <, >, " for HTML/SVG text.
 std::string html_escape(const std::string& s);
 
-}  // namespace host3r::eval
+}  // namespace host3r::core

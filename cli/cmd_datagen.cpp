@@ -21,7 +21,7 @@
 namespace host3r::cli {
 
 int cmd_datagen(int argc, char** argv) {
-  CLI::App app{"Synthetic data: open hand asset, procedural objects, grasps", argv[0]};
+  CLI::App app{command_description("datagen"), argv[0]};
   app.require_subcommand(1);
 
   auto* make_hand = app.add_subcommand("make-hand", "Derive the open hand asset from the MakeHuman base mesh");

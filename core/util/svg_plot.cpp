@@ -1,4 +1,4 @@
-#include "eval/svg_plot.h"
+#include "core/util/svg_plot.h"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-namespace host3r::eval {
+namespace host3r::core {
 
 std::string html_escape(const std::string& s) {
   std::string out;
@@ -141,4 +141,4 @@ std::string svg_plot(const PlotSpec& spec) {
   return out;
 }
 
-}  // namespace host3r::eval
+}  // namespace host3r::core

@@ -7,7 +7,7 @@
 namespace host3r::cli {
 
 int cmd_inspect(int argc, char** argv) {
-  CLI::App app{"Summarise a .safetensors/.h5/.npy/.npz/.exr/.pth/image/mesh file: names, shapes, dtypes, attributes", argv[0]};
+  CLI::App app{command_description("inspect"), argv[0]};
   std::vector<std::string> files;
   core::InspectOptions options;
   app.add_option("files", files, "Files to inspect")->required();

@@ -8,10 +8,7 @@
 namespace host3r::cli {
 
 int cmd_infer(int argc, char** argv) {
-  CLI::App app{"Global hand-object poses for the frames of a video: pairwise pointmaps -> Weiszfeld focal -> "
-               "PnP RANSAC -> edge filter -> Shonan rotation + translation averaging. Writes OUT/{rgb,mask,depth}/, "
-               "poses.json, intrinsics.json, edges.json, colmap/, points.ply, scene.glb, infer.json.",
-               "host3r infer"};
+  CLI::App app{command_description("infer"), argv[0]};
   infer::InferCommand c;
   std::string robust, rotation_robust = "none", translation_robust = "huber", translation_scale = "measured";
   std::string direction = "mean";

@@ -8,9 +8,7 @@
 namespace host3r::cli {
 
 int cmd_recon(int argc, char** argv) {
-  CLI::App app{"Reconstruct a hand-object mesh from a sequence / inference folder (rgb/, mask/, depth/, "
-               "poses.json, intrinsics.json): visual hull (vh), TSDF fusion of the depth (tsdf) or a neural implicit "
-               "surface with pose refinement (neural, writes the refined poses.json)"};
+  CLI::App app{command_description("recon"), argv[0]};
   recon::ReconRunOptions o;
   std::string input, out, method = "tsdf", log_level = "info";
   app.add_option("--input", input, "Sequence or `host3r infer` output folder")->required();

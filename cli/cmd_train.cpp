@@ -10,8 +10,7 @@
 namespace host3r::cli {
 
 int cmd_train(int argc, char** argv) {
-  CLI::App app{"Train the pointmap network on Multi-View ObMan shards (train/README.md), or validate a model",
-               "train"};
+  CLI::App app{command_description("train"), argv[0]};
   std::string config_path, data, val, out, weights, model_config;
   std::vector<std::string> overrides;
   bool resume = false, eval_only = false;
@@ -70,7 +69,7 @@ int cmd_train(int argc, char** argv) {
   const train::TrainSummary s = train::run_training(config, inputs);
   std::printf("steps %lld..%lld, %.2f pairs/s, last loss %.4f, skipped %lld%s\n", static_cast<long long>(s.first_step),
               static_cast<long long>(s.last_step), s.pairs_per_s, s.final_loss,
-              static_cast<long long>(s.skipped_steps), s.stopped_by_time ? " (stopped early, resumable)" : "");
+              static_cast<long long>(s.skipped_steps), s.stopped_early ? " (stopped early, resumable)" : "");
   if (s.validation) std::printf("validation: %s\n", train::validation_summary(*s.validation).c_str());
   return 0;
 }

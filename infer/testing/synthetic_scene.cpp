@@ -1,5 +1,6 @@
-#include "infer/synthetic_scene.h"
+#include "infer/testing/synthetic_scene.h"
 
+#include "core/geometry/angles.h"
 #include "core/geometry/so3.h"
 #include "core/geometry/umeyama.h"
 #include "core/util/check.h"
@@ -37,7 +38,6 @@ std::vector<PairEdge> make_relative_edges(const std::vector<core::Rigid3d>& cam_
                                           std::vector<char>* is_outlier) {
   std::vector<PairEdge> edges;
   if (is_outlier) is_outlier->assign(pairs.size(), 0);
-  const double deg = std::numbers::pi / 180.0;
   for (size_t k = 0; k < pairs.size(); ++k) {
     const auto [i, j] = pairs[k];
     PairEdge e;
@@ -52,7 +52,7 @@ std::vector<PairEdge> make_relative_edges(const std::vector<core::Rigid3d>& cam_
     } else {
       if (corruption.rotation_sigma_deg > 0.0)
         e.cam_i_from_cam_j.rotation =
-            core::so3::random_perturbation(rng, corruption.rotation_sigma_deg * deg) * e.cam_i_from_cam_j.rotation;
+            core::so3::random_perturbation(rng, corruption.rotation_sigma_deg * core::kRadPerDeg) * e.cam_i_from_cam_j.rotation;
       if (corruption.translation_sigma > 0.0)
         e.cam_i_from_cam_j.translation +=
             corruption.translation_sigma * len * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
@@ -100,7 +100,7 @@ AlignedPoseErrors aligned_pose_errors(const std::vector<std::optional<core::Rigi
   for (int i = 0; i < n; ++i) {
     const core::Rigid3d aligned = e.aligned ? a.dst_from_src.transform_pose(*est[i]) : *est[i];
     const Eigen::Vector3d centre = e.aligned ? Eigen::Vector3d(a.dst_from_src * src.col(i)) : Eigen::Vector3d(src.col(i));
-    e.rotation_deg.push_back(core::rotation_distance(aligned, gt[i]) * 180.0 / std::numbers::pi);
+    e.rotation_deg.push_back(core::rad_to_deg(core::rotation_distance(aligned, gt[i])));
     e.position.push_back((centre - dst.col(i)).norm());
   }
   return e;

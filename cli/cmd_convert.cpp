@@ -11,7 +11,7 @@
 namespace host3r::cli {
 
 int cmd_convert(int argc, char** argv) {
-  CLI::App app{"Convert a PyTorch .pth checkpoint (torch zip, state dict under 'model') to safetensors", "convert"};
+  CLI::App app{command_description("convert"), argv[0]};
   std::string in, out, config;
   app.add_option("input", in, "input .pth")->required()->check(CLI::ExistingFile);
   app.add_option("output", out, "output .safetensors")->required();

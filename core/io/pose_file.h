@@ -16,8 +16,9 @@
 // - Exactly one of "world_from_cam" (the camera pose in the hand-object frame, i.e. the
 //   protocol's T) or "cam_from_obj" (= cam_from_world, the inverse) per frame, as a 4x4
 //   row-major matrix given either as 4 rows of 4 numbers or as 16 numbers. The last row must
-//   be 0 0 0 1 and the rotation block orthonormal with det +1 (tolerance 1e-3 on R^T R - I and
-//   on det - 1); the rotation is then re-orthonormalised (nearest rotation, by SVD).
+//   be 0 0 0 1 and the rotation block orthonormal with det > 0 (tolerance 1e-3, as
+//   core::rigid3_nearest_from_matrix checks); the rotation is then re-orthonormalised (nearest
+//   rotation, by SVD).
 // Frames may be listed in any order; a method's output simply omits frames it failed on.
 #include <Eigen/Core>
 
@@ -26,7 +27,7 @@
 #include <string>
 #include <vector>
 
-namespace host3r::eval {
+namespace host3r::core {
 
 struct FramePose {
   int64_t id = 0;
@@ -40,12 +41,8 @@ std::vector<FramePose> parse_poses_json(const std::string& text, const std::stri
 // Writes world_from_cam poses (4 rows of 4), atomically.
 void write_poses_json(const std::filesystem::path& path, const std::vector<FramePose>& poses);
 
-// Validates a 4x4 rigid transform from outside (see the tolerances above) and returns it with
-// its rotation re-orthonormalised; throws InputError with `what` in the message otherwise.
-Eigen::Matrix4d checked_rigid_transform(const Eigen::Matrix4d& m, const std::string& what);
-
 // Parses a frame id: a JSON-like integer text or digits with leading zeros ("0000000042" -> 42).
 // Throws InputError with `what` if it is not a non-negative decimal integer.
 int64_t parse_frame_id(const std::string& text, const std::string& what);
 
-}  // namespace host3r::eval
+}  // namespace host3r::core

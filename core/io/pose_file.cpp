@@ -1,7 +1,5 @@
-#include "eval/pose_file.h"
+#include "core/io/pose_file.h"
 
-#include <Eigen/LU>
-#include <Eigen/SVD>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -9,11 +7,11 @@
 #include <cmath>
 #include <set>
 
-#include "core/geometry/so3.h"
+#include "core/geometry/rigid3.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 
-namespace host3r::eval {
+namespace host3r::core {
 
 using nlohmann::json;
 
@@ -25,27 +23,6 @@ int64_t parse_frame_id(const std::string& text, const std::string& what) {
     core::throw_input_error("{}: frame id '{}' is not a non-negative decimal integer", what, text);
   }
   return value;
-}
-
-Eigen::Matrix4d checked_rigid_transform(const Eigen::Matrix4d& m, const std::string& what) {
-  if (!m.allFinite()) core::throw_input_error("{}: matrix has non-finite entries", what);
-  const Eigen::RowVector4d last = m.row(3);
-  if ((last - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
-    core::throw_input_error("{}: last row is [{} {} {} {}], expected [0 0 0 1]", what, last[0], last[1],
-                            last[2], last[3]);
-  }
-  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
-  const double ortho = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  const double det = r.determinant();
-  if (ortho > 1e-3 || std::abs(det - 1.0) > 1e-3) {
-    core::throw_input_error(
-        "{}: rotation block is not a rotation (max |R^T R - I| = {:.3g}, det = {:.6g}; expected 0 and 1 "
-        "within 1e-3)",
-        what, ortho, det);
-  }
-  Eigen::Matrix4d out = m;
-  out.topLeftCorner<3, 3>() = core::so3::project_to_rotation(r);
-  return out;
 }
 
 namespace {
@@ -71,7 +48,7 @@ Eigen::Matrix4d parse_matrix(const json& j, const std::string& what) {
     core::throw_input_error("{}: expected a 4x4 matrix (4 rows of 4 numbers, or 16 numbers), got {}", what,
                             j.dump().substr(0, 80));
   }
-  return checked_rigid_transform(m, what);
+  return rigid3_nearest_from_matrix(m, what).matrix();
 }
 
 }  // namespace
@@ -144,4 +121,4 @@ void write_poses_json(const std::filesystem::path& path, const std::vector<Frame
   core::write_file_atomic(path, root.dump(1) + "\n");
 }
 
-}  // namespace host3r::eval
+}  // namespace host3r::core

@@ -1,0 +1,67 @@
+#include "infer/pair_measurement.h"
+
+#include "infer/procrustes.h"
+
+namespace host3r::infer {
+
+const char* edge_direction_name(EdgeDirection d) { return d == EdgeDirection::kMean ? "mean" : "best"; }
+const char* relative_pose_name(RelativePose p) { return p == RelativePose::kPnp ? "pnp" : "procrustes"; }
+
+namespace {
+double mean_over_mask(const std::vector<float>& conf, const std::vector<uint8_t>& mask) {
+  double s = 0.0;
+  int64_t n = 0;
+  for (size_t p = 0; p < conf.size(); ++p) {
+    if (!mask.empty() && !mask[p]) continue;
+    s += conf[p];
+    ++n;
+  }
+  return n > 0 ? s / n : 0.0;
+}
+}  // namespace
+
+DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera& camera_b,
+                              const std::vector<uint8_t>& mask_a, const std::vector<uint8_t>& mask_b,
+                              const PnpOptions& options) {
+  std::vector<float> conf = ab.conf_b;
+  if (!mask_b.empty())
+    for (size_t p = 0; p < conf.size(); ++p)
+      if (!mask_b[p]) conf[p] = 0.0f;
+  const PnpResult r = relative_pose_from_pointmap(ab.pts_b_in_a, conf, camera_b, options);
+  DirectedPnp d;
+  d.ok = r.ok;
+  d.failure = r.failure;
+  d.cam_b_from_cam_a = r.cam2_from_cam1;
+  d.pnp_cam_b_from_cam_a = r.cam2_from_cam1;
+  d.num_correspondences = r.num_correspondences;
+  d.num_inliers = r.num_inliers;
+  d.mean_confidence = 0.5 * (mean_over_mask(ab.conf_a, mask_a) + mean_over_mask(ab.conf_b, mask_b));
+  return d;
+}
+
+void align_direction(DirectedPnp& d, const PairPointmaps& ab, const PairPointmaps& ba,
+                     const std::vector<uint8_t>& mask_b) {
+  if (!d.ok) return;
+  const ProcrustesPose a = relative_pose_by_alignment(ba.pts_a, ab.pts_b_in_a, ab.conf_b, mask_b);
+  if (!a.ok) {
+    d.procrustes_failure = a.failure;
+    return;
+  }
+  d.cam_b_from_cam_a = a.cam_a_from_cam_b.inverse();
+  d.pose_from = RelativePose::kProcrustes;
+}
+
+PairMeasurement measure_pair(const DirectedPnp& forward, const DirectedPnp& backward, EdgeDirection direction,
+                             RelativePose from) {
+  auto pose = [from](const DirectedPnp& d) { return from == RelativePose::kPnp ? d.pnp_cam_b_from_cam_a : d.cam_b_from_cam_a; };
+  PairMeasurement m;
+  m.ok = forward.ok || backward.ok;
+  m.backward_preferred = backward.ok && (!forward.ok || backward.num_inliers > forward.num_inliers);
+  // Forward (a = i, b = j) gives cam_j_from_cam_i; backward (a = j, b = i) gives cam_i_from_cam_j.
+  m.cam_i_from_cam_j = m.backward_preferred ? pose(backward) : pose(forward).inverse();
+  m.used_mean = direction == EdgeDirection::kMean && forward.ok && backward.ok;
+  if (m.used_mean) m.cam_i_from_cam_j = mean_relative_pose(pose(forward).inverse(), pose(backward));
+  return m;
+}
+
+}  // namespace host3r::infer

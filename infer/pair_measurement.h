@@ -1,0 +1,71 @@
+#pragma once
+// The one rule that turns a pair's two directed predictions into its relative pose, used by
+// `host3r infer` (infer/pipeline.h, stage 2) and by the trainer's validation
+// (train/validation.h), so the two always measure the same thing.
+//
+//  1. Each direction (a, b) alone (measure_direction): PnP RANSAC (infer/pnp.h) of view b's
+//     points in camera a against view b's pixels with camera b, on the pixels whose confidence
+//     passes PnP's rule and, with a mask, inside view b's mask -> cam_b_from_cam_a.
+//  2. relative_pose = kProcrustes (align_direction): a direction whose PnP succeeded takes its
+//     pose (rotation and translation, same units) from the 3-D alignment of view b's two
+//     pointmaps (infer/procrustes.h: b in camera b from the order (b, a) onto b in camera a
+//     from (a, b)); PnP's inliers still verify the pair; a failed alignment keeps PnP's pose
+//     (pose_from says which).
+//  3. Both directions (measure_pair): with EdgeDirection::kMean and both succeeded, the pair's
+//     cam_i_from_cam_j is their mean (infer::mean_relative_pose: the geodesic midpoint of the
+//     rotations, the mean translation direction at the mean length); otherwise (kBest, or one
+//     direction failed) the direction with more inliers. The pair's statistics come from the
+//     direction with more inliers either way.
+#include "core/geometry/camera.h"
+#include "core/geometry/rigid3.h"
+#include "infer/pnp.h"
+#include "infer/pair_pointmaps.h"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace host3r::infer {
+
+enum class EdgeDirection { kMean, kBest };
+const char* edge_direction_name(EdgeDirection d);
+enum class RelativePose { kPnp, kProcrustes };
+const char* relative_pose_name(RelativePose p);
+
+// One direction (a, b) of a pair.
+struct DirectedPnp {
+  bool ok = false;                   // PnP succeeded
+  core::Rigid3d cam_b_from_cam_a;    // the direction's pose (from pose_from)
+  core::Rigid3d pnp_cam_b_from_cam_a;  // PnP's own pose (ok only)
+  int num_correspondences = 0;
+  int num_inliers = 0;
+  double mean_confidence = 0.0;      // of views a and b over their masks (all pixels without)
+  std::string failure;
+  RelativePose pose_from = RelativePose::kPnp;  // what gave cam_b_from_cam_a
+  std::string procrustes_failure;               // align_direction ran and failed
+};
+
+// Step 1. masks: H x W, non-zero = in play, or empty (every pixel).
+DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera& camera_b,
+                              const std::vector<uint8_t>& mask_a, const std::vector<uint8_t>& mask_b,
+                              const PnpOptions& options);
+
+// Step 2 for direction (a, b), given the predictions of both orders; no-op when PnP failed.
+void align_direction(DirectedPnp& d, const PairPointmaps& ab, const PairPointmaps& ba,
+                     const std::vector<uint8_t>& mask_b);
+
+// Step 3.
+struct PairMeasurement {
+  bool ok = false;                     // at least one direction succeeded
+  core::Rigid3d cam_i_from_cam_j;
+  bool used_mean = false;              // the mean of both directions
+  // The direction with more inliers (or the only one that succeeded) is (j, i): it gives the
+  // pair's statistics, and its pose unless used_mean.
+  bool backward_preferred = false;
+};
+// forward = direction (i, j), backward = (j, i). from = kPnp measures with each direction's PnP
+// pose (pnp_cam_b_from_cam_a), kProcrustes with its final pose (cam_b_from_cam_a).
+PairMeasurement measure_pair(const DirectedPnp& forward, const DirectedPnp& backward, EdgeDirection direction,
+                             RelativePose from = RelativePose::kProcrustes);
+
+}  // namespace host3r::infer
