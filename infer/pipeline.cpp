@@ -67,6 +67,251 @@ struct StageTimer {
   core::Timer timer;
   ~StageTimer() { out.emplace_back(name, timer.seconds()); }
 };
+
+using Directed = std::pair<int, int>;
+using PointmapsByPair = std::map<Directed, PairPointmaps>;
+using PnpByPair = std::map<Directed, DirectedPnp>;
+
+// The state the stages share: the inputs, the result being filled, and what stage 1 (the
+// adjacent pairs' predictions) and stage 2 (every direction's measurement) keep for stage 5.
+struct Run {
+  PointmapSource& source;
+  const std::vector<std::vector<uint8_t>>& masks;
+  const InferOptions& options;
+  InferResult& result;
+  core::ProgressOptions progress;
+  int n = 0;
+  PointmapsByPair adjacent;
+  PnpByPair pnp;
+};
+
+// Stage 1: adjacent pairs -> focal per frame. False when no frame has a focal (every frame
+// failed; nothing else runs).
+bool estimate_focals(Run& run) {
+  StageTimer t{run.result.timings, "focal"};
+  InferResult& result = run.result;
+  const InferOptions& options = run.options;
+  const int n = run.n;
+  std::vector<Directed> dirs;
+  for (int f = 0; f + 1 < n; ++f) {
+    dirs.emplace_back(f, f + 1);
+    dirs.emplace_back(f + 1, f);
+  }
+  core::Progress progress("adjacent pairs", static_cast<int64_t>(dirs.size()), run.progress);
+  for (size_t b = 0; b < dirs.size(); b += options.batch_size) {
+    const std::vector<Directed> batch(dirs.begin() + b, dirs.begin() + std::min(dirs.size(), b + options.batch_size));
+    std::vector<PairPointmaps> out = run.source.predict(batch);
+    for (size_t k = 0; k < batch.size(); ++k) run.adjacent.emplace(batch[k], std::move(out[k]));
+    progress.advance(static_cast<int64_t>(batch.size()));
+  }
+  progress.finish();
+  std::vector<double> all;
+  for (int f = 0; f < n; ++f) {
+    if (options.known_focal > 0.0) {
+      result.frames[f].focal = options.known_focal;
+      all.push_back(options.known_focal);
+      continue;
+    }
+    std::vector<double> est;
+    for (int g : {f - 1, f + 1}) {
+      auto it = run.adjacent.find({f, g});
+      if (it == run.adjacent.end()) continue;
+      const FocalEstimate e =
+          estimate_focal_weiszfeld(it->second.pts_a, result.principal_point, run.source.focal_mask(f));
+      if (e.ok() && std::isfinite(e.focal)) est.push_back(e.focal);
+    }
+    if (n == 1) {
+      const PairPointmaps self = std::move(run.source.predict({{0, 0}}).front());
+      const FocalEstimate e = estimate_focal_weiszfeld(self.pts_a, result.principal_point, run.source.focal_mask(0));
+      if (e.ok()) est.push_back(e.focal);
+    }
+    result.frames[f].focal = median(est);
+    if (result.frames[f].focal > 0.0) all.push_back(result.frames[f].focal);
+  }
+  if (all.empty()) {
+    HOST3R_LOG_WARN("infer: no frame gave a positive focal from its own pointmap; every frame failed");
+    for (int f = 0; f < n; ++f) result.failed.push_back(f);
+    return false;
+  }
+  const double shared = median(all);
+  for (FrameResult& fr : result.frames)
+    if (options.shared_focal || !(fr.focal > 0.0)) fr.focal = shared;
+  return true;
+}
+
+// Stage 2: every selected pair in both directions, measured by the pair rule
+// (infer/pair_measurement.h) -> result.edges.
+void measure_edges(Run& run) {
+  StageTimer t{run.result.timings, "pairs_pnp"};
+  InferResult& result = run.result;
+  const InferOptions& options = run.options;
+  const auto& masks = run.masks;
+  PnpByPair& pnp = run.pnp;
+  const auto pairs = select_pairs(run.n, options.pairs, options.pair_k);
+  std::vector<Directed> todo;
+  for (auto [i, j] : pairs) {
+    todo.emplace_back(i, j);
+    todo.emplace_back(j, i);
+  }
+  core::Progress progress("pairs (network + PnP)", static_cast<int64_t>(todo.size()), run.progress);
+  std::vector<Directed> batch;
+  // kProcrustes: a direction's pointmaps wait here until its reverse is handled (both
+  // directions of a pair are queued together, so this holds at most a batch).
+  PointmapsByPair waiting;
+  auto handle = [&](const Directed& d, const PairPointmaps& pm) {
+    pnp[d] = measure_direction(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
+    if (options.relative_pose == RelativePose::kProcrustes) {
+      const Directed rev{d.second, d.first};
+      if (pnp.count(rev)) {
+        auto w = waiting.find(rev);
+        const PairPointmaps* other = w != waiting.end() ? &w->second : nullptr;
+        if (!other)
+          if (auto a = run.adjacent.find(rev); a != run.adjacent.end()) other = &a->second;
+        HOST3R_CHECK(other != nullptr);
+        align_direction(pnp[d], pm, *other, masks[d.second]);
+        align_direction(pnp[rev], *other, pm, masks[rev.second]);
+        if (w != waiting.end()) waiting.erase(w);
+      } else if (!run.adjacent.count(d)) {
+        waiting.emplace(d, pm);
+      }
+    }
+    progress.advance();
+  };
+  auto flush = [&]() {
+    if (batch.empty()) return;
+    const std::vector<PairPointmaps> out = run.source.predict(batch);
+    for (size_t k = 0; k < batch.size(); ++k) handle(batch[k], out[k]);
+    batch.clear();
+  };
+  for (const auto& d : todo) {
+    if (auto it = run.adjacent.find(d); it != run.adjacent.end()) {
+      handle(d, it->second);
+      continue;
+    }
+    batch.push_back(d);
+    if (static_cast<int>(batch.size()) == options.batch_size) flush();
+  }
+  flush();
+  progress.finish();
+  HOST3R_CHECK(waiting.empty());
+  for (auto [i, j] : pairs) {
+    EdgeRecord rec;
+    rec.i = i;
+    rec.j = j;
+    rec.forward = pnp[{i, j}];
+    rec.backward = pnp[{j, i}];
+    const PairMeasurement m = measure_pair(rec.forward, rec.backward, options.direction);
+    rec.backward_preferred = m.backward_preferred;
+    rec.used_mean = m.used_mean;
+    const DirectedPnp& d = rec.backward_preferred ? rec.backward : rec.forward;
+    PairEdge& e = rec.edge;
+    e.i = i;
+    e.j = j;
+    e.cam_i_from_cam_j = m.cam_i_from_cam_j;
+    e.num_correspondences = d.num_correspondences;
+    e.num_inliers = d.ok ? d.num_inliers : 0;
+    e.inlier_ratio = d.num_correspondences > 0 ? static_cast<double>(e.num_inliers) / d.num_correspondences : 0.0;
+    e.mean_confidence = d.mean_confidence;
+    if (!d.ok) rec.drop_reason = "PnP failed both ways: " + rec.forward.failure;
+    result.edges.push_back(std::move(rec));
+  }
+}
+
+// Stage 3: edge filter -> each edge's weight, kept flag and drop reason.
+void filter_pair_edges(Run& run) {
+  StageTimer t{run.result.timings, "edge_filter"};
+  std::vector<double> confs;
+  for (const EdgeRecord& r : run.result.edges)
+    if (r.drop_reason.empty()) confs.push_back(r.edge.mean_confidence);
+  const double med = median(confs);
+  EdgeFilterOptions filter = run.options.filter;
+  filter.min_mean_confidence = std::max(filter.min_mean_confidence, run.options.relative_confidence * med);
+  for (EdgeRecord& r : run.result.edges) {
+    if (!r.drop_reason.empty()) continue;
+    r.edge.weight = r.edge.inlier_ratio * (med > 0.0 ? r.edge.mean_confidence / med : 1.0);
+    const EdgeFilterResult f = filter_edges({r.edge}, filter);
+    if (f.kept.empty())
+      r.drop_reason = f.dropped.front().reason;
+    else
+      r.kept = true;
+  }
+}
+
+// Stage 4: global poses from the kept edges (largest connected component).
+void average_poses(Run& run) {
+  StageTimer t{run.result.timings, "averaging"};
+  InferResult& result = run.result;
+  std::vector<PairEdge> kept;
+  std::vector<int> kept_index;
+  for (size_t k = 0; k < result.edges.size(); ++k) {
+    if (!result.edges[k].kept) continue;
+    kept.push_back(result.edges[k].edge);
+    kept_index.push_back(static_cast<int>(k));
+  }
+  result.global = estimate_global_poses(run.n, kept, run.options.global);
+  const GlobalPoseResult& g = result.global;
+  int m = 0;
+  for (size_t q = 0; q < kept.size(); ++q) {
+    EdgeRecord& r = result.edges[kept_index[q]];
+    if (g.graph.index_of_frame[r.i] < 0) {
+      r.kept = false;
+      r.drop_reason = "outside the largest connected component";
+      continue;
+    }
+    if (g.ok && g.graph.edges.size() > 1) {
+      r.scale = g.translation.edge_scales.at(m);
+      r.translation_residual = g.translation.residuals.at(m);
+      r.rotation_residual_deg = g.rotation.residual_deg.at(m);
+    }
+    ++m;
+  }
+  for (int f = 0; f < run.n; ++f) result.frames[f].cam_from_world = g.cam_from_world[f];
+  for (int f = 0; f < run.n; ++f)
+    if (!g.cam_from_world[f]) result.failed.push_back(f);
+}
+
+// Stage 5: depth maps in the poses' scale.
+void depth_maps(Run& run) {
+  InferResult& result = run.result;
+  const auto& masks = run.masks;
+  const InferOptions& options = run.options;
+  const int n = run.n, w = run.source.width(), h = run.source.height();
+  StageTimer t{run.result.timings, "depth"};
+  for (int f = 0; f < n; ++f) {
+    FrameResult& fr = result.frames[f];
+    if (!fr.cam_from_world) continue;
+    for (int g : {f + 1, f - 1}) {
+      auto it = run.adjacent.find({f, g});
+      if (it == run.adjacent.end() || !result.frames[g].cam_from_world) continue;
+      auto known = run.pnp.find({f, g});
+      DirectedPnp d;
+      if (known != run.pnp.end()) {
+        d = known->second;
+      } else {
+        d = measure_direction(it->second, result.camera(g), masks[f], masks[g], options.pnp);
+        if (options.relative_pose == RelativePose::kProcrustes)
+          if (auto rev = run.adjacent.find({g, f}); rev != run.adjacent.end())
+            align_direction(d, it->second, rev->second, masks[g]);
+      }
+      const double t_pair = d.cam_b_from_cam_a.translation.norm();
+      if (!d.ok || !(t_pair > 0.0)) continue;
+      const Eigen::Vector3d cf = fr.cam_from_world->inverse().translation;
+      const Eigen::Vector3d cg = result.frames[g].cam_from_world->inverse().translation;
+      const double scale = (cg - cf).norm() / t_pair;
+      const PairPointmaps& pm = it->second;
+      fr.depth.assign(static_cast<size_t>(w) * h, 0.0f);
+      fr.confidence.assign(static_cast<size_t>(w) * h, 0.0f);
+      for (size_t p = 0; p < fr.depth.size(); ++p) {
+        if (!masks[f].empty() && !masks[f][p]) continue;
+        const float z = pm.pts_a.xyz[3 * p + 2];
+        if (!(z > 0.0f && std::isfinite(z))) continue;
+        fr.depth[p] = static_cast<float>(z * scale);
+        fr.confidence[p] = pm.conf_a[p];
+      }
+      break;
+    }
+  }
+}
 }  // namespace
 
 InferResult run_inference(PointmapSource& source, const std::vector<std::vector<uint8_t>>& masks,
@@ -82,223 +327,13 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
   result.translation_scale = options.global.translation.scale;
   result.frames.resize(n);
   for (const auto& m : masks) HOST3R_CHECK(m.empty() || m.size() == static_cast<size_t>(w) * h);
-  core::ProgressOptions progress_options;
-  progress_options.enabled = options.progress;
-
-  // Stage 1: adjacent pairs -> focal per frame.
-  std::map<std::pair<int, int>, PairPointmaps> adjacent;
-  {
-    StageTimer t{result.timings, "focal"};
-    std::vector<std::pair<int, int>> dirs;
-    for (int f = 0; f + 1 < n; ++f) {
-      dirs.emplace_back(f, f + 1);
-      dirs.emplace_back(f + 1, f);
-    }
-    core::Progress progress("adjacent pairs", static_cast<int64_t>(dirs.size()), progress_options);
-    for (size_t b = 0; b < dirs.size(); b += options.batch_size) {
-      const std::vector<std::pair<int, int>> batch(dirs.begin() + b,
-                                                   dirs.begin() + std::min(dirs.size(), b + options.batch_size));
-      std::vector<PairPointmaps> out = source.predict(batch);
-      for (size_t k = 0; k < batch.size(); ++k) adjacent.emplace(batch[k], std::move(out[k]));
-      progress.advance(static_cast<int64_t>(batch.size()));
-    }
-    progress.finish();
-    std::vector<double> all;
-    for (int f = 0; f < n; ++f) {
-      if (options.known_focal > 0.0) {
-        result.frames[f].focal = options.known_focal;
-        all.push_back(options.known_focal);
-        continue;
-      }
-      std::vector<double> est;
-      for (int g : {f - 1, f + 1}) {
-        auto it = adjacent.find({f, g});
-        if (it == adjacent.end()) continue;
-        const FocalEstimate e = estimate_focal_weiszfeld(it->second.pts_a, result.principal_point, source.focal_mask(f));
-        if (e.ok() && std::isfinite(e.focal)) est.push_back(e.focal);
-      }
-      if (n == 1) {
-        const PairPointmaps self = std::move(source.predict({{0, 0}}).front());
-        const FocalEstimate e = estimate_focal_weiszfeld(self.pts_a, result.principal_point, source.focal_mask(0));
-        if (e.ok()) est.push_back(e.focal);
-      }
-      result.frames[f].focal = median(est);
-      if (result.frames[f].focal > 0.0) all.push_back(result.frames[f].focal);
-    }
-    if (all.empty()) {
-      HOST3R_LOG_WARN("infer: no frame gave a positive focal from its own pointmap; every frame failed");
-      for (int f = 0; f < n; ++f) result.failed.push_back(f);
-      return result;
-    }
-    const double shared = median(all);
-    for (FrameResult& fr : result.frames)
-      if (options.shared_focal || !(fr.focal > 0.0)) fr.focal = shared;
-  }
-
-  // Stage 2: every selected pair in both directions, PnP per direction.
-  std::map<std::pair<int, int>, DirectedPnp> pnp;
-  {
-    StageTimer t{result.timings, "pairs_pnp"};
-    const auto pairs = select_pairs(n, options.pairs, options.pair_k);
-    std::vector<std::pair<int, int>> todo;
-    for (auto [i, j] : pairs) {
-      todo.emplace_back(i, j);
-      todo.emplace_back(j, i);
-    }
-    core::Progress progress("pairs (network + PnP)", static_cast<int64_t>(todo.size()), progress_options);
-    std::vector<std::pair<int, int>> batch;
-    // kProcrustes: a direction's pointmaps wait here until its reverse is handled (both
-    // directions of a pair are queued together, so this holds at most a batch).
-    std::map<std::pair<int, int>, PairPointmaps> waiting;
-    auto handle = [&](const std::pair<int, int>& d, const PairPointmaps& pm) {
-      pnp[d] = measure_direction(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
-      if (options.relative_pose == RelativePose::kProcrustes) {
-        const std::pair<int, int> rev{d.second, d.first};
-        if (pnp.count(rev)) {
-          auto w = waiting.find(rev);
-          const PairPointmaps* other = w != waiting.end() ? &w->second : nullptr;
-          if (!other)
-            if (auto a = adjacent.find(rev); a != adjacent.end()) other = &a->second;
-          HOST3R_CHECK(other != nullptr);
-          align_direction(pnp[d], pm, *other, masks[d.second]);
-          align_direction(pnp[rev], *other, pm, masks[rev.second]);
-          if (w != waiting.end()) waiting.erase(w);
-        } else if (!adjacent.count(d)) {
-          waiting.emplace(d, pm);
-        }
-      }
-      progress.advance();
-    };
-    auto flush = [&]() {
-      if (batch.empty()) return;
-      const std::vector<PairPointmaps> out = source.predict(batch);
-      for (size_t k = 0; k < batch.size(); ++k) handle(batch[k], out[k]);
-      batch.clear();
-    };
-    for (const auto& d : todo) {
-      if (auto it = adjacent.find(d); it != adjacent.end()) {
-        handle(d, it->second);
-        continue;
-      }
-      batch.push_back(d);
-      if (static_cast<int>(batch.size()) == options.batch_size) flush();
-    }
-    flush();
-    progress.finish();
-    HOST3R_CHECK(waiting.empty());
-    for (auto [i, j] : pairs) {
-      EdgeRecord rec;
-      rec.i = i;
-      rec.j = j;
-      rec.forward = pnp[{i, j}];
-      rec.backward = pnp[{j, i}];
-      const PairMeasurement m = measure_pair(rec.forward, rec.backward, options.direction);
-      rec.backward_preferred = m.backward_preferred;
-      rec.used_mean = m.used_mean;
-      const DirectedPnp& d = rec.backward_preferred ? rec.backward : rec.forward;
-      PairEdge& e = rec.edge;
-      e.i = i;
-      e.j = j;
-      e.cam_i_from_cam_j = m.cam_i_from_cam_j;
-      e.num_correspondences = d.num_correspondences;
-      e.num_inliers = d.ok ? d.num_inliers : 0;
-      e.inlier_ratio = d.num_correspondences > 0 ? static_cast<double>(e.num_inliers) / d.num_correspondences : 0.0;
-      e.mean_confidence = d.mean_confidence;
-      if (!d.ok) rec.drop_reason = "PnP failed both ways: " + rec.forward.failure;
-      result.edges.push_back(std::move(rec));
-    }
-  }
-
-  // Stage 3: edge filter.
-  {
-    StageTimer t{result.timings, "edge_filter"};
-    std::vector<double> confs;
-    for (const EdgeRecord& r : result.edges)
-      if (r.drop_reason.empty()) confs.push_back(r.edge.mean_confidence);
-    const double med = median(confs);
-    EdgeFilterOptions filter = options.filter;
-    filter.min_mean_confidence = std::max(filter.min_mean_confidence, options.relative_confidence * med);
-    for (EdgeRecord& r : result.edges) {
-      if (!r.drop_reason.empty()) continue;
-      r.edge.weight = r.edge.inlier_ratio * (med > 0.0 ? r.edge.mean_confidence / med : 1.0);
-      const EdgeFilterResult f = filter_edges({r.edge}, filter);
-      if (f.kept.empty())
-        r.drop_reason = f.dropped.front().reason;
-      else
-        r.kept = true;
-    }
-  }
-
-  // Stage 4: global poses.
-  {
-    StageTimer t{result.timings, "averaging"};
-    std::vector<PairEdge> kept;
-    std::vector<int> kept_index;
-    for (size_t k = 0; k < result.edges.size(); ++k) {
-      if (!result.edges[k].kept) continue;
-      kept.push_back(result.edges[k].edge);
-      kept_index.push_back(static_cast<int>(k));
-    }
-    result.global = estimate_global_poses(n, kept, options.global);
-    const GlobalPoseResult& g = result.global;
-    int m = 0;
-    for (size_t q = 0; q < kept.size(); ++q) {
-      EdgeRecord& r = result.edges[kept_index[q]];
-      if (g.graph.index_of_frame[r.i] < 0) {
-        r.kept = false;
-        r.drop_reason = "outside the largest connected component";
-        continue;
-      }
-      if (g.ok && g.graph.edges.size() > 1) {
-        r.scale = g.translation.edge_scales.at(m);
-        r.translation_residual = g.translation.residuals.at(m);
-        r.rotation_residual_deg = g.rotation.residual_deg.at(m);
-      }
-      ++m;
-    }
-    for (int f = 0; f < n; ++f) result.frames[f].cam_from_world = g.cam_from_world[f];
-    for (int f = 0; f < n; ++f)
-      if (!g.cam_from_world[f]) result.failed.push_back(f);
-  }
-
-  // Stage 5: depth maps in the poses' scale.
-  {
-    StageTimer t{result.timings, "depth"};
-    for (int f = 0; f < n; ++f) {
-      FrameResult& fr = result.frames[f];
-      if (!fr.cam_from_world) continue;
-      for (int g : {f + 1, f - 1}) {
-        auto it = adjacent.find({f, g});
-        if (it == adjacent.end() || !result.frames[g].cam_from_world) continue;
-        auto known = pnp.find({f, g});
-        DirectedPnp d;
-        if (known != pnp.end()) {
-          d = known->second;
-        } else {
-          d = measure_direction(it->second, result.camera(g), masks[f], masks[g], options.pnp);
-          if (options.relative_pose == RelativePose::kProcrustes)
-            if (auto rev = adjacent.find({g, f}); rev != adjacent.end())
-              align_direction(d, it->second, rev->second, masks[g]);
-        }
-        const double t_pair = d.cam_b_from_cam_a.translation.norm();
-        if (!d.ok || !(t_pair > 0.0)) continue;
-        const Eigen::Vector3d cf = fr.cam_from_world->inverse().translation;
-        const Eigen::Vector3d cg = result.frames[g].cam_from_world->inverse().translation;
-        const double scale = (cg - cf).norm() / t_pair;
-        const PairPointmaps& pm = it->second;
-        fr.depth.assign(static_cast<size_t>(w) * h, 0.0f);
-        fr.confidence.assign(static_cast<size_t>(w) * h, 0.0f);
-        for (size_t p = 0; p < fr.depth.size(); ++p) {
-          if (!masks[f].empty() && !masks[f][p]) continue;
-          const float z = pm.pts_a.xyz[3 * p + 2];
-          if (!(z > 0.0f && std::isfinite(z))) continue;
-          fr.depth[p] = static_cast<float>(z * scale);
-          fr.confidence[p] = pm.conf_a[p];
-        }
-        break;
-      }
-    }
-  }
+  Run run{source, masks, options, result, {}, n, {}, {}};
+  run.progress.enabled = options.progress;
+  if (!estimate_focals(run)) return result;
+  measure_edges(run);
+  filter_pair_edges(run);
+  average_poses(run);
+  depth_maps(run);
   return result;
 }
 
