@@ -13,7 +13,8 @@ add_executable(host3r
   cmd_inspect.cpp
   cmd_recon.cpp
   cmd_render.cpp
-  cmd_train.cpp)
+  cmd_train.cpp
+  subcommands.cpp)
 target_include_directories(host3r PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 # Same -march as the libraries: Eigen's fixed-size types must have one layout across the link.
 target_compile_options(host3r PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})

@@ -2,9 +2,12 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <array>
+#include <memory>
 #include <optional>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/io/config.h"
 #include "core/io/mesh_io.h"
 #include "core/util/check.h"
@@ -19,92 +22,46 @@
 #include "datagen/open_hand.h"
 
 namespace host3r::cli {
+namespace {
 
-int cmd_datagen(int argc, char** argv) {
-  CLI::App app{command_description("datagen"), argv[0]};
-  app.require_subcommand(1);
-
-  auto* make_hand = app.add_subcommand("make-hand", "Derive the open hand asset from the MakeHuman base mesh");
+// host3r datagen make-hand
+struct MakeHand {
   std::string makehuman_dir = "../shared/assets/makehuman";
   std::string hand_out = datagen::default_open_hand_path().string();
   double stump = datagen::OpenHandOptions{}.stump_length;
-  make_hand->add_option("--makehuman", makehuman_dir, "Folder with base.obj and the game_engine rig/weights")
-      ->capture_default_str();
-  make_hand->add_option("--out", hand_out, "Asset file to write")->capture_default_str();
-  make_hand->add_option("--stump", stump, "Forearm length kept beyond the wrist (m)")->capture_default_str();
 
-  auto* make_object = app.add_subcommand("make-object", "Write one procedural object (OBJ or PLY, with texture)");
-  std::string category = "random";
-  uint64_t object_seed = 1, object_index = 0;
-  std::string object_out;
-  make_object->add_option("--category", category, "bottle|mug|can|jar|bowl|box|phone|remote|knife|ball|random")
-      ->capture_default_str();
-  make_object->add_option("--seed", object_seed, "Seed")->capture_default_str();
-  make_object->add_option("--index", object_index, "Item index (generator stream)")->capture_default_str();
-  make_object->add_option("--out", object_out, "Output .obj or .ply")->required();
+  void add(CLI::App& sub) {
+    sub.add_option("--makehuman", makehuman_dir, "Folder with base.obj and the game_engine rig/weights")
+        ->capture_default_str();
+    sub.add_option("--out", hand_out, "Asset file to write")->capture_default_str();
+    sub.add_option("--stump", stump, "Forearm length kept beyond the wrist (m)")->capture_default_str();
+  }
 
-  auto* sample = app.add_subcommand("sample-grasps", "Synthesize grasps on procedural objects; report rate and speed");
-  datagen::GraspSetOptions set;
-  std::string grasp_out, export_dir, hand_path = datagen::default_open_hand_path().string(), mano_path;
-  sample->add_option("--count", set.count, "Number of grasps (object i has category i mod 10)")->capture_default_str();
-  sample->add_option("--seed", set.seed, "Seed")->capture_default_str();
-  sample->add_option("--first-index", set.first_index, "Index of the first item")->capture_default_str();
-  sample->add_option("--max-attempts", set.grasp.max_attempts, "Attempts per grasp")->capture_default_str();
-  sample->add_option("--hand", hand_path, "Open hand asset")->capture_default_str();
-  sample->add_option("--mano", mano_path, "Use a MANO .npz instead of the open hand");
-  sample->add_option("--out", grasp_out, "Write the grasps and stats as JSON");
-  sample->add_option("--export", export_dir, "Write object_<i>.obj and hand_<i>.ply (object frame) per grasp");
-
-  auto* preview = app.add_subcommand("preview-grasp", "Render grasps on procedural objects to a contact sheet PNG");
-  datagen::GraspSetOptions preview_set;
-  preview_set.count = 10;
-  std::string preview_out, preview_hand = datagen::default_open_hand_path().string();
-  int tile = datagen::PreviewOptions{}.tile;
-  preview->add_option("--count", preview_set.count, "Grasps (rows; object i has category i mod 10)")->capture_default_str();
-  preview->add_option("--seed", preview_set.seed, "Seed (same items as sample-grasps)")->capture_default_str();
-  preview->add_option("--first-index", preview_set.first_index, "Index of the first item")->capture_default_str();
-  preview->add_option("--hand", preview_hand, "Open hand asset")->capture_default_str();
-  preview->add_option("--tile", tile, "Pixels per view")->capture_default_str();
-  preview->add_option("--out", preview_out, "Output PNG")->required();
-  // --- Multi-View ObMan: generate / inspect / sequence (datagen/mv_*.h) ---
-  auto* generate = app.add_subcommand("generate", "Generate Multi-View ObMan HDF5 shards (resumable, shardable)");
-  std::string gen_config, gen_shard = "0/1";
-  std::vector<std::string> gen_set;
-  int64_t gen_scenes = -1;
-  datagen::MvRunOptions gen_run;
-  std::string gen_out;
-  generate->add_option("--config", gen_config, "YAML options (configs/datagen/mv_obman.yaml)")->required();
-  generate->add_option("--out", gen_out, "Output folder")->required();
-  generate->add_option("--scenes", gen_scenes, "Override the number of scenes");
-  generate->add_option("--shard", gen_shard, "Part i/n of the shards (SLURM array / MPI rank)")->capture_default_str();
-  generate->add_option("--workers", gen_run.workers, "Render threads")->capture_default_str();
-  generate->add_option("--set", gen_set, "Option overrides key.path=value");
-  generate->add_flag("--export-exr", gen_run.export_exr, "Also write per-view EXR (depth, XYZ, mask) and PNG RGB");
-
-  auto* inspect = app.add_subcommand("inspect", "Counts, histograms and a contact sheet of a generated folder");
-  std::string inspect_dir;
-  int inspect_tiles = 32, inspect_tile_width = 160;
-  inspect->add_option("dir", inspect_dir, "Generator output folder")->required();
-  inspect->add_option("--tiles", inspect_tiles, "Views in the contact sheet")->capture_default_str();
-  inspect->add_option("--tile-width", inspect_tile_width, "Tile width in pixels")->capture_default_str();
-
-  auto* sequence = app.add_subcommand("sequence", "Render a turntable sequence of one grasp with GT poses and mesh");
-  std::string seq_config, seq_out;
-  std::vector<std::string> seq_set;
-  sequence->add_option("--config", seq_config, "YAML options (the 'sequence' section and the scene sampling)")->required();
-  sequence->add_option("--out", seq_out, "Output folder")->required();
-  sequence->add_option("--set", seq_set, "Option overrides key.path=value (e.g. sequence.frames=120)");
-  // --- end Multi-View ObMan ---
-
-  CLI11_PARSE(app, argc, argv);
-
-  if (make_hand->parsed()) {
+  int run() {
     const datagen::DerivedOpenHand hand = datagen::derive_open_hand(makehuman_dir, {.stump_length = stump});
     datagen::write_open_hand_asset(hand_out, hand);
     fmt::print("wrote {}: {} vertices, {} faces, tips {} {} {} {} {}\n", hand_out, hand.data.vertices.size(),
                hand.data.faces.size(), hand.data.tip_vertices[0], hand.data.tip_vertices[1],
                hand.data.tip_vertices[2], hand.data.tip_vertices[3], hand.data.tip_vertices[4]);
-  } else if (make_object->parsed()) {
+    return 0;
+  }
+};
+
+// host3r datagen make-object
+struct MakeObject {
+  std::string category = "random";
+  uint64_t object_seed = 1, object_index = 0;
+  std::string object_out;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--category", category, "bottle|mug|can|jar|bowl|box|phone|remote|knife|ball|random")
+        ->capture_default_str();
+    sub.add_option("--seed", object_seed, "Seed")->capture_default_str();
+    sub.add_option("--index", object_index, "Item index (generator stream)")->capture_default_str();
+    sub.add_option("--out", object_out, "Output .obj or .ply")->required();
+  }
+
+  int run() {
     core::Rng rng(object_seed, object_index);
     const core::TriangleMesh mesh = category == "random"
                                         ? datagen::make_random_object(rng)
@@ -113,7 +70,27 @@ int cmd_datagen(int argc, char** argv) {
     const core::Aabb3f box = core::bounds(mesh);
     fmt::print("wrote {}: {} ({} vertices, {} faces, {:.3f} x {:.3f} x {:.3f} m)\n", object_out, mesh.name,
                mesh.num_vertices(), mesh.num_faces(), box.extent().x(), box.extent().y(), box.extent().z());
-  } else if (sample->parsed()) {
+    return 0;
+  }
+};
+
+// host3r datagen sample-grasps
+struct SampleGrasps {
+  datagen::GraspSetOptions set;
+  std::string grasp_out, export_dir, hand_path = datagen::default_open_hand_path().string(), mano_path;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--count", set.count, "Number of grasps (object i has category i mod 10)")->capture_default_str();
+    sub.add_option("--seed", set.seed, "Seed")->capture_default_str();
+    sub.add_option("--first-index", set.first_index, "Index of the first item")->capture_default_str();
+    sub.add_option("--max-attempts", set.grasp.max_attempts, "Attempts per grasp")->capture_default_str();
+    sub.add_option("--hand", hand_path, "Open hand asset")->capture_default_str();
+    sub.add_option("--mano", mano_path, "Use a MANO .npz instead of the open hand");
+    sub.add_option("--out", grasp_out, "Write the grasps and stats as JSON");
+    sub.add_option("--export", export_dir, "Write object_<i>.obj and hand_<i>.ply (object frame) per grasp");
+  }
+
+  int run() {
     if (set.count < 1) core::throw_input_error("--count must be >= 1, got {}", set.count);
     if (set.grasp.max_attempts < 1) core::throw_input_error("--max-attempts must be >= 1, got {}", set.grasp.max_attempts);
     const datagen::HandModel hand =
@@ -153,7 +130,27 @@ int cmd_datagen(int argc, char** argv) {
       }
       fmt::print("wrote {} object/hand mesh pairs to {}\n", records.size(), export_dir);
     }
-  } else if (preview->parsed()) {
+    return 0;
+  }
+};
+
+// host3r datagen preview-grasp
+struct PreviewGrasp {
+  datagen::GraspSetOptions preview_set;
+  std::string preview_out, preview_hand = datagen::default_open_hand_path().string();
+  int tile = datagen::PreviewOptions{}.tile;
+
+  void add(CLI::App& sub) {
+    preview_set.count = 10;
+    sub.add_option("--count", preview_set.count, "Grasps (rows; object i has category i mod 10)")->capture_default_str();
+    sub.add_option("--seed", preview_set.seed, "Seed (same items as sample-grasps)")->capture_default_str();
+    sub.add_option("--first-index", preview_set.first_index, "Index of the first item")->capture_default_str();
+    sub.add_option("--hand", preview_hand, "Open hand asset")->capture_default_str();
+    sub.add_option("--tile", tile, "Pixels per view")->capture_default_str();
+    sub.add_option("--out", preview_out, "Output PNG")->required();
+  }
+
+  int run() {
     if (preview_set.count < 1 || tile < 16)
       core::throw_input_error("--count must be >= 1 and --tile >= 16, got {} and {}", preview_set.count, tile);
     const datagen::HandModel hand = datagen::load_open_hand(preview_hand);
@@ -168,7 +165,29 @@ int cmd_datagen(int argc, char** argv) {
     int valid = 0;
     for (const auto& r : records) valid += r.grasp.valid;
     fmt::print("wrote {}: {} grasps ({} valid) x 3 views\n", preview_out, records.size(), valid);
-  } else if (generate->parsed()) {
+    return 0;
+  }
+};
+
+// host3r datagen generate
+struct Generate {
+  std::string gen_config, gen_shard = "0/1";
+  std::vector<std::string> gen_set;
+  int64_t gen_scenes = -1;
+  datagen::MvRunOptions gen_run;
+  std::string gen_out;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--config", gen_config, "YAML options (configs/datagen/mv_obman.yaml)")->required();
+    sub.add_option("--out", gen_out, "Output folder")->required();
+    sub.add_option("--scenes", gen_scenes, "Override the number of scenes");
+    sub.add_option("--shard", gen_shard, "Part i/n of the shards (SLURM array / MPI rank)")->capture_default_str();
+    sub.add_option("--workers", gen_run.workers, "Render threads")->capture_default_str();
+    sub.add_option("--set", gen_set, "Option overrides key.path=value");
+    sub.add_flag("--export-exr", gen_run.export_exr, "Also write per-view EXR (depth, XYZ, mask) and PNG RGB");
+  }
+
+  int run() {
     auto options = core::load_config<datagen::MvObmanOptions>(gen_config);
     core::apply_config_overrides(options, gen_set);
     if (gen_scenes >= 0) options.scenes = gen_scenes;
@@ -181,19 +200,73 @@ int cmd_datagen(int argc, char** argv) {
                gen_out, r.shards_total, r.shards_assigned, r.shards_skipped, r.shards_written, r.scenes_written,
                r.views_written, r.bytes_written / 1e6, r.scene_redraws, r.seconds,
                r.seconds > 0 ? r.views_written / r.seconds : 0.0);
-  } else if (inspect->parsed()) {
+    return 0;
+  }
+};
+
+// host3r datagen inspect
+struct Inspect {
+  std::string inspect_dir;
+  int inspect_tiles = 32, inspect_tile_width = 160;
+
+  void add(CLI::App& sub) {
+    sub.add_option("dir", inspect_dir, "Generator output folder")->required();
+    sub.add_option("--tiles", inspect_tiles, "Views in the contact sheet")->capture_default_str();
+    sub.add_option("--tile-width", inspect_tile_width, "Tile width in pixels")->capture_default_str();
+  }
+
+  int run() {
     core::fs::path sheet;
     fmt::print("{}", datagen::inspect_mv_obman(inspect_dir, inspect_tiles, inspect_tile_width, &sheet));
     if (!sheet.empty()) fmt::print("contact sheet: {}\n", sheet.string());
-  } else if (sequence->parsed()) {
+    return 0;
+  }
+};
+
+// host3r datagen sequence
+struct Sequence {
+  std::string seq_config, seq_out;
+  std::vector<std::string> seq_set;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--config", seq_config, "YAML options (the 'sequence' section and the scene sampling)")->required();
+    sub.add_option("--out", seq_out, "Output folder")->required();
+    sub.add_option("--set", seq_set, "Option overrides key.path=value (e.g. sequence.frames=120)");
+  }
+
+  int run() {
     auto options = core::load_config<datagen::MvObmanOptions>(seq_config);
     core::apply_config_overrides(options, seq_set);
     const datagen::MvSceneGenerator generator(options);
     render::Renderer renderer;
     const datagen::MvSequenceReport r = datagen::write_mv_sequence(generator, renderer, seq_out);
     fmt::print("wrote {}: {} frames of a {} grasp in {:.1f} s\n", seq_out, r.frames, r.category, r.seconds);
+    return 0;
   }
-  return 0;
+};
+
+template <typename T>
+SubcommandBody setup(CLI::App& sub) {
+  auto command = std::make_shared<T>();
+  command->add(sub);
+  return [command] { return command->run(); };
+}
+
+constexpr std::array kSubcommands = {
+    Subcommand{"make-hand", "Derive the open hand asset from the MakeHuman base mesh", setup<MakeHand>},
+    Subcommand{"make-object", "Write one procedural object (OBJ or PLY, with texture)", setup<MakeObject>},
+    Subcommand{"sample-grasps", "Synthesize grasps on procedural objects; report rate and speed", setup<SampleGrasps>},
+    Subcommand{"preview-grasp", "Render grasps on procedural objects to a contact sheet PNG", setup<PreviewGrasp>},
+    Subcommand{"generate", "Generate Multi-View ObMan HDF5 shards (resumable, shardable)", setup<Generate>},
+    Subcommand{"inspect", "Counts, histograms and a contact sheet of a generated folder", setup<Inspect>},
+    Subcommand{"sequence", "Render a turntable sequence of one grasp with GT poses and mesh", setup<Sequence>},
+};
+
+}  // namespace
+
+int cmd_datagen(int argc, char** argv) {
+  CLI::App app{command_description("datagen"), argv[0]};
+  return run_subcommands(app, kSubcommands, argc, argv);
 }
 
 }  // namespace host3r::cli

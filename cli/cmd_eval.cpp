@@ -1,9 +1,12 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <array>
 #include <filesystem>
+#include <memory>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/log.h"
@@ -79,87 +82,27 @@ void finish(const eval::EvalReport& report, const std::string& out) {
   fmt::print("\nwrote {}/results.json, report.md, report.html\n", out);
 }
 
-}  // namespace
-
-int cmd_eval(int argc, char** argv) {
-  CLI::App app{command_description("eval"), argv[0]};
-  app.require_subcommand(1);
-  std::string log_level = "info";
-  app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off");
-  std::string out, method = "host3r", showme_root;
-
-  CLI::App* poses = app.add_subcommand("poses", "Rigid pose metrics: RRE/RTE over all frame pairs, detection rate, "
-                                                "threshold scores over N^2; writes results.json, report.md, report.html");
+// host3r eval poses
+struct Poses {
   std::vector<std::string> gt, est, names;
-  std::string est_dir;
+  std::string est_dir, showme_root, out, method = "host3r";
   PoseFlags pose_flags;
-  poses->add_option("--gt", gt,
-                    "GT per sequence: a poses JSON file, a SHOWMe sequence folder (icp_res/%010d/f_trans.txt), a "
-                    "'host3r datagen sequence' folder (poses.json) or an HO3D sequence folder (meta/%04d.pkl); "
-                    "repeat for several sequences");
-  poses->add_option("--est", est, "estimated poses JSON per sequence, in the order of --gt ('-' = no output)");
-  poses->add_option("--name", names, "sequence names, in the order of --gt (default: file stem / folder name)");
-  poses->add_option("--showme-root", showme_root, "evaluate every sequence of a SHOWMe root ...");
-  poses->add_option("--est-dir", est_dir, "... against <est-dir>/<seq>.json or <est-dir>/<seq>/poses.json");
-  poses->add_option("--out", out, "output folder")->required();
-  poses->add_option("--method", method, "label of the results in the tables");
-  pose_flags.add(poses);
 
-  CLI::App* recon = app.add_subcommand("recon", "Reconstruction metrics: accuracy, completion, ratios and F-score at "
-                                                "5 mm, normal consistency, reconstruction rate");
-  std::vector<std::string> gt_meshes, pred_meshes;
-  std::string pred_dir, pose_results;
-  ReconFlags recon_flags;
-  recon->add_option("--gt-mesh", gt_meshes, "GT mesh per sequence (metres); repeat for several sequences");
-  recon->add_option("--pred-mesh", pred_meshes, "predicted mesh per sequence, in the order of --gt-mesh ('-' = none)");
-  recon->add_option("--name", names, "sequence names, in the order of --gt-mesh (default: predicted file stem)");
-  recon->add_option("--showme-root", showme_root,
-                    "evaluate every sequence of a SHOWMe root (gt_mesh/ho/homesh.obj, mm meshes rescaled) ...");
-  recon->add_option("--pred-dir", pred_dir, "... against <pred-dir>/<seq>.{ply,obj,glb,off,stl} or <seq>/mesh.{ply,obj}");
-  recon->add_option("--pose-results", pose_results,
-                    "results.json of 'host3r eval poses': its per-sequence est_to_gt similarity brings each "
-                    "prediction into the GT frame (default: predictions are in the GT frame already)");
-  recon->add_option("--out", out, "output folder")->required();
-  recon->add_option("--method", method, "label of the results in the tables");
-  recon_flags.add(recon);
+  void add(CLI::App& sub) {
+    sub.add_option("--gt", gt,
+                   "GT per sequence: a poses JSON file, a SHOWMe sequence folder (icp_res/%010d/f_trans.txt), a "
+                   "'host3r datagen sequence' folder (poses.json) or an HO3D sequence folder (meta/%04d.pkl); "
+                   "repeat for several sequences");
+    sub.add_option("--est", est, "estimated poses JSON per sequence, in the order of --gt ('-' = no output)");
+    sub.add_option("--name", names, "sequence names, in the order of --gt (default: file stem / folder name)");
+    sub.add_option("--showme-root", showme_root, "evaluate every sequence of a SHOWMe root ...");
+    sub.add_option("--est-dir", est_dir, "... against <est-dir>/<seq>.json or <est-dir>/<seq>/poses.json");
+    sub.add_option("--out", out, "output folder")->required();
+    sub.add_option("--method", method, "label of the results in the tables");
+    pose_flags.add(&sub);
+  }
 
-  CLI::App* run = app.add_subcommand(
-      "run", "Poses and reconstruction of every sequence (a SHOWMe or synthetic root, or listed sequence folders) in "
-             "one report; meshes are aligned with each sequence's pose similarity");
-  std::vector<std::string> sequences, run_est, run_meshes;
-  run->add_option("--showme-root", showme_root, "root of SHOWMe and/or 'host3r datagen sequence' folders ...");
-  run->add_option("--est-dir", est_dir, "... with <est-dir>/<seq>.json (or <seq>/poses.json) poses and "
-                                        "<est-dir>/<seq>.{ply,obj,...} (or <seq>/mesh.{ply,obj}) meshes");
-  run->add_option("--sequence", sequences, "or: a GT sequence folder (SHOWMe or 'host3r datagen sequence'); repeatable");
-  run->add_option("--est", run_est, "estimate per --sequence: poses JSON or a 'host3r infer' output folder ('-' = none)");
-  run->add_option("--mesh", run_meshes, "mesh per --sequence: a file or a 'host3r recon' output folder ('-' = none; "
-                                        "default: no reconstruction evaluation)");
-  run->add_option("--name", names, "names per --sequence (default: folder name)");
-  run->add_option("--out", out, "output folder")->required();
-  run->add_option("--method", method, "label of the results in the tables");
-  pose_flags.add(run);
-  recon_flags.add(run);
-
-  CLI::App* colmap = app.add_subcommand(
-      "colmap", "Peer: run Debian's COLMAP (CPU, unknown focal, masks applied) on the frames and write its poses in the "
-                "'host3r infer' layout (poses.json with failed frames, intrinsics.json, points.ply, colmap/*.txt) for "
-                "'host3r eval run --est'");
-  eval::ColmapPeerOptions peer;
-  std::string peer_frames, peer_masks, peer_out;
-  colmap->add_option("--frames", peer_frames, "frames folder (e.g. SEQ/rgb)")->required();
-  colmap->add_option("--masks", peer_masks, "masks folder with the same file names (0 = ignored)");
-  colmap->add_option("--out", peer_out, "output folder")->required();
-  colmap->add_option("--colmap", peer.colmap, "COLMAP executable");
-  colmap->add_option("--camera-model", peer.camera_model, "COLMAP camera model (one shared camera, focal unknown)");
-  colmap->add_option("--matcher", peer.matcher, "exhaustive | sequential")
-      ->check(CLI::IsMember({"exhaustive", "sequential"}));
-  colmap->add_option("--threads", peer.threads, "COLMAP threads");
-  colmap->add_option("--max-image-size", peer.max_image_size, "SiftExtraction.max_image_size");
-
-  CLI11_PARSE(app, argc, argv);
-  core::set_log_level(core::parse_log_level(log_level));
-
-  if (poses->parsed()) {
+  int run() {
     std::vector<eval::PoseSequenceInput> inputs;
     if (!showme_root.empty()) {
       if (!gt.empty() || !est.empty()) core::throw_input_error("--showme-root excludes --gt/--est");
@@ -180,7 +123,32 @@ int cmd_eval(int argc, char** argv) {
       }
     }
     finish(eval::run_pose_evaluation(inputs, pose_flags.options(), method), out);
-  } else if (recon->parsed()) {
+    return 0;
+  }
+};
+
+// host3r eval recon
+struct Recon {
+  std::vector<std::string> gt_meshes, pred_meshes, names;
+  std::string pred_dir, pose_results, showme_root, out, method = "host3r";
+  ReconFlags recon_flags;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--gt-mesh", gt_meshes, "GT mesh per sequence (metres); repeat for several sequences");
+    sub.add_option("--pred-mesh", pred_meshes, "predicted mesh per sequence, in the order of --gt-mesh ('-' = none)");
+    sub.add_option("--name", names, "sequence names, in the order of --gt-mesh (default: predicted file stem)");
+    sub.add_option("--showme-root", showme_root,
+                   "evaluate every sequence of a SHOWMe root (gt_mesh/ho/homesh.obj, mm meshes rescaled) ...");
+    sub.add_option("--pred-dir", pred_dir, "... against <pred-dir>/<seq>.{ply,obj,glb,off,stl} or <seq>/mesh.{ply,obj}");
+    sub.add_option("--pose-results", pose_results,
+                   "results.json of 'host3r eval poses': its per-sequence est_to_gt similarity brings each "
+                   "prediction into the GT frame (default: predictions are in the GT frame already)");
+    sub.add_option("--out", out, "output folder")->required();
+    sub.add_option("--method", method, "label of the results in the tables");
+    recon_flags.add(&sub);
+  }
+
+  int run() {
     std::vector<eval::ReconSequenceInput> inputs;
     if (!showme_root.empty()) {
       if (!gt_meshes.empty() || !pred_meshes.empty()) core::throw_input_error("--showme-root excludes --gt-mesh/--pred-mesh");
@@ -209,14 +177,33 @@ int cmd_eval(int argc, char** argv) {
     report.method = method;
     eval::run_recon_evaluation(inputs, recon_flags.options(), sims, report);
     finish(report, out);
-  } else if (colmap->parsed()) {
-    peer.frames = peer_frames;
-    if (!peer_masks.empty()) peer.masks = fs::path(peer_masks);
-    peer.out = peer_out;
-    const eval::ColmapPeerResult r = eval::run_colmap_peer(peer);
-    fmt::print("COLMAP registered {}/{} frames ({} model(s)) in {:.1f} s; wrote {}/poses.json, colmap_peer.json\n",
-               r.num_registered, r.num_frames, r.num_models, r.seconds, peer_out);
-  } else if (run->parsed()) {
+    return 0;
+  }
+};
+
+// host3r eval run
+struct Run {
+  std::vector<std::string> sequences, run_est, run_meshes, names;
+  std::string showme_root, est_dir, out, method = "host3r";
+  PoseFlags pose_flags;
+  ReconFlags recon_flags;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--showme-root", showme_root, "root of SHOWMe and/or 'host3r datagen sequence' folders ...");
+    sub.add_option("--est-dir", est_dir, "... with <est-dir>/<seq>.json (or <seq>/poses.json) poses and "
+                   "<est-dir>/<seq>.{ply,obj,...} (or <seq>/mesh.{ply,obj}) meshes");
+    sub.add_option("--sequence", sequences, "or: a GT sequence folder (SHOWMe or 'host3r datagen sequence'); repeatable");
+    sub.add_option("--est", run_est, "estimate per --sequence: poses JSON or a 'host3r infer' output folder ('-' = none)");
+    sub.add_option("--mesh", run_meshes, "mesh per --sequence: a file or a 'host3r recon' output folder ('-' = none; "
+                   "default: no reconstruction evaluation)");
+    sub.add_option("--name", names, "names per --sequence (default: folder name)");
+    sub.add_option("--out", out, "output folder")->required();
+    sub.add_option("--method", method, "label of the results in the tables");
+    pose_flags.add(&sub);
+    recon_flags.add(&sub);
+  }
+
+  int run() {
     std::vector<eval::PoseSequenceInput> pose_inputs;
     std::vector<eval::ReconSequenceInput> recon_inputs;
     if (!showme_root.empty()) {
@@ -255,8 +242,73 @@ int cmd_eval(int argc, char** argv) {
     }
     if (!recon_inputs.empty()) eval::run_recon_evaluation(recon_inputs, recon_flags.options(), sims, report);
     finish(report, out);
+    return 0;
   }
-  return 0;
+};
+
+// host3r eval colmap
+struct Colmap {
+  eval::ColmapPeerOptions peer;
+  std::string peer_frames, peer_masks, peer_out;
+
+  void add(CLI::App& sub) {
+    sub.add_option("--frames", peer_frames, "frames folder (e.g. SEQ/rgb)")->required();
+    sub.add_option("--masks", peer_masks, "masks folder with the same file names (0 = ignored)");
+    sub.add_option("--out", peer_out, "output folder")->required();
+    sub.add_option("--colmap", peer.colmap, "COLMAP executable");
+    sub.add_option("--camera-model", peer.camera_model, "COLMAP camera model (one shared camera, focal unknown)");
+    sub.add_option("--matcher", peer.matcher, "exhaustive | sequential")
+        ->check(CLI::IsMember({"exhaustive", "sequential"}));
+    sub.add_option("--threads", peer.threads, "COLMAP threads");
+    sub.add_option("--max-image-size", peer.max_image_size, "SiftExtraction.max_image_size");
+  }
+
+  int run() {
+    peer.frames = peer_frames;
+    if (!peer_masks.empty()) peer.masks = fs::path(peer_masks);
+    peer.out = peer_out;
+    const eval::ColmapPeerResult r = eval::run_colmap_peer(peer);
+    fmt::print("COLMAP registered {}/{} frames ({} model(s)) in {:.1f} s; wrote {}/poses.json, colmap_peer.json\n",
+               r.num_registered, r.num_frames, r.num_models, r.seconds, peer_out);
+    return 0;
+  }
+};
+
+template <typename T>
+SubcommandBody setup(CLI::App& sub) {
+  auto command = std::make_shared<T>();
+  command->add(sub);
+  return [command] { return command->run(); };
+}
+
+const std::array kSubcommands = {
+    Subcommand{"poses",
+               "Rigid pose metrics: RRE/RTE over all frame pairs, detection rate, threshold scores over "
+               "N^2; writes results.json, report.md, report.html",
+               setup<Poses>},
+    Subcommand{"recon",
+               "Reconstruction metrics: accuracy, completion, ratios and F-score at 5 mm, normal "
+               "consistency, reconstruction rate",
+               setup<Recon>},
+    Subcommand{"run",
+               "Poses and reconstruction of every sequence (a SHOWMe or synthetic root, or listed "
+               "sequence folders) in one report; meshes are aligned with each sequence's pose similarity",
+               setup<Run>},
+    Subcommand{"colmap",
+               "Peer: run Debian's COLMAP (CPU, unknown focal, masks applied) on the frames and write "
+               "its poses in the 'host3r infer' layout (poses.json with failed frames, intrinsics.json, "
+               "points.ply, colmap/*.txt) for 'host3r eval run --est'",
+               setup<Colmap>},
+};
+
+}  // namespace
+
+int cmd_eval(int argc, char** argv) {
+  CLI::App app{command_description("eval"), argv[0]};
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off");
+  return run_subcommands(app, kSubcommands, argc, argv,
+                         [&log_level] { core::set_log_level(core::parse_log_level(log_level)); });
 }
 
 }  // namespace host3r::cli
