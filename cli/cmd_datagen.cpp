@@ -245,21 +245,14 @@ struct Sequence {
   }
 };
 
-template <typename T>
-SubcommandBody setup(CLI::App& sub) {
-  auto command = std::make_shared<T>();
-  command->add(sub);
-  return [command] { return command->run(); };
-}
-
 constexpr std::array kSubcommands = {
-    Subcommand{"make-hand", "Derive the open hand asset from the MakeHuman base mesh", setup<MakeHand>},
-    Subcommand{"make-object", "Write one procedural object (OBJ or PLY, with texture)", setup<MakeObject>},
-    Subcommand{"sample-grasps", "Synthesize grasps on procedural objects; report rate and speed", setup<SampleGrasps>},
-    Subcommand{"preview-grasp", "Render grasps on procedural objects to a contact sheet PNG", setup<PreviewGrasp>},
-    Subcommand{"generate", "Generate Multi-View ObMan HDF5 shards (resumable, shardable)", setup<Generate>},
-    Subcommand{"inspect", "Counts, histograms and a contact sheet of a generated folder", setup<Inspect>},
-    Subcommand{"sequence", "Render a turntable sequence of one grasp with GT poses and mesh", setup<Sequence>},
+    Subcommand{"make-hand", "Derive the open hand asset from the MakeHuman base mesh", subcommand_setup<MakeHand>},
+    Subcommand{"make-object", "Write one procedural object (OBJ or PLY, with texture)", subcommand_setup<MakeObject>},
+    Subcommand{"sample-grasps", "Synthesize grasps on procedural objects; report rate and speed", subcommand_setup<SampleGrasps>},
+    Subcommand{"preview-grasp", "Render grasps on procedural objects to a contact sheet PNG", subcommand_setup<PreviewGrasp>},
+    Subcommand{"generate", "Generate Multi-View ObMan HDF5 shards (resumable, shardable)", subcommand_setup<Generate>},
+    Subcommand{"inspect", "Counts, histograms and a contact sheet of a generated folder", subcommand_setup<Inspect>},
+    Subcommand{"sequence", "Render a turntable sequence of one grasp with GT poses and mesh", subcommand_setup<Sequence>},
 };
 
 }  // namespace

@@ -274,31 +274,24 @@ struct Colmap {
   }
 };
 
-template <typename T>
-SubcommandBody setup(CLI::App& sub) {
-  auto command = std::make_shared<T>();
-  command->add(sub);
-  return [command] { return command->run(); };
-}
-
 const std::array kSubcommands = {
     Subcommand{"poses",
                "Rigid pose metrics: RRE/RTE over all frame pairs, detection rate, threshold scores over "
                "N^2; writes results.json, report.md, report.html",
-               setup<Poses>},
+               subcommand_setup<Poses>},
     Subcommand{"recon",
                "Reconstruction metrics: accuracy, completion, ratios and F-score at 5 mm, normal "
                "consistency, reconstruction rate",
-               setup<Recon>},
+               subcommand_setup<Recon>},
     Subcommand{"run",
                "Poses and reconstruction of every sequence (a SHOWMe or synthetic root, or listed "
                "sequence folders) in one report; meshes are aligned with each sequence's pose similarity",
-               setup<Run>},
+               subcommand_setup<Run>},
     Subcommand{"colmap",
                "Peer: run Debian's COLMAP (CPU, unknown focal, masks applied) on the frames and write "
                "its poses in the 'host3r infer' layout (poses.json with failed frames, intrinsics.json, "
                "points.ply, colmap/*.txt) for 'host3r eval run --est'",
-               setup<Colmap>},
+               subcommand_setup<Colmap>},
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <memory>
 #include <span>
 #include <string_view>
 
@@ -17,6 +18,15 @@ struct Subcommand {
   std::string_view help;
   SubcommandBody (*setup)(CLI::App& sub);
 };
+
+// The setup of a subcommand written as a struct T with its options as members,
+// `void add(CLI::App&)` (registers them) and `int run()` (the body).
+template <typename T>
+SubcommandBody subcommand_setup(CLI::App& sub) {
+  auto command = std::make_shared<T>();
+  command->add(sub);
+  return [command] { return command->run(); };
+}
 
 // Adds every row to `app` (exactly one must be given), parses argv, and runs the chosen body;
 // returns its exit code, or CLI11's for --help and parse errors. `after_parse` (may be empty)
