@@ -133,114 +133,103 @@ CropRect hand_object_crop(const std::vector<const core::ImageU8*>& masks, int wi
   return r;
 }
 
-InferResult run_infer_command(const InferCommand& command) {
-  core::Timer total;
-  InferOptions options = command.options;
-  parse_pair_selection(command.pairs, options.pairs, options.pair_k);
-  options.check();
-  std::vector<std::pair<std::string, double>> timings;
-  core::Timer t;
-  std::vector<InputFrame> frames = load_frames(command.frames, command.masks, command.num_frames);
-  if (frames.empty()) core::throw_input_error("{}: no frames", command.frames.string());
-  timings.emplace_back("load_frames", t.seconds());
-  HOST3R_LOG_INFO("infer: {} frames from {}", frames.size(), command.frames.string());
+namespace {
 
-  std::vector<int64_t> ids;
-  std::vector<core::ImageU8> images, masks_img;
-  std::vector<std::vector<uint8_t>> masks(frames.size());
-  std::unique_ptr<nn::PointmapNet> net;
-  std::unique_ptr<PointmapSource> source;
-  json source_json;
-  CropRect crop;
-  const nn::CropMode crop_mode = nn::parse_crop_mode(command.crop, "--crop");
+void check_command(const InferCommand& command) {
+  nn::parse_crop_mode(command.crop, "--crop");
   if (!(command.crop_margin >= 0.0 && command.crop_margin < 0.9))
     core::throw_input_error("--crop-margin must be in [0, 0.9), got {}", command.crop_margin);
   if (!(command.focal_px >= 0.0 && std::isfinite(command.focal_px)))
     core::throw_input_error("--focal must be a focal in pixels > 0 (or 0 to estimate it), got {}", command.focal_px);
+}
+
+// The frames as the pointmap source sees them, and the source.
+struct Prepared {
+  std::vector<int64_t> ids;
+  std::vector<core::ImageU8> images, masks_img;
+  std::unique_ptr<nn::PointmapNet> net;
+  std::unique_ptr<PointmapSource> source;
+  json source_json;
+  CropRect crop;
   double net_from_frame = 1.0;  // pixel scale of the preprocessing (input frame -> network input)
-  t.reset();
-  if (!command.depth_dir.empty()) {
-    GroundTruth gt = load_ground_truth(command.depth_dir, frames);
-    for (InputFrame& f : frames) {
-      ids.push_back(f.id);
-      images.push_back(f.rgb);
-      masks_img.push_back(f.mask);
-    }
-    source = std::make_unique<DepthPointmaps>(std::move(gt.depths), std::move(gt.cameras), std::move(gt.cam_from_world));
-    source_json = {{"kind", "ground-truth depth"}, {"dir", command.depth_dir.string()}};
+};
+
+// --pointmaps-from-depth: the frames as they are, pointmaps from the sequence's GT depth.
+Prepared prepare_ground_truth(const InferCommand& command, std::vector<InputFrame>& frames) {
+  Prepared p;
+  GroundTruth gt = load_ground_truth(command.depth_dir, frames);
+  for (InputFrame& f : frames) {
+    p.ids.push_back(f.id);
+    p.images.push_back(f.rgb);
+    p.masks_img.push_back(f.mask);
+  }
+  p.source = std::make_unique<DepthPointmaps>(std::move(gt.depths), std::move(gt.cameras), std::move(gt.cam_from_world));
+  p.source_json = {{"kind", "ground-truth depth"}, {"dir", command.depth_dir.string()}};
+  return p;
+}
+
+// The network: its config and weights, the hand-object crop, each frame preprocessed.
+Prepared prepare_network(const InferCommand& command, std::vector<InputFrame>& frames) {
+  Prepared p;
+  if (command.weights.empty()) core::throw_input_error("--weights is required (or --pointmaps-from-depth)");
+  nn::PointmapNetConfig config;
+  std::string config_from;
+  if (!command.model_config.empty()) {
+    config = core::load_config<nn::PointmapNetConfig>(command.model_config);
+    config_from = command.model_config.string();
+  } else if (auto meta = nn::read_model_config_metadata(command.weights)) {
+    config = *meta;
+    config_from = command.weights.string() + " (metadata host3r.model_config)";
   } else {
-    if (command.weights.empty()) core::throw_input_error("--weights is required (or --pointmaps-from-depth)");
-    nn::PointmapNetConfig config;
-    std::string config_from;
-    if (!command.model_config.empty()) {
-      config = core::load_config<nn::PointmapNetConfig>(command.model_config);
-      config_from = command.model_config.string();
-    } else if (auto meta = nn::read_model_config_metadata(command.weights)) {
-      config = *meta;
-      config_from = command.weights.string() + " (metadata host3r.model_config)";
-    } else {
-      core::throw_input_error("{}: no 'host3r.model_config' metadata; pass --model-config YAML",
-                              command.weights.string());
-    }
-    net = std::make_unique<nn::PointmapNet>(config);
-    nn::load_weights(*net, command.weights);
-    if (crop_mode == nn::CropMode::kHandObject) {
-      std::vector<const core::ImageU8*> mask_ptrs;
-      for (const InputFrame& f : frames) {
-        if (f.rgb.width != frames.front().rgb.width || f.rgb.height != frames.front().rgb.height)
-          core::throw_input_error("{}: frame {} is {}x{}, frame {} {}x{}: frames must share one size",
-                                  command.frames.string(), f.id, f.rgb.width, f.rgb.height, frames.front().id,
-                                  frames.front().rgb.width, frames.front().rgb.height);
-        mask_ptrs.push_back(&f.mask);
-      }
-      const nn::PrepareGeometry net = nn::prepare_geometry(frames.front().rgb.width, frames.front().rgb.height, config);
-      crop = hand_object_crop(mask_ptrs, frames.front().rgb.width, frames.front().rgb.height, net.width, net.height,
-                              command.crop_margin);
-      if (crop.full)
-        HOST3R_LOG_INFO("infer: no hand-object crop ({})", command.masks.empty() ? "no masks" : "masks span the frame");
-      else
-        HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}", crop.width, crop.height, crop.x, crop.y,
-                        frames.front().rgb.width, frames.front().rgb.height);
-    }
-    const int input_w = crop.full ? frames.front().rgb.width : crop.width;
-    const int input_h = crop.full ? frames.front().rgb.height : crop.height;
-    net_from_frame = double(nn::prepare_geometry(input_w, input_h, config).resized_width) / input_w;
-    for (InputFrame& f : frames) {
-      ids.push_back(f.id);
-      if (!crop.full) {
-        f.rgb = core::crop_image(f.rgb, crop.x, crop.y, crop.width, crop.height);
-        if (!f.mask.empty()) f.mask = core::crop_image(f.mask, crop.x, crop.y, crop.width, crop.height);
-      }
-      images.push_back(nn::prepare_image(f.rgb, config));
-      if (images.back().width != images.front().width || images.back().height != images.front().height)
-        core::throw_input_error("frame {} is {}x{} after preprocessing, frame {} {}x{}: frames must share one size",
-                                f.id, images.back().width, images.back().height, ids.front(), images.front().width,
-                                images.front().height);
-      masks_img.push_back(f.mask.empty() ? core::ImageU8() : prepare_mask(f.mask, config));
-    }
-    source = std::make_unique<NetworkPointmaps>(*net, images);
-    source_json = {{"kind", "network"}, {"weights", command.weights.string()}, {"model_config", config_from},
-                   {"model", core::config_to_yaml(config)}};
+    core::throw_input_error("{}: no 'host3r.model_config' metadata; pass --model-config YAML",
+                            command.weights.string());
   }
-  for (size_t f = 0; f < frames.size(); ++f)
-    if (!masks_img[f].empty()) masks[f] = masks_img[f].data;
-  frames.clear();
-  timings.emplace_back("prepare", t.seconds());
-
-  if (command.focal_px > 0.0) {
-    options.known_focal = command.focal_px * net_from_frame;
-    HOST3R_LOG_INFO("infer: known focal {:.2f} px ({:.2f} px of the network input)", command.focal_px,
-                    options.known_focal);
+  p.net = std::make_unique<nn::PointmapNet>(config);
+  nn::load_weights(*p.net, command.weights);
+  if (nn::parse_crop_mode(command.crop, "--crop") == nn::CropMode::kHandObject) {
+    std::vector<const core::ImageU8*> mask_ptrs;
+    for (const InputFrame& f : frames) {
+      if (f.rgb.width != frames.front().rgb.width || f.rgb.height != frames.front().rgb.height)
+        core::throw_input_error("{}: frame {} is {}x{}, frame {} {}x{}: frames must share one size",
+                                command.frames.string(), f.id, f.rgb.width, f.rgb.height, frames.front().id,
+                                frames.front().rgb.width, frames.front().rgb.height);
+      mask_ptrs.push_back(&f.mask);
+    }
+    const nn::PrepareGeometry net = nn::prepare_geometry(frames.front().rgb.width, frames.front().rgb.height, config);
+    p.crop = hand_object_crop(mask_ptrs, frames.front().rgb.width, frames.front().rgb.height, net.width, net.height,
+                            command.crop_margin);
+    if (p.crop.full)
+      HOST3R_LOG_INFO("infer: no hand-object crop ({})", command.masks.empty() ? "no masks" : "masks span the frame");
+    else
+      HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}", p.crop.width, p.crop.height, p.crop.x, p.crop.y,
+                      frames.front().rgb.width, frames.front().rgb.height);
   }
-  InferResult result = run_inference(*source, masks, options);
-  timings.insert(timings.end(), result.timings.begin(), result.timings.end());
-  t.reset();
-  bool any_mask = false;
-  for (const auto& m : masks_img) any_mask = any_mask || !m.empty();
-  write_infer_outputs(command.out, ids, images, any_mask ? masks_img : std::vector<core::ImageU8>{}, result);
-  timings.emplace_back("write_outputs", t.seconds());
-  timings.emplace_back("total", total.seconds());
+  const int input_w = p.crop.full ? frames.front().rgb.width : p.crop.width;
+  const int input_h = p.crop.full ? frames.front().rgb.height : p.crop.height;
+  p.net_from_frame = double(nn::prepare_geometry(input_w, input_h, config).resized_width) / input_w;
+  for (InputFrame& f : frames) {
+    p.ids.push_back(f.id);
+    if (!p.crop.full) {
+      f.rgb = core::crop_image(f.rgb, p.crop.x, p.crop.y, p.crop.width, p.crop.height);
+      if (!f.mask.empty()) f.mask = core::crop_image(f.mask, p.crop.x, p.crop.y, p.crop.width, p.crop.height);
+    }
+    p.images.push_back(nn::prepare_image(f.rgb, config));
+    if (p.images.back().width != p.images.front().width || p.images.back().height != p.images.front().height)
+      core::throw_input_error("frame {} is {}x{} after preprocessing, frame {} {}x{}: frames must share one size",
+                              f.id, p.images.back().width, p.images.back().height, p.ids.front(), p.images.front().width,
+                              p.images.front().height);
+    p.masks_img.push_back(f.mask.empty() ? core::ImageU8() : prepare_mask(f.mask, config));
+  }
+  p.source = std::make_unique<NetworkPointmaps>(*p.net, p.images);
+  p.source_json = {{"kind", "network"}, {"weights", command.weights.string()}, {"model_config", config_from},
+                 {"model", core::config_to_yaml(config)}};
+  return p;
+}
 
+json infer_json(const InferCommand& command, const InferOptions& options, const Prepared& prepared,
+                const InferResult& result, const std::vector<std::pair<std::string, double>>& timings) {
+  const std::vector<int64_t>& ids = prepared.ids;
+  const CropRect& crop = prepared.crop;
   json timing = json::object();
   for (auto& [name, s] : timings) timing[name] = s;
   json failed = json::array();
@@ -248,7 +237,7 @@ InferResult run_infer_command(const InferCommand& command) {
   int kept = 0;
   for (const EdgeRecord& e : result.edges) kept += e.kept;
   const GlobalPoseResult& g = result.global;
-  json info = {
+  return {
       {"format", "host3r.infer"},
       {"options",
        {{"frames", command.frames.string()},
@@ -280,7 +269,7 @@ InferResult run_infer_command(const InferCommand& command) {
                       {"shonan", options.global.rotation.shonan}}},
         {"translation", {{"scale", translation_scale_name(options.global.translation.scale)},
                          {"robust", robust_kernel_name(options.global.translation.robust)}}}}},
-      {"source", source_json},
+      {"source", prepared.source_json},
       {"crop", crop.full ? json(nullptr)
                          : json{{"x", crop.x}, {"y", crop.y}, {"width", crop.width}, {"height", crop.height}}},
       {"size", {result.width, result.height}},
@@ -296,9 +285,53 @@ InferResult run_infer_command(const InferCommand& command) {
         {"p", g.rotation.shonan.p}}},
       {"timings_s", timing},
       {"peak_rss_bytes", core::peak_rss_bytes()}};
+}
+
+}  // namespace
+
+InferResult run_infer_command(const InferCommand& command) {
+  core::Timer total;
+  InferOptions options = command.options;
+  parse_pair_selection(command.pairs, options.pairs, options.pair_k);
+  options.check();
+  check_command(command);
+  std::vector<std::pair<std::string, double>> timings;
+  core::Timer t;
+  std::vector<InputFrame> frames = load_frames(command.frames, command.masks, command.num_frames);
+  if (frames.empty()) core::throw_input_error("{}: no frames", command.frames.string());
+  timings.emplace_back("load_frames", t.seconds());
+  HOST3R_LOG_INFO("infer: {} frames from {}", frames.size(), command.frames.string());
+
+  t.reset();
+  Prepared prepared =
+      command.depth_dir.empty() ? prepare_network(command, frames) : prepare_ground_truth(command, frames);
+  std::vector<std::vector<uint8_t>> masks(frames.size());
+  for (size_t f = 0; f < frames.size(); ++f)
+    if (!prepared.masks_img[f].empty()) masks[f] = prepared.masks_img[f].data;
+  frames.clear();
+  timings.emplace_back("prepare", t.seconds());
+
+  if (command.focal_px > 0.0) {
+    options.known_focal = command.focal_px * prepared.net_from_frame;
+    HOST3R_LOG_INFO("infer: known focal {:.2f} px ({:.2f} px of the network input)", command.focal_px,
+                    options.known_focal);
+  }
+  InferResult result = run_inference(*prepared.source, masks, options);
+  timings.insert(timings.end(), result.timings.begin(), result.timings.end());
+  t.reset();
+  bool any_mask = false;
+  for (const auto& m : prepared.masks_img) any_mask = any_mask || !m.empty();
+  write_infer_outputs(command.out, prepared.ids, prepared.images,
+                      any_mask ? prepared.masks_img : std::vector<core::ImageU8>{}, result);
+  timings.emplace_back("write_outputs", t.seconds());
+  timings.emplace_back("total", total.seconds());
+  const json info = infer_json(command, options, prepared, result, timings);
   core::write_file_atomic(command.out / "infer.json", std::string_view(info.dump(2)));
-  HOST3R_LOG_INFO("infer: {} of {} frames posed, {} of {} edges kept, {:.1f} s -> {}", ids.size() - result.failed.size(),
-                  ids.size(), kept, result.edges.size(), total.seconds(), command.out.string());
+  int kept = 0;
+  for (const EdgeRecord& e : result.edges) kept += e.kept;
+  const size_t n = prepared.ids.size();
+  HOST3R_LOG_INFO("infer: {} of {} frames posed, {} of {} edges kept, {:.1f} s -> {}", n - result.failed.size(), n,
+                  kept, result.edges.size(), total.seconds(), command.out.string());
   return result;
 }
 
