@@ -148,6 +148,117 @@ std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConf
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }
 
+// The run folder: the checkpoint to resume (with --resume) and the model config (the
+// checkpoint's, or the train config's for a new run). Refuses a run folder with checkpoints
+// without --resume.
+struct RunStart {
+  std::optional<TrainerState> resumed;
+  fs::path resume_dir;
+  nn::PointmapNetConfig model_config;
+};
+
+RunStart open_run(const TrainConfig& config, const TrainInputs& inputs) {
+  const fs::path out = inputs.out_dir;
+  RunStart r;
+  if (inputs.resume) {
+    r.resume_dir = latest_checkpoint(out);
+    r.resumed = read_trainer_state(r.resume_dir);
+  } else if (fs::exists(out / "checkpoints" / "latest.json")) {
+    core::throw_input_error("{}: the run folder already has checkpoints; pass --resume or choose a new folder",
+                            out.string());
+  }
+  r.model_config = r.resumed ? core::parse_config<nn::PointmapNetConfig>(
+                                   r.resumed->model_config_yaml,
+                                   (r.resume_dir / "trainer_state.json").string() + " [model_config]")
+                             : core::load_config<nn::PointmapNetConfig>(config.model);
+  return r;
+}
+
+// The weights and optimiser state the run starts from: the checkpoint (resume), else the ViT
+// initialisation and then `init:` weights where given. Returns the trainer state to continue.
+TrainerState initial_state(const TrainConfig& config, const RunStart& start, const Communicator& comm,
+                           nn::PointmapNet& net, TrainOptimizer& opt) {
+  {
+    core::Rng rng(config.seed, 7);
+    net.init_vit(rng);
+  }
+  if (!start.resumed && !config.init.empty()) {
+    nn::load_weights(net, config.init);
+    HOST3R_LOG_INFO("train: initial weights from {}", config.init);
+  }
+  TrainerState state;
+  if (start.resumed) {
+    load_checkpoint(start.resume_dir, net, opt);
+    state = *start.resumed;
+    if (state.threads != nn::num_threads())
+      HOST3R_LOG_WARN("train: checkpoint written with {} threads, now {}: the continuation is not bit-identical",
+                      state.threads, nn::num_threads());
+    HOST3R_LOG_INFO("train: resumed from {} at step {}", start.resume_dir.string(), state.step);
+    if (state.world_size != comm.size())
+      HOST3R_LOG_WARN("train: checkpoint written by {} processes, now {}: batches differ from the original run",
+                      state.world_size, comm.size());
+  }
+  return state;
+}
+
+// Rank 0 decides (its clock and signals), so that every rank stops at the same step.
+bool stop_requested(const TrainConfig& config, const Communicator& comm, const core::Timer& wall, int64_t step) {
+  const bool root = comm.is_root();
+  double stop = 0;
+  if (root && g_stop_requested.load()) {
+    HOST3R_LOG_WARN("train: stop requested by signal at step {}", step);
+    stop = 1;
+  }
+  if (root && config.run.max_minutes > 0 && wall.seconds() > config.run.max_minutes * 60.0) {
+    HOST3R_LOG_INFO("train: time bound of {} min reached at step {}", config.run.max_minutes, step);
+    stop = 1;
+  }
+  comm.allreduce_sum(&stop, 1);
+  return stop > 0;
+}
+
+// One optimisation step's gradients: the micro-batches of `accumulation` forward and backward
+// (loss normalised by the global mask counts), summed over the ranks. finite = every rank's
+// every micro-batch had a finite loss; grad_norm is NaN when not.
+struct StepGradients {
+  bool finite = true;
+  double loss = 0, regression = 0, grad_norm = NAN;
+};
+
+StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& opt, BatchLoader& loader,
+                                   const TrainInputs& inputs, const Communicator& comm, const OptimOptions& oo,
+                                   float alpha, int64_t step, const std::vector<nn::Tensor>& trainable) {
+  opt.zero_grad();
+  bool finite = true;
+  double step_loss = 0, step_reg = 0;
+  for (int m = 0; m < oo.accumulation; ++m) {
+    Batch b = loader.next();
+    if (inputs.on_batch) inputs.on_batch(b);
+    HOST3R_CHECK(b.step == step && b.micro == m);
+    double counts[2] = {nn::sum(b.mask1).item(), nn::sum(b.mask2).item()};
+    comm.allreduce_sum(counts, 2);
+    const LossDenominators denominators{counts[0], counts[1]};
+    const nn::PairOutput o = net.forward(b.img1, b.img2);
+    const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators);
+    if (!std::isfinite(l.value)) {
+      finite = false;
+      continue;
+    }
+    step_loss += l.value / oo.accumulation;
+    step_reg += 0.5 * (l.regression1 + l.regression2) / oo.accumulation;
+    if (finite) nn::mul(l.loss, 1.0f / float(oo.accumulation)).backward();
+  }
+  double shared[3] = {finite ? 0.0 : 1.0, step_loss, step_reg};
+  comm.allreduce_sum(shared, 3);
+  StepGradients g;
+  g.finite = shared[0] == 0.0;
+  g.loss = shared[1];
+  g.regression = shared[2] / comm.size();
+  if (g.finite) comm.allreduce_sum_grads(trainable);
+  g.grad_norm = g.finite ? opt.grad_norm() : NAN;
+  return g;
+}
+
 }  // namespace
 
 TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) {
@@ -164,44 +275,14 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   comm.barrier();
   const fs::path log_path = out / "log.jsonl";
 
-  std::optional<TrainerState> resumed;
-  fs::path resume_dir;
-  if (inputs.resume) {
-    resume_dir = latest_checkpoint(out);
-    resumed = read_trainer_state(resume_dir);
-  } else if (fs::exists(out / "checkpoints" / "latest.json")) {
-    core::throw_input_error("{}: the run folder already has checkpoints; pass --resume or choose a new folder",
-                            out.string());
-  }
-  const nn::PointmapNetConfig model_config =
-      resumed ? core::parse_config<nn::PointmapNetConfig>(resumed->model_config_yaml,
-                                                          (resume_dir / "trainer_state.json").string() + " [model_config]")
-              : core::load_config<nn::PointmapNetConfig>(config.model);
+  const RunStart start = open_run(config, inputs);
+  const nn::PointmapNetConfig& model_config = start.model_config;
   comm.barrier();  // every rank has checked the run folder before rank 0 writes into it
   if (root) core::save_config(out / "train_config.yaml", config);
 
   nn::PointmapNet net(model_config);
-  {
-    core::Rng rng(config.seed, 7);
-    net.init_vit(rng);
-  }
-  if (!resumed && !config.init.empty()) {
-    nn::load_weights(net, config.init);
-    HOST3R_LOG_INFO("train: initial weights from {}", config.init);
-  }
   TrainOptimizer opt(net, config.optim);
-  TrainerState state;
-  if (resumed) {
-    load_checkpoint(resume_dir, net, opt);
-    state = *resumed;
-    if (state.threads != nn::num_threads())
-      HOST3R_LOG_WARN("train: checkpoint written with {} threads, now {}: the continuation is not bit-identical",
-                      state.threads, nn::num_threads());
-    HOST3R_LOG_INFO("train: resumed from {} at step {}", resume_dir.string(), state.step);
-    if (state.world_size != comm.size())
-      HOST3R_LOG_WARN("train: checkpoint written by {} processes, now {}: batches differ from the original run",
-                      state.world_size, comm.size());
-  }
+  TrainerState state = initial_state(config, start, comm, net, opt);
   comm.broadcast_tensors(net.parameters());
   state.seed = config.seed;
   state.world_size = comm.size();
@@ -271,49 +352,14 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   int64_t interval_items = 0;
   bool killed = false;
   while (state.step < oo.steps) {
-    // Rank 0 decides (its clock and signals), so that every rank stops at the same step.
-    double stop = 0;
-    if (root && g_stop_requested.load()) {
-      HOST3R_LOG_WARN("train: stop requested by signal at step {}", state.step);
-      stop = 1;
-    }
-    if (root && config.run.max_minutes > 0 && wall.seconds() > config.run.max_minutes * 60.0) {
-      HOST3R_LOG_INFO("train: time bound of {} min reached at step {}", config.run.max_minutes, state.step);
-      stop = 1;
-    }
-    comm.allreduce_sum(&stop, 1);
-    if (stop > 0) {
+    if (stop_requested(config, comm, wall, state.step)) {
       summary.stopped_early = true;
       break;
     }
     const int64_t step = state.step;
-    opt.zero_grad();
-    bool finite = true;
-    double step_loss = 0, step_reg = 0;
-    for (int m = 0; m < oo.accumulation; ++m) {
-      Batch b = loader.next();
-      if (inputs.on_batch) inputs.on_batch(b);
-      HOST3R_CHECK(b.step == step && b.micro == m);
-      double counts[2] = {nn::sum(b.mask1).item(), nn::sum(b.mask2).item()};
-      comm.allreduce_sum(counts, 2);
-      const LossDenominators denominators{counts[0], counts[1]};
-      const nn::PairOutput o = net.forward(b.img1, b.img2);
-      const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators);
-      if (!std::isfinite(l.value)) {
-        finite = false;
-        continue;
-      }
-      step_loss += l.value / oo.accumulation;
-      step_reg += 0.5 * (l.regression1 + l.regression2) / oo.accumulation;
-      if (finite) nn::mul(l.loss, 1.0f / float(oo.accumulation)).backward();
-    }
-    double shared[3] = {finite ? 0.0 : 1.0, step_loss, step_reg};
-    comm.allreduce_sum(shared, 3);
-    finite = shared[0] == 0.0;
-    step_loss = shared[1];
-    step_reg = shared[2] / comm.size();
-    if (finite) comm.allreduce_sum_grads(trainable);
-    const double gn = finite ? opt.grad_norm() : NAN;
+    const StepGradients grads = accumulate_gradients(net, opt, loader, inputs, comm, oo, alpha, step, trainable);
+    const bool finite = grads.finite;
+    const double step_loss = grads.loss, step_reg = grads.regression, gn = grads.grad_norm;
     state.pairs_seen += items_per_step;
     interval_items += items_per_step;
     if (!finite || !std::isfinite(gn)) {
