@@ -54,3 +54,9 @@ if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
                    ${PROJECT_SOURCE_DIR}/configs/datagen/mv_obman_small.yaml)
   set_tests_properties(eval_colmap_peer PROPERTIES LABELS "colmap;render;slow" TIMEOUT 900)
 endif()
+
+# GCC 12 false (maybe-)uninitialized warnings inside Eigen's AVX-512 kernels (GCC bug 105593,
+# fixed in GCC 13), as in infer/ and train/.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(host3r_eval PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+endif()

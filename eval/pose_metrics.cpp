@@ -109,11 +109,18 @@ void PoseEvalOptions::check() const {
   }
 }
 
-SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const std::vector<core::FramePose>& est,
-                                  const PoseEvalOptions& options, std::string name) {
-  options.check();
-  SequencePoseResult out;
-  out.name = std::move(name);
+namespace {
+
+// The frames present in both, in GT id order: their rotations and positions (world_from_cam).
+struct MatchedFrames {
+  std::vector<Eigen::Matrix3d> r_gt, r_est;
+  std::vector<Eigen::Vector3d> c_gt, c_est;
+};
+
+// Matches estimate to GT by frame id (recovered / missing ids, estimates without GT, the
+// detection rate); throws InputError on duplicate ids or an empty GT.
+MatchedFrames match_frames(const std::vector<core::FramePose>& gt, const std::vector<core::FramePose>& est,
+                           const PoseEvalOptions& options, SequencePoseResult& out) {
   std::map<int64_t, const core::FramePose*> gt_by_id;
   for (const auto& p : gt) {
     if (!gt_by_id.emplace(p.id, &p).second) {
@@ -130,8 +137,7 @@ SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const 
   out.num_gt_frames = static_cast<int64_t>(gt_by_id.size());
   if (out.num_gt_frames == 0) core::throw_input_error("{}: the GT has no frames", out.name);
 
-  std::vector<Eigen::Matrix3d> r_gt, r_est;
-  std::vector<Eigen::Vector3d> c_gt, c_est;
+  MatchedFrames f;
   for (const auto& [id, g] : gt_by_id) {
     const auto it = est_by_id.find(id);
     if (it == est_by_id.end()) {
@@ -139,16 +145,19 @@ SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const 
       continue;
     }
     out.recovered_ids.push_back(id);
-    r_gt.push_back(g->world_from_cam.topLeftCorner<3, 3>());
-    r_est.push_back(it->second->world_from_cam.topLeftCorner<3, 3>());
-    c_gt.push_back(position_of(g->world_from_cam, options.positions));
-    c_est.push_back(position_of(it->second->world_from_cam, options.positions));
+    f.r_gt.push_back(g->world_from_cam.topLeftCorner<3, 3>());
+    f.r_est.push_back(it->second->world_from_cam.topLeftCorner<3, 3>());
+    f.c_gt.push_back(position_of(g->world_from_cam, options.positions));
+    f.c_est.push_back(position_of(it->second->world_from_cam, options.positions));
   }
-  const size_t m = out.recovered_ids.size();
-  out.num_recovered = static_cast<int64_t>(m);
-  const double n = static_cast<double>(out.num_gt_frames);
-  out.detection_rate_percent = 100.0 * static_cast<double>(m) / n;
+  out.num_recovered = static_cast<int64_t>(out.recovered_ids.size());
+  out.detection_rate_percent =
+      100.0 * static_cast<double>(out.recovered_ids.size()) / static_cast<double>(out.num_gt_frames);
+  return f;
+}
 
+// Where the options deviate from the protocol, and the notes every result carries.
+void note_deviations(const PoseEvalOptions& options, SequencePoseResult& out) {
   if (options.alignment == PoseAlignment::kFirstFrame) {
     out.deviations.push_back(
         "alignment: first-frame variant (rotation and position from the first common frame, scale " +
@@ -177,31 +186,37 @@ SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const 
       "RRE uses Rrel = R_i^-1 R_j of world_from_cam; the public script uses R_j R_i^-1 of cam_from_obj, "
       "which has the same geodesic angle");
   out.notes.push_back("RTE is computed on the aligned estimated positions, as in the public script");
+}
 
-  out.rre_histogram.assign(180, 0);
-  out.rte_histogram.assign(101, 0);
-  for (const auto& t : options.thresholds) out.thresholds.push_back({t, 0, 0, 0, 0});
-  if (m == 0) {
-    out.rre_mean_deg = out.rre_median_deg = out.rte_mean_m = out.rte_median_m = kNaN;
-    out.abs_trans_mean_m = out.abs_trans_median_m = kNaN;
-    out.abs_rot_mean_deg = out.abs_rot_median_deg = kNaN;
-    for (int d = 1; d <= options.curve_max_deg; ++d) out.threshold_curve.emplace_back(d, 0.0);
-    return out;
-  }
-
+// The similarity (or first-frame alignment) of the estimate onto GT, the aligned positions and
+// the per-frame absolute errors; returns c_gt_i - A(c_est_i) per frame (RTE_ij = |delta_i - delta_j|).
+std::vector<Eigen::Vector3d> align_estimate(const MatchedFrames& f, const PoseEvalOptions& options,
+                                            SequencePoseResult& out) {
+  const size_t m = f.r_gt.size();
   out.est_to_gt = options.alignment == PoseAlignment::kSimilarity
-                      ? similarity_alignment(c_est, c_gt, out.notes)
-                      : first_frame_alignment(r_gt[0], r_est[0], c_gt, c_est, options.first_frame_scale);
+                      ? similarity_alignment(f.c_est, f.c_gt, out.notes)
+                      : first_frame_alignment(f.r_gt[0], f.r_est[0], f.c_gt, f.c_est, options.first_frame_scale);
   std::vector<Eigen::Vector3d> delta(m);  // c_gt_i - A(c_est_i); RTE_ij = |delta_i - delta_j|
-  out.gt_positions = c_gt;
+  out.gt_positions = f.c_gt;
   for (size_t i = 0; i < m; ++i) {
-    out.est_positions_aligned.push_back(out.est_to_gt * c_est[i]);
-    delta[i] = c_gt[i] - out.est_positions_aligned[i];
+    out.est_positions_aligned.push_back(out.est_to_gt * f.c_est[i]);
+    delta[i] = f.c_gt[i] - out.est_positions_aligned[i];
     out.frame_abs_trans_m.push_back(delta[i].norm());
     out.frame_abs_rot_deg.push_back(
-        core::so3::geodesic_distance(r_gt[i], out.est_to_gt.rotation * r_est[i]) * core::kDegPerRad);
+        core::so3::geodesic_distance(f.r_gt[i], out.est_to_gt.rotation * f.r_est[i]) * core::kDegPerRad);
   }
 
+  return delta;
+}
+
+// RRE / RTE over all ordered pairs of recovered frames, the threshold scores over N^2 (N = GT
+// frames, so missing frames count as failures), the curve and the histograms.
+void pairwise_scores(const MatchedFrames& f, const std::vector<Eigen::Vector3d>& delta, const PoseEvalOptions& options,
+                     SequencePoseResult& out) {
+  const size_t m = f.r_gt.size();
+  const double n = static_cast<double>(out.num_gt_frames);
+  const auto& r_gt = f.r_gt;
+  const auto& r_est = f.r_est;
   const int curve_n = options.curve_max_deg;
   std::vector<int64_t> curve_counts(static_cast<size_t>(curve_n), 0);
   std::vector<int64_t> both(options.thresholds.size(), 0), rot_only(both.size(), 0), trans_only(both.size(), 0);
@@ -255,6 +270,30 @@ SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const 
   for (int d = 1; d <= curve_n; ++d) {
     out.threshold_curve.emplace_back(d, 100.0 * static_cast<double>(curve_counts[static_cast<size_t>(d - 1)]) / n2);
   }
+}
+
+}  // namespace
+
+SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const std::vector<core::FramePose>& est,
+                                  const PoseEvalOptions& options, std::string name) {
+  options.check();
+  SequencePoseResult out;
+  out.name = std::move(name);
+  const MatchedFrames frames = match_frames(gt, est, options, out);
+  note_deviations(options, out);
+  out.rre_histogram.assign(180, 0);
+  out.rte_histogram.assign(101, 0);
+  for (const auto& t : options.thresholds) out.thresholds.push_back({t, 0, 0, 0, 0});
+  if (frames.r_gt.empty()) {
+    out.rre_mean_deg = out.rre_median_deg = out.rte_mean_m = out.rte_median_m = kNaN;
+    out.abs_trans_mean_m = out.abs_trans_median_m = kNaN;
+    out.abs_rot_mean_deg = out.abs_rot_median_deg = kNaN;
+    for (int d = 1; d <= options.curve_max_deg; ++d) out.threshold_curve.emplace_back(d, 0.0);
+    return out;
+  }
+
+  const std::vector<Eigen::Vector3d> delta = align_estimate(frames, options, out);
+  pairwise_scores(frames, delta, options, out);
   return out;
 }
 
