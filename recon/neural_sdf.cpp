@@ -155,6 +155,259 @@ bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double& t0, dou
   return t1 > t0 + 1e-6;
 }
 
+Model make_model(const NeuralOptions& o, int enc_size, core::Rng& init_rng) {
+  Model model;
+  model.feature = o.feature;
+  int width = enc_size;
+  for (int l = 0; l < o.sdf_layers; ++l) {
+    model.sdf.push_back(make_linear(width, o.hidden, init_rng));
+    width = o.hidden;
+  }
+  model.sdf.push_back(make_linear(width, 1 + o.feature, init_rng));
+  model.color0 = make_linear(o.feature + 3, o.color_hidden, init_rng);
+  model.color1 = make_linear(o.color_hidden, 3, init_rng);
+  model.log_s = Tensor::full({1}, float(std::log(o.initial_sharpness)));
+  model.log_s.set_requires_grad();
+  return model;
+}
+
+std::vector<Eigen::Vector3f> random_box_points(core::Rng& r, int n) {
+  std::vector<Eigen::Vector3f> p(n);
+  for (auto& x : p) x = Eigen::Vector3f(float(r.uniform(-1, 1)), float(r.uniform(-1, 1)), float(r.uniform(-1, 1)));
+  return p;
+}
+
+// Stage 1: the SDF fitted to the initial field (inside its band the value, beyond it only the
+// sign), with the eikonal term; returns the last fit loss.
+double pretrain_to_field(Model& model, nn::AdamW& adam, const VoxelGrid& init, const Eigen::Vector3d& centre,
+                         double half, const NeuralOptions& o, core::Rng r) {
+  const int freq = o.frequencies, enc_size = encoding_size(freq);
+  const float fd = float(o.fd_step);
+  double fit_loss = 0.0;
+  const float band = float(o.init_band);
+  for (int it = 0; it < o.pretrain_iterations; ++it) {
+    std::vector<Eigen::Vector3f> pts;
+    std::vector<float> lo, hi;
+    while (int(pts.size()) < o.pretrain_points) {
+      const Eigen::Vector3f u(float(r.uniform(-1, 1)), float(r.uniform(-1, 1)), float(r.uniform(-1, 1)));
+      const float f = init.sample(centre + half * u.cast<double>());
+      if (!std::isfinite(f)) continue;
+      const float t = std::clamp(float(f / half), -band, band);
+      pts.push_back(u);
+      lo.push_back(t >= band ? band : (t <= -band ? -1e6f : t));
+      hi.push_back(t <= -band ? -band : (t >= band ? 1e6f : t));
+    }
+    const int64_t n = int64_t(pts.size());
+    const Tensor enc = Tensor::from_vector({n, enc_size}, encode(pts, freq));
+    const Tensor f = nn::reshape(nn::contiguous(nn::slice(sdf_forward(model, enc), 1, 0, 1)), {n});
+    const Tensor lo_t = Tensor::from_vector({n}, lo), hi_t = Tensor::from_vector({n}, hi);
+    const Tensor fit = nn::mean(nn::add(nn::relu(nn::sub(lo_t, f)), nn::relu(nn::sub(f, hi_t))));
+    const Tensor loss = nn::add(fit, nn::mul(eikonal_loss(model, random_box_points(r, o.eikonal_points), fd, freq),
+                                             float(o.eikonal_weight)));
+    adam.zero_grad();
+    loss.backward();
+    adam.step();
+    fit_loss = fit.item();
+  }
+  return fit_loss;
+}
+
+// A frame's initial pose and the pixel window its rays are drawn from: the mask's bounding box
+// grown by a fifth of its size (at least 2 px), or the whole image without a mask.
+struct FrameData {
+  Eigen::Matrix3d r0;
+  Eigen::Vector3d t0;
+  int x0, y0, x1, y1;
+};
+
+std::vector<FrameData> frame_windows(const ReconInput& input) {
+  const int nf = static_cast<int>(input.frames.size());
+  std::vector<FrameData> fd_frames(nf);
+  for (int i = 0; i < nf; ++i) {
+    const auto& f = input.frames[i];
+    FrameData& d = fd_frames[i];
+    d.r0 = f.world_from_cam.rotation;
+    d.t0 = f.world_from_cam.translation;
+    d.x0 = 0, d.y0 = 0, d.x1 = f.camera.width - 1, d.y1 = f.camera.height - 1;
+    if (f.has_mask()) {
+      int a = f.camera.width, b = f.camera.height, c = -1, e = -1;
+      for (int y = 0; y < f.camera.height; ++y)
+        for (int x = 0; x < f.camera.width; ++x)
+          if (f.mask[size_t(y) * f.camera.width + x]) a = std::min(a, x), b = std::min(b, y), c = std::max(c, x), e = std::max(e, y);
+      if (c >= 0) {
+        const int px = std::max(2, (c - a) / 5), py = std::max(2, (e - b) / 5);
+        d.x0 = std::max(0, a - px), d.y0 = std::max(0, b - py);
+        d.x1 = std::min(f.camera.width - 1, c + px), d.y1 = std::min(f.camera.height - 1, e + py);
+      }
+    }
+  }
+  return fd_frames;
+}
+
+// The last stage: marching cubes of the SDF on an n^3 grid over the box (n = mesh_resolution),
+// components below min_component_fraction dropped, colours from the frames at the refined poses.
+core::TriangleMesh extract_mesh(const Model& model, const ReconInput& input,
+                                const std::vector<core::Rigid3d>& world_from_cam, const Eigen::Vector3d& centre,
+                                double half, const NeuralOptions& o) {
+  const int nf = static_cast<int>(input.frames.size()), freq = o.frequencies;
+  core::TriangleMesh mesh;
+  const int n = o.mesh_resolution;
+  VoxelGrid grid(Eigen::Vector3i::Constant(n + 1), centre - Eigen::Vector3d::Constant(half), 2 * half / n, 0.0f);
+  std::vector<Eigen::Vector3f> gp(size_t(grid.size()));
+  for (int k = 0; k <= n; ++k)
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i)
+        gp[grid.index(i, j, k)] = ((grid.point(i, j, k) - centre) / half).cast<float>();
+  const std::vector<float> f = sdf_values(model, gp, freq);
+  for (size_t i = 0; i < f.size(); ++i) grid.values[i] = float(f[i] * half);
+  mesh = keep_large_components(marching_cubes(grid, 0.0f), o.min_component_fraction);
+  if (mesh.faces.empty()) core::throw_input_error("{}: the neural SDF has no surface in the box", input.dir.string());
+  ReconInput refined;
+  refined.dir = input.dir;
+  for (int i = 0; i < nf; ++i) {
+    ReconFrame fr = input.frames[i];
+    fr.world_from_cam = world_from_cam[i];
+    refined.frames.push_back(std::move(fr));
+  }
+  colorize_from_frames(mesh, refined);
+  mesh.name = "neural sdf of " + input.dir.string();
+  return mesh;
+}
+
+// One batch of training rays: each ray's frame, direction in that camera, origin and direction
+// in the normalised box at the frame's current pose, its entry and exit, and the supervision
+// (pixel colour, mask, foreground weight).
+struct RayBatch {
+  std::vector<int> ray_frame;
+  std::vector<Eigen::Vector3d> ray_dcam, ray_o, ray_d;
+  std::vector<double> ray_t0, ray_t1;
+  std::vector<float> gt_rgb, gt_mask, fg;
+};
+
+RayBatch draw_rays(const ReconInput& input, const std::vector<FrameData>& fd_frames,
+                   const std::vector<Eigen::Matrix<double, 6, 1>>& pose, const std::vector<Eigen::Matrix3d>& rphi,
+                   const Eigen::Vector3d& centre, double half, int B, core::Rng& train_rng) {
+  const int nf = static_cast<int>(input.frames.size());
+  const bool masks = input.has_masks();
+  RayBatch rb;
+  rb.ray_frame.resize(B);
+  rb.ray_dcam.resize(B);
+  rb.ray_o.resize(B);
+  rb.ray_d.resize(B);
+  rb.ray_t0.resize(B);
+  rb.ray_t1.resize(B);
+  rb.gt_rgb.resize(size_t(B) * 3);
+  rb.gt_mask.resize(B);
+  rb.fg.resize(B);
+  auto& ray_frame = rb.ray_frame;
+  auto& ray_dcam = rb.ray_dcam;
+  auto& ray_o = rb.ray_o;
+  auto& ray_d = rb.ray_d;
+  auto& ray_t0 = rb.ray_t0;
+  auto& ray_t1 = rb.ray_t1;
+  auto& gt_rgb = rb.gt_rgb;
+  auto& gt_mask = rb.gt_mask;
+  auto& fg = rb.fg;
+  for (int b = 0; b < B; ++b) {
+    for (int attempt = 0;; ++attempt) {
+      const int i = int(train_rng.uniform_int(0, nf - 1));
+      const auto& f = input.frames[i];
+      const FrameData& d = fd_frames[i];
+      const int x = int(train_rng.uniform_int(d.x0, d.x1)), y = int(train_rng.uniform_int(d.y0, d.y1));
+      const Eigen::Vector3d dc = f.camera.ray({double(x), double(y)}).normalized();
+      const Eigen::Vector3d ow = d.r0 * pose[i].tail<3>() + d.t0, dw = d.r0 * rphi[i] * dc;
+      const Eigen::Vector3d on = (ow - centre) / half;
+      double t0, t1;
+      if (!ray_box(on, dw, t0, t1)) {
+        HOST3R_CHECK_MSG(attempt < 10000, "neural: no ray of the frames meets the working box");
+        continue;
+      }
+      ray_frame[b] = i, ray_dcam[b] = dc, ray_o[b] = on, ray_d[b] = dw, ray_t0[b] = t0, ray_t1[b] = t1;
+      const size_t pix = size_t(y) * f.camera.width + x;
+      for (int c = 0; c < 3; ++c) gt_rgb[size_t(b) * 3 + c] = f.rgb.at(x, y, c) / 255.0f;
+      const bool m = masks ? f.mask[pix] != 0 : true;
+      gt_mask[b] = m ? 1.0f : 0.0f;
+      fg[b] = m ? 1.0f : 0.0f;
+      break;
+    }
+  }
+  return rb;
+}
+
+// Sample depths per ray (B x S, each row sorted): sc stratified coarse samples, then sf
+// importance samples drawn from the coarse pass's weights (no graph).
+std::vector<double> sample_depths(const Model& model, const RayBatch& rays, int sc, int sf, int freq, float s_now,
+                                  core::Rng& train_rng) {
+  const int B = static_cast<int>(rays.ray_frame.size()), S = sc + sf;
+  const auto& ray_o = rays.ray_o;
+  const auto& ray_d = rays.ray_d;
+  const auto& ray_t0 = rays.ray_t0;
+  const auto& ray_t1 = rays.ray_t1;
+  std::vector<double> ts(size_t(B) * S);
+  {
+    std::vector<Eigen::Vector3f> pts(size_t(B) * sc);
+    std::vector<double> tc(size_t(B) * sc);
+    for (int b = 0; b < B; ++b)
+      for (int j = 0; j < sc; ++j) {
+        const double t = ray_t0[b] + (j + train_rng.uniform()) / sc * (ray_t1[b] - ray_t0[b]);
+        tc[size_t(b) * sc + j] = t;
+        pts[size_t(b) * sc + j] = (ray_o[b] + t * ray_d[b]).cast<float>();
+      }
+    const std::vector<float> f = sdf_values(model, pts, freq);
+    for (int b = 0; b < B; ++b) {
+      std::vector<double> w(sc - 1), cdf(sc, 0.0);
+      double trans = 1;
+      for (int j = 0; j + 1 < sc; ++j) {
+        const double p = 1 / (1 + std::exp(-s_now * f[size_t(b) * sc + j]));
+        const double q = 1 / (1 + std::exp(-s_now * f[size_t(b) * sc + j + 1]));
+        const double a = std::clamp((p - q) / (p + 1e-5), 0.0, 1.0);
+        w[j] = trans * a + 1e-3;
+        trans *= 1 - a;
+        cdf[j + 1] = cdf[j] + w[j];
+      }
+      double* out = ts.data() + size_t(b) * S;
+      for (int j = 0; j < sc; ++j) out[j] = tc[size_t(b) * sc + j];
+      for (int k = 0; k < sf; ++k) {
+        const double u = (k + train_rng.uniform()) / sf * cdf[sc - 1];
+        const int j = std::clamp(int(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin()) - 1, 0, sc - 2);
+        const double frac = (u - cdf[j]) / std::max(w[j], 1e-12);
+        const double a = tc[size_t(b) * sc + j], c = tc[size_t(b) * sc + j + 1];
+        out[sc + k] = a + std::clamp(frac, 0.0, 1.0) * (c - a);
+      }
+      std::sort(out, out + S);
+    }
+  }
+  return ts;
+}
+
+// d loss / d pose per frame ((phi, rho) in the frame's initial camera frame, before the left
+// Jacobian) from the gradient of the fine samples' encoding.
+std::vector<Eigen::Matrix<double, 6, 1>> pose_gradients(const Tensor& enc, const RayBatch& rays,
+                                                        const std::vector<FrameData>& fd_frames,
+                                                        const std::vector<Eigen::Matrix3d>& rphi,
+                                                        const std::vector<Eigen::Vector3f>& pts,
+                                                        const std::vector<double>& ts, int S, int freq, double half) {
+  const int nf = static_cast<int>(fd_frames.size()), B = static_cast<int>(rays.ray_frame.size());
+  const int enc_size = encoding_size(freq);
+  const auto& ray_frame = rays.ray_frame;
+  const auto& ray_dcam = rays.ray_dcam;
+  const std::vector<float> g = enc.grad().to_vector();
+  std::vector<Eigen::Matrix<double, 6, 1>> grad(nf, Eigen::Matrix<double, 6, 1>::Zero());
+  for (int b = 0; b < B; ++b) {
+    const int i = ray_frame[b];
+    const Eigen::Matrix3d r0t = fd_frames[i].r0.transpose();
+    for (int j = 0; j < S; ++j) {
+      const size_t k = size_t(b) * S + j;
+      const Eigen::Vector3d gw = encoding_backward(pts[k], g.data() + k * enc_size, freq).cast<double>() / half;
+      const Eigen::Vector3d gc = r0t * gw;
+      const Eigen::Vector3d y = rphi[i] * (ts[k] * half * ray_dcam[b]);
+      grad[i].head<3>() += y.cross(gc);
+      grad[i].tail<3>() += gc;
+    }
+  }
+  return grad;
+}
+
 }  // namespace
 
 void NeuralOptions::check() const {
@@ -193,87 +446,21 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
   core::Rng rng(o.seed, 0);
   core::Rng init_rng = rng.substream(1);
 
-  Model model;
-  model.feature = o.feature;
-  int width = enc_size;
-  for (int l = 0; l < o.sdf_layers; ++l) {
-    model.sdf.push_back(make_linear(width, o.hidden, init_rng));
-    width = o.hidden;
-  }
-  model.sdf.push_back(make_linear(width, 1 + o.feature, init_rng));
-  model.color0 = make_linear(o.feature + 3, o.color_hidden, init_rng);
-  model.color1 = make_linear(o.color_hidden, 3, init_rng);
-  model.log_s = Tensor::full({1}, float(std::log(o.initial_sharpness)));
-  model.log_s.set_requires_grad();
+  Model model = make_model(o, enc_size, init_rng);
   nn::AdamW adam(model.params(), {.lr = float(o.lr), .weight_decay = 0.0f});
   NeuralResult result;
   NeuralStats& st = result.stats;
   const float fd = float(o.fd_step);
-  auto random_box_points = [&](core::Rng& r, int n) {
-    std::vector<Eigen::Vector3f> p(n);
-    for (auto& x : p) x = Eigen::Vector3f(float(r.uniform(-1, 1)), float(r.uniform(-1, 1)), float(r.uniform(-1, 1)));
-    return p;
-  };
 
   // ---- pretraining to the initial field ----
   core::Timer timer;
-  {
-    core::Rng r = rng.substream(2);
-    const float band = float(o.init_band);
-    for (int it = 0; it < o.pretrain_iterations; ++it) {
-      std::vector<Eigen::Vector3f> pts;
-      std::vector<float> lo, hi;
-      while (int(pts.size()) < o.pretrain_points) {
-        const Eigen::Vector3f u(float(r.uniform(-1, 1)), float(r.uniform(-1, 1)), float(r.uniform(-1, 1)));
-        const float f = init.sample(centre + half * u.cast<double>());
-        if (!std::isfinite(f)) continue;
-        const float t = std::clamp(float(f / half), -band, band);
-        pts.push_back(u);
-        lo.push_back(t >= band ? band : (t <= -band ? -1e6f : t));
-        hi.push_back(t <= -band ? -band : (t >= band ? 1e6f : t));
-      }
-      const int64_t n = int64_t(pts.size());
-      const Tensor enc = Tensor::from_vector({n, enc_size}, encode(pts, freq));
-      const Tensor f = nn::reshape(nn::contiguous(nn::slice(sdf_forward(model, enc), 1, 0, 1)), {n});
-      const Tensor lo_t = Tensor::from_vector({n}, lo), hi_t = Tensor::from_vector({n}, hi);
-      const Tensor fit = nn::mean(nn::add(nn::relu(nn::sub(lo_t, f)), nn::relu(nn::sub(f, hi_t))));
-      const Tensor loss = nn::add(fit, nn::mul(eikonal_loss(model, random_box_points(r, o.eikonal_points), fd, freq),
-                                               float(o.eikonal_weight)));
-      adam.zero_grad();
-      loss.backward();
-      adam.step();
-      st.pretrain_loss = fit.item();
-    }
-  }
+  st.pretrain_loss = pretrain_to_field(model, adam, init, centre, half, o, rng.substream(2));
   st.seconds_pretrain = timer.seconds();
   HOST3R_LOG_INFO("neural: pretrained the SDF to the initial field in {:.1f} s (fit {:.4f})", st.seconds_pretrain,
                   st.pretrain_loss);
 
   // ---- per-frame data ----
-  struct FrameData {
-    Eigen::Matrix3d r0;
-    Eigen::Vector3d t0;
-    int x0, y0, x1, y1;  // pixel window the rays are drawn from
-  };
-  std::vector<FrameData> fd_frames(nf);
-  for (int i = 0; i < nf; ++i) {
-    const auto& f = input.frames[i];
-    FrameData& d = fd_frames[i];
-    d.r0 = f.world_from_cam.rotation;
-    d.t0 = f.world_from_cam.translation;
-    d.x0 = 0, d.y0 = 0, d.x1 = f.camera.width - 1, d.y1 = f.camera.height - 1;
-    if (f.has_mask()) {
-      int a = f.camera.width, b = f.camera.height, c = -1, e = -1;
-      for (int y = 0; y < f.camera.height; ++y)
-        for (int x = 0; x < f.camera.width; ++x)
-          if (f.mask[size_t(y) * f.camera.width + x]) a = std::min(a, x), b = std::min(b, y), c = std::max(c, x), e = std::max(e, y);
-      if (c >= 0) {
-        const int px = std::max(2, (c - a) / 5), py = std::max(2, (e - b) / 5);
-        d.x0 = std::max(0, a - px), d.y0 = std::max(0, b - py);
-        d.x1 = std::min(f.camera.width - 1, c + px), d.y1 = std::min(f.camera.height - 1, e + py);
-      }
-    }
-  }
+  const std::vector<FrameData> fd_frames = frame_windows(input);
   std::vector<Eigen::Matrix<double, 6, 1>> pose(nf, Eigen::Matrix<double, 6, 1>::Zero());  // (phi, rho)
   PoseAdam pose_adam;
   Eigen::Matrix<double, 6, 1> pose_lr;
@@ -292,71 +479,17 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
   for (int it = 0; it < o.iterations; ++it) {
     const bool pose_step = o.refine_poses && it >= o.pose_warmup;
     const int B = o.rays;
-    std::vector<int> ray_frame(B);
-    std::vector<Eigen::Vector3d> ray_dcam(B), ray_o(B), ray_d(B);
-    std::vector<double> ray_t0(B), ray_t1(B);
-    std::vector<float> gt_rgb(size_t(B) * 3), gt_mask(B), fg(B);
     std::vector<Eigen::Matrix3d> rphi(nf);
     for (int i = 0; i < nf; ++i) rphi[i] = core::so3::exp(pose[i].head<3>());
-    for (int b = 0; b < B; ++b) {
-      for (int attempt = 0;; ++attempt) {
-        const int i = int(train_rng.uniform_int(0, nf - 1));
-        const auto& f = input.frames[i];
-        const FrameData& d = fd_frames[i];
-        const int x = int(train_rng.uniform_int(d.x0, d.x1)), y = int(train_rng.uniform_int(d.y0, d.y1));
-        const Eigen::Vector3d dc = f.camera.ray({double(x), double(y)}).normalized();
-        const Eigen::Vector3d ow = d.r0 * pose[i].tail<3>() + d.t0, dw = d.r0 * rphi[i] * dc;
-        const Eigen::Vector3d on = (ow - centre) / half;
-        double t0, t1;
-        if (!ray_box(on, dw, t0, t1)) {
-          HOST3R_CHECK_MSG(attempt < 10000, "neural: no ray of the frames meets the working box");
-          continue;
-        }
-        ray_frame[b] = i, ray_dcam[b] = dc, ray_o[b] = on, ray_d[b] = dw, ray_t0[b] = t0, ray_t1[b] = t1;
-        const size_t pix = size_t(y) * f.camera.width + x;
-        for (int c = 0; c < 3; ++c) gt_rgb[size_t(b) * 3 + c] = f.rgb.at(x, y, c) / 255.0f;
-        const bool m = masks ? f.mask[pix] != 0 : true;
-        gt_mask[b] = m ? 1.0f : 0.0f;
-        fg[b] = m ? 1.0f : 0.0f;
-        break;
-      }
-    }
+    const RayBatch rays = draw_rays(input, fd_frames, pose, rphi, centre, half, B, train_rng);
+    const auto& ray_o = rays.ray_o;
+    const auto& ray_d = rays.ray_d;
+    const auto& gt_rgb = rays.gt_rgb;
+    const auto& gt_mask = rays.gt_mask;
+    const auto& fg = rays.fg;
     // Coarse pass (no graph), then importance samples.
     const float s_now = std::exp(model.log_s.item());
-    std::vector<double> ts(size_t(B) * S);
-    {
-      std::vector<Eigen::Vector3f> pts(size_t(B) * sc);
-      std::vector<double> tc(size_t(B) * sc);
-      for (int b = 0; b < B; ++b)
-        for (int j = 0; j < sc; ++j) {
-          const double t = ray_t0[b] + (j + train_rng.uniform()) / sc * (ray_t1[b] - ray_t0[b]);
-          tc[size_t(b) * sc + j] = t;
-          pts[size_t(b) * sc + j] = (ray_o[b] + t * ray_d[b]).cast<float>();
-        }
-      const std::vector<float> f = sdf_values(model, pts, freq);
-      for (int b = 0; b < B; ++b) {
-        std::vector<double> w(sc - 1), cdf(sc, 0.0);
-        double trans = 1;
-        for (int j = 0; j + 1 < sc; ++j) {
-          const double p = 1 / (1 + std::exp(-s_now * f[size_t(b) * sc + j]));
-          const double q = 1 / (1 + std::exp(-s_now * f[size_t(b) * sc + j + 1]));
-          const double a = std::clamp((p - q) / (p + 1e-5), 0.0, 1.0);
-          w[j] = trans * a + 1e-3;
-          trans *= 1 - a;
-          cdf[j + 1] = cdf[j] + w[j];
-        }
-        double* out = ts.data() + size_t(b) * S;
-        for (int j = 0; j < sc; ++j) out[j] = tc[size_t(b) * sc + j];
-        for (int k = 0; k < sf; ++k) {
-          const double u = (k + train_rng.uniform()) / sf * cdf[sc - 1];
-          const int j = std::clamp(int(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin()) - 1, 0, sc - 2);
-          const double frac = (u - cdf[j]) / std::max(w[j], 1e-12);
-          const double a = tc[size_t(b) * sc + j], c = tc[size_t(b) * sc + j + 1];
-          out[sc + k] = a + std::clamp(frac, 0.0, 1.0) * (c - a);
-        }
-        std::sort(out, out + S);
-      }
-    }
+    const std::vector<double> ts = sample_depths(model, rays, sc, sf, freq, s_now, train_rng);
     // Fine pass with graph.
     std::vector<Eigen::Vector3f> pts(size_t(B) * S);
     std::vector<float> dirs(size_t(B) * S * 3);
@@ -404,20 +537,7 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
     loss.backward();
     adam.step();
     if (pose_step) {
-      const std::vector<float> g = enc.grad().to_vector();
-      std::vector<Eigen::Matrix<double, 6, 1>> grad(nf, Eigen::Matrix<double, 6, 1>::Zero());
-      for (int b = 0; b < B; ++b) {
-        const int i = ray_frame[b];
-        const Eigen::Matrix3d r0t = fd_frames[i].r0.transpose();
-        for (int j = 0; j < S; ++j) {
-          const size_t k = size_t(b) * S + j;
-          const Eigen::Vector3d gw = encoding_backward(pts[k], g.data() + k * enc_size, freq).cast<double>() / half;
-          const Eigen::Vector3d gc = r0t * gw;
-          const Eigen::Vector3d y = rphi[i] * (ts[k] * half * ray_dcam[b]);
-          grad[i].head<3>() += y.cross(gc);
-          grad[i].tail<3>() += gc;
-        }
-      }
+      std::vector<Eigen::Matrix<double, 6, 1>> grad = pose_gradients(enc, rays, fd_frames, rphi, pts, ts, S, freq, half);
       for (int i = 0; i < nf; ++i)
         grad[i].head<3>() = core::so3::left_jacobian(pose[i].head<3>()).transpose() * grad[i].head<3>().eval();
       // Cosine decay of the pose steps to 10 %: late steps only polish.
@@ -439,26 +559,7 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
 
   // ---- mesh ----
   timer.reset();
-  const int n = o.mesh_resolution;
-  VoxelGrid grid(Eigen::Vector3i::Constant(n + 1), centre - Eigen::Vector3d::Constant(half), 2 * half / n, 0.0f);
-  std::vector<Eigen::Vector3f> gp(size_t(grid.size()));
-  for (int k = 0; k <= n; ++k)
-    for (int j = 0; j <= n; ++j)
-      for (int i = 0; i <= n; ++i)
-        gp[grid.index(i, j, k)] = ((grid.point(i, j, k) - centre) / half).cast<float>();
-  const std::vector<float> f = sdf_values(model, gp, freq);
-  for (size_t i = 0; i < f.size(); ++i) grid.values[i] = float(f[i] * half);
-  result.mesh = keep_large_components(marching_cubes(grid, 0.0f), o.min_component_fraction);
-  if (result.mesh.faces.empty()) core::throw_input_error("{}: the neural SDF has no surface in the box", input.dir.string());
-  ReconInput refined;
-  refined.dir = input.dir;
-  for (int i = 0; i < nf; ++i) {
-    ReconFrame fr = input.frames[i];
-    fr.world_from_cam = result.world_from_cam[i];
-    refined.frames.push_back(std::move(fr));
-  }
-  colorize_from_frames(result.mesh, refined);
-  result.mesh.name = "neural sdf of " + input.dir.string();
+  result.mesh = extract_mesh(model, input, result.world_from_cam, centre, half, o);
   st.seconds_mesh = timer.seconds();
   return result;
 }
