@@ -64,3 +64,9 @@ endif()
 if(TARGET test_datagen_mv)
   target_compile_definitions(test_datagen_mv PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# GCC 12 false (maybe-)uninitialized warnings inside Eigen's AVX-512 kernels (GCC bug 105593,
+# fixed in GCC 13), as in infer/, train/ and eval/.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(host3r_datagen_mv PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
+endif()

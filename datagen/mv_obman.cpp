@@ -416,7 +416,7 @@ MvScene MvSceneGenerator::generate(render::Renderer& renderer, uint64_t index) c
           rejected.push_back(pending[i]);
           return;
         }
-        const Eigen::Vector3d eye = -mv.cam_from_world.topLeftCorner<3, 3>().transpose() * mv.cam_from_world.topRightCorner<3, 1>();
+        const Eigen::Vector3d eye = core::Rigid3d::from_matrix(mv.cam_from_world).target_origin_in_source();
         mv.distance_m = (eye - out.spec.centroid).norm();
         mv.rgb = std::move(r.rgb);
         mv.depth = std::move(r.depth);

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/geometry/rigid3.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 
@@ -148,8 +149,7 @@ ColmapPoses colmap_frame_poses(const ColmapModel& model) {
     const Eigen::Matrix4d c = im.cam_from_world();
     core::FramePose p;
     p.id = id;
-    p.world_from_cam.topLeftCorner<3, 3>() = c.topLeftCorner<3, 3>().transpose();
-    p.world_from_cam.topRightCorner<3, 1>() = -c.topLeftCorner<3, 3>().transpose() * c.topRightCorner<3, 1>();
+    p.world_from_cam = core::Rigid3d::from_matrix(c).inverse().matrix();
     out.poses.push_back(p);
   }
   std::sort(out.poses.begin(), out.poses.end(), [](const core::FramePose& a, const core::FramePose& b) { return a.id < b.id; });

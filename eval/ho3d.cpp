@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <optional>
 
+#include "core/geometry/rigid3.h"
 #include "core/io/image.h"
 #include "core/io/pickle.h"
 #include "core/util/check.h"
@@ -148,8 +149,7 @@ core::FramePose ho3d_gt_pose(int64_t frame, const Ho3dMeta& meta) {
   const Eigen::Matrix4d c = ho3d_cam_from_obj(meta);
   core::FramePose p;
   p.id = frame;
-  p.world_from_cam.topLeftCorner<3, 3>() = c.topLeftCorner<3, 3>().transpose();
-  p.world_from_cam.topRightCorner<3, 1>() = -c.topLeftCorner<3, 3>().transpose() * c.topRightCorner<3, 1>();
+  p.world_from_cam = core::Rigid3d::from_matrix(c).inverse().matrix();
   return p;
 }
 

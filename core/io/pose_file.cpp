@@ -96,8 +96,7 @@ std::vector<FramePose> parse_poses_json(const std::string& text, const std::stri
     } else {
       const Eigen::Matrix4d c = parse_matrix(f["cam_from_obj"], where + ".cam_from_obj");
       p.world_from_cam = Eigen::Matrix4d::Identity();
-      p.world_from_cam.topLeftCorner<3, 3>() = c.topLeftCorner<3, 3>().transpose();
-      p.world_from_cam.topRightCorner<3, 1>() = -c.topLeftCorner<3, 3>().transpose() * c.topRightCorner<3, 1>();
+      p.world_from_cam = core::Rigid3d::from_matrix(c).inverse().matrix();
     }
     if (!seen.insert(p.id).second) core::throw_input_error("{}: duplicate frame id {}", where, p.id);
     poses.push_back(p);
