@@ -1,0 +1,138 @@
+#!/usr/bin/env bash
+# Fixed-budget recipe study (train/README.md "Recipe study"): trains one variant of the
+# training recipe for a fixed budget of optimiser steps (the same pair-samples for every
+# variant: batch x steps), from scratch or from a named start, and prints one row:
+#   held-out pairs (train --eval-only on --val): all rotations and pairs <= 60 deg apart:
+#     median rotation error as infer measures a pair (3-D alignment, both directions), share
+#     under 15 deg, rotation scale (estimated / true angle), pointmap error;
+#   tuning sequences (datagen sequence seeds 2001.., not bench/e2e's 1001..): RRE and
+#     @30cm&30deg of `host3r infer` + `host3r eval run` with the variant's model.
+# Rows are appended to OUT/rows.md (Markdown) and OUT/rows.jsonl; the run folder is
+# OUT/NAME/run (resumable: the same command continues a killed variant).
+#   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
+#       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
+#       [--tuning K] [--frames F] [--host3r EXE] [--out DIR]
+# --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
+# none) is only a safety bound: a variant stopped by it is marked "(time bound)" in its row.
+# Read every difference against the baseline's seed-to-seed spread: run the baseline with two
+# --seed values first.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+host3r=build/default/cli/host3r
+name=""
+config=""
+data=""
+val=""
+init=""
+seed=""
+steps=3000
+max_minutes=0
+tuning=2
+frames=60
+out=recipes_out
+sets=()
+command_line="$*"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --name) name=$2; shift 2 ;;
+    --config) config=$2; shift 2 ;;
+    --data) data=$2; shift 2 ;;
+    --val) val=$2; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    --init) init=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --steps) steps=$2; shift 2 ;;
+    --max-minutes) max_minutes=$2; shift 2 ;;
+    --tuning) tuning=$2; shift 2 ;;
+    --frames) frames=$2; shift 2 ;;
+    --host3r) host3r=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
+  esac
+done
+for v in name config data val; do
+  [ -n "${!v}" ] || { echo "run_recipe.sh: --$v is required (try --help)" >&2; exit 2; }
+done
+case "$name" in *[!A-Za-z0-9._-]*) echo "run_recipe.sh: --name '$name': letters, digits, '.', '_', '-' only" >&2; exit 2 ;; esac
+[[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "run_recipe.sh: --steps must be a positive integer, got '$steps'" >&2; exit 2; }
+[[ "$tuning" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --tuning must be an integer >= 0, got '$tuning'" >&2; exit 2; }
+for f in "$host3r" "$config" "$data" "$val" ${init:+"$init"}; do
+  [ -e "$f" ] || { echo "run_recipe.sh: '$f' not found" >&2; exit 1; }
+done
+[ -n "$seed" ] && sets+=(--set "seed=$seed")
+[ -n "$init" ] && sets+=(--set "init=$init")
+
+dir="$out/$name"
+run="$dir/run"
+mkdir -p "$dir"
+echo "== $name: train ($steps steps) -> $run"
+resume=()
+[ -f "$run/checkpoints/latest.json" ] && resume=(--resume)
+t0=$(date +%s)
+"$host3r" train --config "$config" "${sets[@]}" --data "$data" --val "$val" --out "$run" \
+  --steps "$steps" --max-minutes "$max_minutes" "${resume[@]}" 2>&1 | tee "$dir/train.log" | grep -E "validation|checkpoint|error|stop" || true
+[ "${PIPESTATUS[0]}" -eq 0 ] || { echo "run_recipe.sh: training of '$name' failed (see $dir/train.log)" >&2; exit 1; }
+train_s=$(( $(date +%s) - t0 ))
+model="$run/model.safetensors"
+last_step=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["step"])' "$run/checkpoints/latest.json")
+
+echo "== $name: held-out pairs"
+"$host3r" train --eval-only --config "$config" "${sets[@]}" --weights "$model" --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
+"$host3r" train --eval-only --config "$config" "${sets[@]}" --set data.max_rotation_deg=60 --set data.rotation_bins=4 \
+  --weights "$model" --val "$val" 2>"$dir/val_60.err" | tail -n 1 > "$dir/val_60.json"
+
+seq_args=()
+for ((i = 0; i < tuning; i++)); do
+  s=$((2001 + i))
+  seqdir="$out/sequences/seq_${s}_f$frames"
+  if [ ! -f "$seqdir/poses.json" ]; then
+    echo "== tuning sequence $s ($frames frames)"
+    "$host3r" datagen sequence --config configs/demo/sequence.yaml --set seed="$s" --set sequence.frames="$frames" \
+      --out "$seqdir" > "$dir/datagen_$s.log" 2>&1
+  fi
+  echo "== $name: infer seq_$s"
+  "$host3r" infer --frames "$seqdir/rgb" --masks "$seqdir/mask" --weights "$model" --num-frames "$frames" \
+    --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
+  seq_args+=(--sequence "$seqdir" --name "seq_$s" --est "$dir/infer/seq_$s")
+done
+if [ "$tuning" -gt 0 ]; then
+  "$host3r" eval run "${seq_args[@]}" --method "$name" --out "$dir/eval" > "$dir/eval.log" 2>&1
+fi
+
+python3 - "$dir" "$name" "$last_step" "$steps" "$train_s" "$tuning" "$out" "$command_line" <<'EOF'
+import json, os, sys
+d, name, last, steps, train_s, tuning, out, cmd = sys.argv[1:]
+def val(f):
+    with open(os.path.join(d, f)) as fh:
+        return json.loads(fh.read())
+a, b = val("val_all.json"), val("val_60.json")
+row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": int(train_s), "command": cmd,
+       "all": {k: a[k] for k in ("rotation_procrustes_median_deg", "rotation_procrustes_under_15",
+                                 "rotation_procrustes_scale", "pointmap_error_mm")},
+       "le60": {k: b[k] for k in ("rotation_procrustes_median_deg", "rotation_procrustes_under_15",
+                                  "rotation_procrustes_scale", "pointmap_error_mm")}}
+if int(tuning) > 0:
+    agg = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["aggregate"]
+    row["tuning"] = {"rre_mean_deg": agg["rre_mean_deg"], "at30_percent": agg["score_at_30deg_30cm_percent"]}
+with open(os.path.join(out, "rows.jsonl"), "a") as fh:
+    fh.write(json.dumps(row) + "\n")
+bound = "" if int(last) >= int(steps) else " (time bound)"
+cells = [name, f"{last}{bound}", f"{int(train_s) / 60:.0f}"]
+for part in ("all", "le60"):
+    r = row[part]
+    cells += [f"{r['rotation_procrustes_median_deg']:.1f}", f"{100 * r['rotation_procrustes_under_15']:.1f}",
+              f"{r['rotation_procrustes_scale']:.2f}", f"{r['pointmap_error_mm']:.1f}"]
+t = row.get("tuning")
+cells += [f"{t['rre_mean_deg']:.1f}", f"{t['at30_percent']:.1f}"] if t else ["", ""]
+header = ("| variant | steps | train min | all: median deg | all: % < 15 | all: scale | all: mm | "
+          "<=60: median deg | <=60: % < 15 | <=60: scale | <=60: mm | tuning RRE deg | tuning @30 % |")
+md = os.path.join(out, "rows.md")
+new = not os.path.exists(md)
+with open(md, "a") as fh:
+    if new:
+        fh.write(header + "\n|" + "---|" * (header.count("|") - 1) + "\n")
+    fh.write("| " + " | ".join(cells) + " |\n")
+print(header)
+print("| " + " | ".join(cells) + " |")
+EOF
