@@ -41,3 +41,8 @@ endforeach()
 
 # Fails the configure step when a library links or includes upward (cmake/host3r_layers.cmake).
 host3r_check_layers()
+if(HOST3R_BUILD_TESTS)
+  add_test(NAME layers_check COMMAND ${CMAKE_COMMAND} -DWORK_DIR=${CMAKE_BINARY_DIR}
+           -P ${PROJECT_SOURCE_DIR}/cmake/host3r_layers_test.cmake)
+  set_tests_properties(layers_check PROPERTIES LABELS "unit")
+endif()

@@ -52,18 +52,18 @@ function(host3r_check_links target folder errors_var)
   set(${errors_var} ${errors} PARENT_SCOPE)
 endfunction()
 
-function(host3r_check_layers)
+# Upward includes under `root` (a source tree laid out like this project's) -> `errors_var`.
+# Usable in script mode (cmake -P), which the layering test does on a generated tree.
+function(host3r_layer_include_errors root errors_var)
   set(errors)
-  # Includes, folder by folder.
   foreach(folder IN LISTS HOST3R_LAYER_FOLDERS)
     string(REPLACE ";" ", " allowed "${HOST3R_LAYER_${folder}}")
-    file(GLOB_RECURSE files RELATIVE ${PROJECT_SOURCE_DIR}
-         ${PROJECT_SOURCE_DIR}/${folder}/*.h ${PROJECT_SOURCE_DIR}/${folder}/*.cpp)
+    file(GLOB_RECURSE files RELATIVE ${root} ${root}/${folder}/*.h ${root}/${folder}/*.cpp)
     foreach(f IN LISTS files)
       if(f MATCHES "_test\\.cpp$" OR f MATCHES "/testing/" OR f MATCHES "/tools/")
         continue()
       endif()
-      file(STRINGS ${PROJECT_SOURCE_DIR}/${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"[a-z_]+/")
+      file(STRINGS ${root}/${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"[a-z_]+/")
       foreach(line IN LISTS lines)
         string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([a-z_]+)/.*" "\\1" used "${line}")
         if(used IN_LIST HOST3R_LAYER_FOLDERS AND NOT used IN_LIST HOST3R_LAYER_${folder})
@@ -72,6 +72,11 @@ function(host3r_check_layers)
       endforeach()
     endforeach()
   endforeach()
+  set(${errors_var} ${errors} PARENT_SCOPE)
+endfunction()
+
+function(host3r_check_layers)
+  host3r_layer_include_errors(${PROJECT_SOURCE_DIR} errors)
   # Links of every product library and of the executable.
   get_property(targets GLOBAL PROPERTY HOST3R_PRODUCT_LIBRARIES)
   foreach(target IN LISTS targets)

@@ -1,0 +1,40 @@
+# The layering check's include rule on generated trees (ctest `layers_check`): a tree that
+# follows the data flow passes; each kind of upward include is reported with the file named;
+# test files, testing/ fixtures and tools/ are exempt. Run: cmake -DWORK_DIR=DIR -P this file.
+cmake_minimum_required(VERSION 3.25)
+include(${CMAKE_CURRENT_LIST_DIR}/host3r_layers.cmake)
+set(root ${WORK_DIR}/layers_tree)
+file(REMOVE_RECURSE ${root})
+function(put path text)
+  file(WRITE ${root}/${path} "${text}\n")
+endfunction()
+put(core/util/a.h "#include <vector>")
+put(nn/x.cpp "#include \"core/util/a.h\"\n#include \"nn/y.h\"")
+put(infer/p.cpp "#include \"nn/x.h\"\n#include \"core/util/a.h\"")
+put(train/v.cpp "#include \"infer/p.h\"\n#include \"datagen/s.h\"")
+put(eval/m.cpp "#include \"core/io/pose_file.h\"")
+put(cli/cmd_x.cpp "#include \"eval/m.h\"\n#include \"train/v.h\"")
+put(infer/p_test.cpp "#include \"eval/m.h\"")           # tests may use anything they link
+put(recon/testing/fixture.cpp "#include \"render/r.h\"")  # so may fixtures
+host3r_layer_include_errors(${root} errors)
+if(errors)
+  message(FATAL_ERROR "a tree that follows the data flow was rejected: ${errors}")
+endif()
+
+put(eval/bad.cpp "#include \"infer/pipeline.h\"")
+put(core/io/bad.h "  #  include \"nn/model/x.h\"")
+put(infer/bad.cpp "#include \"train/trainer.h\"")
+put(nn/bad.h "#include \"cli/commands.h\"")
+host3r_layer_include_errors(${root} errors)
+list(LENGTH errors n)
+if(NOT n EQUAL 4)
+  message(FATAL_ERROR "expected 4 upward includes, got ${n}: ${errors}")
+endif()
+foreach(expect "eval/bad.cpp includes infer/" "core/io/bad.h includes nn/" "infer/bad.cpp includes train/"
+        "nn/bad.h includes cli/")
+  string(FIND "${errors}" "${expect}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "missing '${expect}' in: ${errors}")
+  endif()
+endforeach()
+message(STATUS "layering check: clean tree accepted, 4 upward includes reported")
