@@ -11,6 +11,7 @@
 #include <mutex>
 #include <thread>
 
+#include "core/io/json.h"
 #include "core/io/config.h"
 #include "core/io/exr.h"
 #include "core/io/image.h"
@@ -46,7 +47,7 @@ bool shard_is_complete(const fs::path& dir, int64_t s, int64_t first, int64_t n,
   if (!fs::exists(h5)) return *why = "missing", false;
   if (!fs::exists(side)) return *why = "no sidecar", false;
   try {
-    const json j = json::parse(core::read_file_text(side));
+    const json j = core::read_json_file(side);
     const MvShardInfo info = verify_mv_shard(h5);
     const std::string sum = fmt::format("{:016x}", info.checksum);
     if (j.at("checksum").get<std::string>() != sum) return *why = "checksum mismatch", false;
@@ -108,7 +109,7 @@ void write_mv_manifest(const fs::path& dir, const MvObmanOptions& options) {
   for (int64_t s = 0; s < total; ++s) {
     const fs::path side = sidecar_path(dir, s);
     if (!fs::exists(side) || !fs::exists(shard_path(dir, s))) continue;
-    json j = json::parse(core::read_file_text(side));
+    json j = core::read_json_file(side);
     j["file"] = shard_path(dir, s).filename().string();
     views += j.at("num_views").get<int64_t>();
     scenes += j.at("num_scenes").get<int64_t>();

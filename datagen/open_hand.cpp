@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/io/json.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 
@@ -36,12 +37,7 @@ const std::array<std::string, kNumHandJoints>& hand_bone_names() {
 }
 
 json read_json(const fs::path& path) {
-  const std::string text = core::read_file_text(path);
-  try {
-    return json::parse(text);
-  } catch (const json::exception& e) {
-    core::throw_input_error("{}: not valid JSON: {}", path.string(), e.what());
-  }
+  return core::read_json_file(path);
 }
 
 struct ObjMesh {

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/io/json.h"
 #include "core/io/mesh_io.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
@@ -14,12 +15,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 std::map<std::string, core::Sim3d> read_pose_similarities(const fs::path& results_json) {
-  json j;
-  try {
-    j = json::parse(core::read_file_text(results_json));
-  } catch (const json::parse_error& e) {
-    core::throw_input_error("{}: not valid JSON ({})", results_json.string(), e.what());
-  }
+  const json j = core::read_json_file(results_json);
   if (!j.contains("pose") || !j["pose"].contains("sequences")) {
     core::throw_input_error("{}: no 'pose.sequences' (expected a results.json of 'host3r eval poses')",
                             results_json.string());

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <sstream>
 
+#include "core/io/json.h"
 #include "core/geometry/rigid3.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
@@ -90,12 +91,7 @@ ShowmeSequence read_showme_sequence(const fs::path& dir) {
   }
   const fs::path reg = dir / "registration.json";
   if (fs::exists(reg)) {
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(core::read_file_text(reg));
-    } catch (const nlohmann::json::parse_error& e) {
-      core::throw_input_error("{}: not valid JSON ({})", reg.string(), e.what());
-    }
+    const nlohmann::json j = core::read_json_file(reg);
     if (!j.is_object() || !j.contains("object_pose")) core::throw_input_error("{}: missing key 'object_pose'", reg.string());
     const auto& p = j["object_pose"];
     Eigen::Matrix4d m;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "core/io/json.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "eval/showme.h"
@@ -19,11 +20,7 @@ constexpr const char* kSequenceFormat = "host3r.mv_obman.sequence";
 
 json read_json(const fs::path& path) {
   core::require_exists(path, "JSON file");
-  try {
-    return json::parse(core::read_file_text(path));
-  } catch (const json::parse_error& e) {
-    core::throw_input_error("{}: not valid JSON ({})", path.string(), e.what());
-  }
+  return core::read_json_file(path);
 }
 
 double positive_number(const json& j, const char* key, const fs::path& path) {

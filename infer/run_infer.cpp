@@ -1,5 +1,6 @@
 #include "infer/run_infer.h"
 
+#include "core/io/json.h"
 #include "core/io/config.h"
 #include "core/io/exr.h"
 #include "core/io/image.h"
@@ -54,12 +55,7 @@ GroundTruth load_ground_truth(const fs::path& dir_in, const std::vector<InputFra
   const fs::path intr_path = root / "intrinsics.json", poses_path = root / "poses.json";
   if (!fs::exists(intr_path)) core::throw_input_error("{}: missing (needed by --pointmaps-from-depth)", intr_path.string());
   if (!fs::exists(poses_path)) core::throw_input_error("{}: missing (needed by --pointmaps-from-depth)", poses_path.string());
-  json intr;
-  try {
-    intr = json::parse(core::read_file_text(intr_path));
-  } catch (const json::exception& e) {
-    core::throw_input_error("{}: {}", intr_path.string(), e.what());
-  }
+  const json intr = core::read_json_file(intr_path);
   core::PinholeCamera cam;
   try {
     cam.width = intr.at("width").get<int>();

@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "core/io/json.h"
 #include "core/io/exr.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
@@ -25,11 +26,7 @@ double number_at(const json& obj, const std::string& key, const std::string& whe
 
 json read_json(const std::filesystem::path& path) {
   core::require_exists(path, "reconstruction input");
-  try {
-    return json::parse(core::read_file_text(path));
-  } catch (const json::exception& e) {
-    core::throw_input_error("{}: not valid JSON ({})", path.string(), e.what());
-  }
+  return core::read_json_file(path);
 }
 
 struct Intrinsics {

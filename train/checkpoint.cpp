@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "core/io/json.h"
 #include "core/io/config.h"
 #include "core/io/safetensors.h"
 #include "core/util/check.h"
@@ -56,12 +57,7 @@ std::string trainer_state_to_json(const TrainerState& s) {
 }
 
 TrainerState trainer_state_from_json(const std::string& text, const std::string& source) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const std::exception& e) {
-    core::throw_input_error("{}: not valid JSON: {}", source, e.what());
-  }
+  const nlohmann::json j = core::parse_json(text, source);
   if (!j.is_object() || j.value("format", "") != "host3r.trainer_state")
     core::throw_input_error("{}: not a trainer state (expected \"format\": \"host3r.trainer_state\")", source);
   TrainerState s;
@@ -134,14 +130,7 @@ fs::path save_checkpoint(const fs::path& run_dir, const nn::PointmapNet& net, co
 fs::path latest_checkpoint(const fs::path& run_dir) {
   const fs::path file = run_dir / "checkpoints" / "latest.json";
   if (!fs::exists(file)) core::throw_input_error("{}: no checkpoint to resume from (file missing)", file.string());
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(core::read_file_text(file));
-  } catch (const core::InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    core::throw_input_error("{}: not valid JSON: {}", file.string(), e.what());
-  }
+  const nlohmann::json j = core::read_json_file(file);
   if (!j.is_object() || !j.contains("checkpoint") || !j["checkpoint"].is_string())
     core::throw_input_error("{}: expected {{\"checkpoint\": \"step_N\", ...}}", file.string());
   const fs::path dir = run_dir / "checkpoints" / j["checkpoint"].get<std::string>();

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/io/json.h"
 #include "core/io/config.h"
 #include "core/util/check.h"
 #include "core/util/log.h"
@@ -127,12 +128,7 @@ History load_history(const fs::path& log, int64_t step) {
   std::string line, kept;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const std::exception& e) {
-      core::throw_input_error("{}: bad JSON line: {}", log.string(), e.what());
-    }
+    const nlohmann::json j = core::parse_json(line, log.string() + ": a line");
     if (j.value("step", int64_t(0)) > step) continue;
     h.add(j);
     kept += line + "\n";

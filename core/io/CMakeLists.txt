@@ -6,6 +6,7 @@ host3r_add_library(core_io
     hdf5.cpp
     image.cpp
     inspect.cpp
+    json.cpp
     mapped_file.cpp
     mesh_io.cpp
     npy.cpp
@@ -22,6 +23,7 @@ host3r_add_test(core_io
     dtype_test.cpp
     hdf5_test.cpp
     image_test.cpp
+    json_test.cpp
     inspect_test.cpp
     mesh_io_test.cpp
     npy_test.cpp

@@ -1,3 +1,4 @@
+#include "core/io/json.h"
 #include "core/io/pose_file.h"
 
 #include <fmt/format.h>
@@ -54,12 +55,7 @@ Eigen::Matrix4d parse_matrix(const json& j, const std::string& what) {
 }  // namespace
 
 std::vector<FramePose> parse_poses_json(const std::string& text, const std::string& source) {
-  json root;
-  try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    core::throw_input_error("{}: not valid JSON ({})", source, e.what());
-  }
+  const json root = parse_json(text, source);
   if (!root.is_object()) core::throw_input_error("{}: expected a JSON object with key 'frames'", source);
   if (root.contains("format") && root["format"] != "host3r.poses") {
     core::throw_input_error("{}: 'format' is {}, expected \"host3r.poses\"", source, root["format"].dump());

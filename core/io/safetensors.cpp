@@ -1,5 +1,7 @@
 #include "core/io/safetensors.h"
 
+#include "core/io/json.h"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -63,12 +65,7 @@ SafetensorsFile SafetensorsFile::open(const fs::path& path) {
     }
     return true;
   };
-  json header;
-  try {
-    header = json::parse(text.begin(), text.end(), callback);
-  } catch (const json::exception& e) {
-    throw_input_error("{}: safetensors header is not valid JSON ({})", file, e.what());
-  }
+  const json header = parse_json(text, fmt::format("{}: safetensors header", file), kMaxJsonDepth, callback);
   if (!duplicate.empty()) throw_input_error("{}: duplicate key '{}' in the safetensors header", file, duplicate);
   if (!header.is_object()) throw_input_error("{}: safetensors header is a JSON {}, expected an object", file, json_type(header));
 
