@@ -13,10 +13,14 @@
 namespace host3r::core {
 
 std::vector<uint8_t> read_file_bytes(const fs::path& path) {
+  // A folder opens as a stream on Linux and reports a nonsense size: refuse it by name first.
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw_input_error("{}: is a folder, expected a file", path.string());
   std::ifstream in(path, std::ios::binary);
   if (!in) throw_input_error("{}: cannot open for reading ({})", path.string(), std::strerror(errno));
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
+  if (size < 0) throw_input_error("{}: cannot tell the file's size (not a regular file?)", path.string());
   in.seekg(0, std::ios::beg);
   std::vector<uint8_t> bytes(static_cast<size_t>(std::max<std::streamoff>(size, 0)));
   if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), size)) {

@@ -50,6 +50,15 @@ TEST(ReadFile, MissingFileNamesThePath) {
               testing::ThrowsMessage<InputError>(testing::HasSubstr("/nonexistent/host3r/x.bin")));
 }
 
+TEST(ReadFile, FolderGivenForAFileIsAnErrorNamingIt) {
+  // Before: std::bad_alloc ("unexpected error", no path) from the folder's nonsense size.
+  const fs::path dir = fresh_dir("folder_as_file");
+  EXPECT_THAT([&] { read_file_bytes(dir); },
+              testing::ThrowsMessage<InputError>(testing::HasSubstr(dir.string() + ": is a folder, expected a file")));
+  EXPECT_THAT([&] { read_file_text(dir); }, testing::ThrowsMessage<InputError>(testing::HasSubstr("is a folder")));
+  fs::remove_all(dir);
+}
+
 TEST(EnsureDirectory, FileInTheWayIsAnError) {
   const fs::path dir = fresh_dir("inway");
   write_file_atomic(dir / "f", std::string_view("x"));
