@@ -133,7 +133,14 @@ fs::path latest_checkpoint(const fs::path& run_dir) {
   const nlohmann::json j = core::read_json_file(file);
   if (!j.is_object() || !j.contains("checkpoint") || !j["checkpoint"].is_string())
     core::throw_input_error("{}: expected {{\"checkpoint\": \"step_N\", ...}}", file.string());
-  const fs::path dir = run_dir / "checkpoints" / j["checkpoint"].get<std::string>();
+  // Only a checkpoint folder of this run: "step_" and digits, nothing that leaves checkpoints/.
+  const std::string name = j["checkpoint"].get<std::string>();
+  const bool step_name = name.size() > 5 && name.size() <= 5 + 19 && name.starts_with("step_") &&
+                         std::all_of(name.begin() + 5, name.end(), [](char c) { return c >= '0' && c <= '9'; });
+  if (!step_name)
+    core::throw_input_error("{}: names '{}', expected a checkpoint folder of this run (step_ and digits)", file.string(),
+                            name);
+  const fs::path dir = run_dir / "checkpoints" / name;
   if (!fs::is_directory(dir)) core::throw_input_error("{}: names '{}', which does not exist", file.string(), dir.string());
   return dir;
 }

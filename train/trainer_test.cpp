@@ -122,6 +122,24 @@ TEST_F(TrainerTest, StopsAfterTooManyNonFiniteStepsInARow) {
   }
 }
 
+TEST_F(TrainerTest, LatestJsonMustNameACheckpointOfThisRun) {
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  const TrainInputs in = inputs("latest_outside");
+  run_training(c, in);
+  const fs::path latest = in.out_dir / "checkpoints" / "latest.json";
+  for (const char* name : {"../../../x", "/etc", "step_1/../../y", "step_", "latest", "step_12a"}) {
+    core::write_file_atomic(latest, "{\"checkpoint\": \"" + std::string(name) + "\", \"step\": 2}");
+    try {
+      latest_checkpoint(in.out_dir);
+      FAIL() << "accepted '" << name << "'";
+    } catch (const core::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(latest.string()), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("expected a checkpoint folder of this run"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST_F(TrainerTest, CorruptCheckpointIsAnErrorNamingTheFile) {
   TrainConfig c = config();
   c.optim.steps = 3;
