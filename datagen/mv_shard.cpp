@@ -2,11 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstring>
 #include <type_traits>
 
 #include <hdf5.h>
 
+#include "core/geometry/rigid3.h"
 #include "core/io/hdf5.h"
 #include "core/util/check.h"
 
@@ -231,10 +233,12 @@ MvShardInfo write_mv_shard(const std::filesystem::path& path, const std::vector<
 
 struct MvShardReader::Impl {
   h5::File file;
+  std::string path;
 };
 
 MvShardReader::MvShardReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>()) {
   impl_->file = h5::File::open(path);
+  impl_->path = path.string();
   const h5::File& f = impl_->file;
   const std::string where = path.string();
   if (!f.has_attr("format") || f.attr_string("format") != kFormat)
@@ -299,6 +303,14 @@ MvScene MvShardReader::read_scene(int64_t i, bool with_images) const {
     const double* k = a.k.data() + 9 * v;
     mv.camera = core::PinholeCamera{int(a.width), int(a.height), k[0], k[4], k[2], k[5]};
     mv.cam_from_world = mat4(a.cam_from_world.data() + 16 * v);
+    // Geometry the trainer's supervision is built from: refused here, with the scene named,
+    // rather than turned into NaN points or bin indices later.
+    const std::string where = fmt::format("{}: {} view {}", impl_->path, groups_[size_t(i)], v);
+    if (!(std::isfinite(k[0]) && std::isfinite(k[4]) && k[0] > 0 && k[4] > 0 && std::isfinite(k[2]) &&
+          std::isfinite(k[5])))
+      core::throw_input_error("{}: intrinsics fx {} fy {} cx {} cy {}, expected finite with fx, fy > 0", where, k[0],
+                              k[4], k[2], k[5]);
+    core::rigid3_from_matrix(mv.cam_from_world, where + ": cam_from_world", 1e-5);
     mv.hand_visibility = a.visibility[2 * v];
     mv.object_visibility = a.visibility[2 * v + 1];
     mv.hand_pixels = a.pixels[2 * v];

@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <Eigen/Geometry>
+#include <hdf5.h>
+
+#include <cmath>
 #include <fstream>
 
 #include "core/io/image.h"
@@ -259,6 +262,49 @@ TEST_F(PairDataTest, CovisibilityIsHighForAViewWithItself) {
   const SceneIndex index(dir_);
   const datagen::MvView v = index.read_view(0, 0);
   EXPECT_NEAR(covisibility(v, v, 0.02), 1.0, 1e-9);
+}
+
+// Overwrites element `at` of a float64 dataset of a shard in place (HDF5 C API).
+void poke_f64(const fs::path& shard, const std::string& dataset, size_t at, double value) {
+  const hid_t file = H5Fopen(shard.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t d = H5Dopen2(file, dataset.c_str(), H5P_DEFAULT);
+  ASSERT_GE(d, 0);
+  const hid_t space = H5Dget_space(d);
+  std::vector<double> v(size_t(H5Sget_simple_extent_npoints(space)));
+  ASSERT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
+  v.at(at) = value;
+  ASSERT_GE(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
+  H5Sclose(space);
+  H5Dclose(d);
+  H5Fclose(file);
+}
+
+TEST_F(PairDataTest, NonFiniteCameraInAShardIsAnErrorNamingTheScene) {
+  // Before: a NaN cam_from_world crashed the pair sampler (a rotation bin from int(NaN)).
+  const fs::path bad = dir_.string() + "_nan";
+  for (const auto& [dataset, at, value] : {std::tuple{"cam_from_world", size_t(16 + 3), double(NAN)},
+                                          std::tuple{"cam_from_world", size_t(16 + 0), 3.0},
+                                          std::tuple{"K", size_t(9 + 0), double(NAN)},
+                                          std::tuple{"K", size_t(0), -100.0}}) {
+    fs::remove_all(bad);
+    fs::create_directories(bad);
+    for (const char* f : {"shard_00000.h5", "shard_00001.h5"})
+      fs::copy_file(dir_ / f, bad / f, fs::copy_options::overwrite_existing);
+    poke_f64(bad / "shard_00001.h5", std::string("scene_00000003/") + dataset, at, value);
+    try {
+      const SceneIndex index(bad);
+      for (size_t sc = 0; sc < index.scenes().size(); ++sc)
+        for (int v = 0; v < 4; ++v) (void)index.read_view(int64_t(sc), v);
+      const PairSampler sampler(index, DataOptions{});
+      FAIL() << "no error for " << dataset << "[" << at << "] = " << value;
+    } catch (const core::InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("shard_00001.h5: scene_00000003 view"), std::string::npos) << m;
+      EXPECT_NE(m.find(std::string(dataset) == "K" ? "intrinsics" : "cam_from_world"), std::string::npos) << m;
+    }
+  }
+  fs::remove_all(bad);
 }
 
 TEST_F(PairDataTest, CorruptShardIsAnErrorNamingTheFile) {
