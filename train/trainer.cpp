@@ -126,11 +126,19 @@ History load_history(const fs::path& log, int64_t step) {
   if (!fs::exists(log)) return h;
   std::istringstream in(core::read_file_text(log));
   std::string line, kept;
+  int64_t number = 0;
   while (std::getline(in, line)) {
+    ++number;
     if (line.empty()) continue;
-    const nlohmann::json j = core::parse_json(line, log.string() + ": a line");
-    if (j.value("step", int64_t(0)) > step) continue;
-    h.add(j);
+    const std::string where = fmt::format("{}: line {}", log.string(), number);
+    const nlohmann::json j = core::parse_json(line, where);
+    try {
+      if (!j.is_object()) core::throw_input_error("{}: expected a JSON object (a log record)", where);
+      if (j.value("step", int64_t(0)) > step) continue;
+      h.add(j);
+    } catch (const nlohmann::json::exception& e) {
+      core::throw_input_error("{}: not a log record of `host3r train` ({})", where, e.what());
+    }
     kept += line + "\n";
   }
   core::write_file_atomic(log, kept);

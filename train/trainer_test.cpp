@@ -140,6 +140,31 @@ TEST_F(TrainerTest, LatestJsonMustNameACheckpointOfThisRun) {
   }
 }
 
+TEST_F(TrainerTest, BadLogRecordOnResumeIsAnErrorNamingTheLine) {
+  // Before: a record without "loss" gave "unexpected error" (a JSON type error, no file).
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  c.run.log_every = 1;
+  const TrainInputs in = inputs("bad_log");
+  run_training(c, in);
+  TrainInputs again = in;
+  again.resume = true;
+  c.optim.steps = 3;
+  const fs::path log = in.out_dir / "log.jsonl";
+  const std::string good = bytes(log);
+  for (const std::string& bad : {std::string("{\"type\": \"train\", \"step\": 1}\n"),
+                                 std::string("{\"type\": \"train\", \"step\": \"one\", \"loss\": 1}\n"),
+                                 std::string("[1, 2]\n"), std::string("{\"type\": \"val\", \"step\": 1, \"loss\": [\n")}) {
+    core::write_file_atomic(log, good + bad);
+    try {
+      run_training(c, again);
+      FAIL() << "no error for " << bad;
+    } catch (const core::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(log.string() + ": line "), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST_F(TrainerTest, CorruptCheckpointIsAnErrorNamingTheFile) {
   TrainConfig c = config();
   c.optim.steps = 3;
