@@ -150,9 +150,9 @@ TrainerState read_trainer_state(const fs::path& dir) {
   return trainer_state_from_json(core::read_file_text(file), file.string());
 }
 
-void load_checkpoint(const fs::path& dir, nn::PointmapNet& net, TrainOptimizer& optimizer) {
+void load_checkpoint(const fs::path& dir, nn::PointmapNet& net, TrainOptimizer& optimizer, const TrainerState& state) {
   nn::load_safetensors(net, dir / "model.safetensors");
-  optimizer.load(dir / "optimizer.safetensors");
+  optimizer.load(dir / "optimizer.safetensors", state.step - state.skipped_steps);
 }
 
 }  // namespace host3r::train

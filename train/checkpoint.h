@@ -65,6 +65,7 @@ core::fs::path latest_checkpoint(const core::fs::path& run_dir);
 // Reads trainer_state.json of a checkpoint folder.
 TrainerState read_trainer_state(const core::fs::path& checkpoint_dir);
 // Loads weights and optimiser moments (every file is checked; errors name it).
-void load_checkpoint(const core::fs::path& checkpoint_dir, nn::PointmapNet& net, TrainOptimizer& optimizer);
+void load_checkpoint(const core::fs::path& checkpoint_dir, nn::PointmapNet& net, TrainOptimizer& optimizer,
+                     const TrainerState& state);
 
 }  // namespace host3r::train

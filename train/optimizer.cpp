@@ -138,7 +138,7 @@ void TrainOptimizer::save(const core::fs::path& path) const {
   w.write(path);
 }
 
-void TrainOptimizer::load(const core::fs::path& path) {
+void TrainOptimizer::load(const core::fs::path& path, int64_t expected_steps) {
   const core::SafetensorsFile f = core::SafetensorsFile::open(path);
   const auto it = f.metadata().find("steps");
   if (it == f.metadata().end()) core::throw_input_error("{}: no metadata 'steps' (not an optimiser state)", path.string());
@@ -165,16 +165,13 @@ void TrainOptimizer::load(const core::fs::path& path) {
       const nn::Tensor& m = moment(s, second);
       std::memcpy(m.data(), values[k++].data(), size_t(m.numel()) * sizeof(float));
     }
-  // nn::AdamW keeps its step count privately; a step with no gradients only advances it
-  // (documented in adamw.h), which restores the bias corrections exactly.
+  if (saved_steps != expected_steps)
+    core::throw_input_error("{}: optimiser state has {} steps, the trainer state expects {} (its steps minus the "
+                            "skipped ones): the two files are not of one checkpoint",
+                            path.string(), saved_steps, expected_steps);
   zero_grad();
-  while (steps() < saved_steps) {
-    if (decay_) decay_->step();
-    if (no_decay_) no_decay_->step();
-  }
-  if (steps() != saved_steps)
-    core::throw_input_error("{}: optimiser state has {} steps, the optimiser is already at {}", path.string(),
-                            saved_steps, steps());
+  if (decay_) decay_->set_steps(saved_steps);
+  if (no_decay_) no_decay_->set_steps(saved_steps);
 }
 
 }  // namespace host3r::train

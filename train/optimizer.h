@@ -43,9 +43,10 @@ class TrainOptimizer {
 
   // Moments as safetensors: "exp_avg.<name>", "exp_avg_sq.<name>", metadata "steps".
   void save(const core::fs::path& path) const;
-  // Loads saved moments; throws core::InputError naming the file and the first tensor that is
-  // missing or has the wrong shape.
-  void load(const core::fs::path& path);
+  // Loads saved moments and the step count; throws core::InputError naming the file and the
+  // first tensor that is missing or has the wrong shape, or when its step count is not
+  // expected_steps (the trainer state's steps minus its skipped steps).
+  void load(const core::fs::path& path, int64_t expected_steps);
 
  private:
   struct Slot {

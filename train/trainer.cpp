@@ -192,7 +192,7 @@ TrainerState initial_state(const TrainConfig& config, const RunStart& start, con
   }
   TrainerState state;
   if (start.resumed) {
-    load_checkpoint(start.resume_dir, net, opt);
+    load_checkpoint(start.resume_dir, net, opt, *start.resumed);
     state = *start.resumed;
     if (state.threads != nn::num_threads())
       HOST3R_LOG_WARN("train: checkpoint written with {} threads, now {}: the continuation is not bit-identical",

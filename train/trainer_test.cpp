@@ -165,6 +165,36 @@ TEST_F(TrainerTest, BadLogRecordOnResumeIsAnErrorNamingTheLine) {
   }
 }
 
+TEST_F(TrainerTest, OptimizerAndTrainerStepsMustAgreeOnResume) {
+  // Before: a trainer step of 1e15 resumed (and wrote checkpoints/step_1000000000000000), and
+  // an optimiser step count of 1e15 looped for ever restoring it.
+  TrainConfig c = config();
+  c.optim.steps = 3;
+  const TrainInputs in = inputs("steps_disagree");
+  run_training(c, in);
+  const fs::path ckpt = latest_checkpoint(in.out_dir);
+  const std::string good_state = bytes(ckpt / "trainer_state.json");
+  TrainInputs again = in;
+  again.resume = true;
+  c.optim.steps = 5;
+  for (const std::string& step : {std::string("1000000000000000"), std::string("2")}) {
+    std::string state = good_state;
+    const size_t at = state.find("\"step\": 3");
+    ASSERT_NE(at, std::string::npos) << state;
+    state.replace(at, std::string("\"step\": 3").size(), "\"step\": " + step);
+    core::write_file_atomic(ckpt / "trainer_state.json", state);
+    try {
+      run_training(c, again);
+      FAIL() << "resumed with trainer step " << step;
+    } catch (const core::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("optimizer.safetensors: optimiser state has 3 steps"), std::string::npos)
+          << e.what();
+    }
+  }
+  core::write_file_atomic(ckpt / "trainer_state.json", good_state);
+  EXPECT_EQ(run_training(c, again).last_step, 5);
+}
+
 TEST_F(TrainerTest, CorruptCheckpointIsAnErrorNamingTheFile) {
   TrainConfig c = config();
   c.optim.steps = 3;

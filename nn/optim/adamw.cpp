@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/util/check.h"
 #include "nn/autograd/kernels.h"
 
 namespace host3r::nn {
@@ -18,6 +19,11 @@ AdamW::AdamW(std::vector<Tensor> params, AdamWOptions options) : params_(std::mo
     m_.push_back(Tensor::zeros(p.shape()));
     v_.push_back(Tensor::zeros(p.shape()));
   }
+}
+
+void AdamW::set_steps(int64_t steps) {
+  HOST3R_CHECK_MSG(steps >= 0, "AdamW step count must be >= 0");
+  step_ = steps;
 }
 
 void AdamW::step() {

@@ -30,6 +30,8 @@ class AdamW {
   void set_lr(float lr) { options_.lr = lr; }
   const AdamWOptions& options() const { return options_; }
   int64_t steps() const { return step_; }
+  // Restores the step count of a checkpoint (the bias corrections depend on it alone).
+  void set_steps(int64_t steps);
   // Moment buffers of parameter i (for checkpoints and tests).
   const Tensor& exp_avg(size_t i) const { return m_[i]; }
   const Tensor& exp_avg_sq(size_t i) const { return v_[i]; }
