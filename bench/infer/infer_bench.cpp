@@ -23,6 +23,7 @@
 #include <ctime>
 #include <numbers>
 
+#include "core/geometry/angles.h"
 #include "core/geometry/so3.h"
 #include "core/util/rng.h"
 #include "core/util/stats.h"
@@ -129,7 +130,7 @@ int bench_pnp(int num_points, double outliers, int repeats, int ransac_sample) {
   json out = {{"bench", "pnp"}, {"points", points.size()}, {"outlier_fraction", outliers},
               {"ransac_sample", ransac_sample}, {"repeats", repeats}, {"median_ms", core::median(ms)}, {"median_cpu_ms", core::median(cpu_ms)},
               {"min_ms", *std::min_element(ms.begin(), ms.end())}, {"ok", r.ok}, {"inliers", r.num_inliers},
-              {"rotation_error_deg", r.ok ? core::rotation_distance(r.cam2_from_cam1, gt) * 180 / std::numbers::pi : -1.0},
+              {"rotation_error_deg", r.ok ? core::rad_to_deg(core::rotation_distance(r.cam2_from_cam1, gt)) : -1.0},
               {"translation_error_m", r.ok ? core::translation_distance(r.cam2_from_cam1, gt) : -1.0}};
   std::printf("%s\n", out.dump().c_str());
   return 0;

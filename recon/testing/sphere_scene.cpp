@@ -5,6 +5,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "core/geometry/angles.h"
 #include "core/io/exr.h"
 #include "core/util/fs.h"
 #include "core/io/pose_file.h"
@@ -13,7 +14,7 @@
 namespace host3r::recon::testing {
 
 core::Rigid3d sphere_scene_pose(const SphereScene& s, int k) {
-  const double az = 2 * M_PI * k / s.frames, el = (k % 2 ? 1 : -1) * s.elevation_deg * M_PI / 180;
+  const double az = 2 * M_PI * k / s.frames, el = core::deg_to_rad((k % 2 ? 1 : -1) * s.elevation_deg);
   const Eigen::Vector3d c = s.centre + s.distance * Eigen::Vector3d(std::cos(el) * std::cos(az), std::sin(el),
                                                                     std::cos(el) * std::sin(az));
   const Eigen::Vector3d z = (s.centre - c).normalized();
