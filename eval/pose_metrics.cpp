@@ -168,7 +168,7 @@ void note_deviations(const PoseEvalOptions& options, SequencePoseResult& out) {
   if (options.positions == PositionSource::kCamFromObjTranslation) {
     out.deviations.push_back(
         "positions: translation of cam_from_obj (as the public script eval_colmap_rel_pose_latest.py); "
-        "evaluation.md uses camera positions, the translation of world_from_cam");
+        "the protocol uses camera positions, the translation of world_from_cam");
   }
   if (out.num_est_without_gt > 0) {
     out.deviations.push_back(fmt::format(
@@ -344,7 +344,7 @@ AggregatePoseResult aggregate_poses(const std::vector<SequencePoseResult>& seque
   if (agg.num_sequences_with_poses < agg.num_sequences) {
     deviations.insert(fmt::format(
         "{} sequence(s) recovered no frame: left out of the error means (rotation, translation), counted as 0 "
-        "in detection rate and threshold scores; evaluation.md does not say how to treat them",
+        "in detection rate and threshold scores; the protocol does not say how to treat them",
         agg.num_sequences - agg.num_sequences_with_poses));
   }
   agg.deviations.assign(deviations.begin(), deviations.end());

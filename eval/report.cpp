@@ -18,7 +18,9 @@ using nlohmann::json;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr const char* kProtocol = "SHOWMe benchmark protocol, as specified in shared/spec/evaluation.md";
+constexpr const char* kProtocol =
+    "SHOWMe benchmark protocol (Swamy et al., ICCV Workshops 2023), as implemented and documented in host3r's "
+    "eval/README.md";
 constexpr const char* kReferenceLabel = "reference, quoted from the paper";
 
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -256,7 +258,7 @@ json report_json(const EvalReport& report) {
     ref_recon.push_back({{"method", r.method}, {"accuracy_cm", num(r.accuracy_cm)}, {"completion_cm", num(r.completion_cm)},
                          {"fscore_5mm_percent", r.fscore_percent}});
   }
-  j["reference"] = {{"source", "quoted from the paper via shared/spec/evaluation.md (SHOWMe, not recomputed)"},
+  j["reference"] = {{"source", "quoted from the HOSt3R paper's SHOWMe tables (not recomputed)"},
                     {"pose", ref_pose},
                     {"reconstruction", ref_recon}};
   return j;

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Cross-check of `host3r eval poses` against an independent numpy implementation of the
-SHOWMe pose protocol (shared/spec/evaluation.md), written the way the public script
+SHOWMe pose protocol (eval/README.md), written the way the public script
 evaluation/eval_colmap_rel_pose_latest.py computes it (all-pairs RRE by arccos, Procrustes
 with scale, all-pairs RTE on the aligned estimate, counts over N^2).
 
