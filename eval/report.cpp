@@ -363,7 +363,9 @@ namespace {
 
 // Minimal Markdown-table to HTML-table conversion for the tables this file generates.
 std::string md_table_to_html(const std::string& md) {
-  std::string html = "<table>\n";
+  // Inside a scrolling box: a wide per-sequence table scrolls within the page instead of being
+  // cut at the window edge.
+  std::string html = "<div class=\"table-wrap\"><table>\n";
   size_t pos = 0;
   int row = 0;
   while (pos < md.size()) {
@@ -392,7 +394,7 @@ std::string md_table_to_html(const std::string& md) {
     }
     html += "</tr>\n";
   }
-  return html + "</table>\n";
+  return html + "</table></div>\n";
 }
 
 std::string cdf_plot(const std::string& id, const std::string& title, const std::string& xlabel,
@@ -557,7 +559,7 @@ std::string report_html(const EvalReport& report) {
       "<style>body{{font-family:sans-serif;margin:24px;max-width:1500px}}table{{border-collapse:collapse;margin:8px 0}}"
       "td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}td:first-child,th:first-child{{text-align:left}}"
       "td.ref{{color:#666;font-style:italic}}.plots{{display:flex;flex-wrap:wrap;gap:8px}}"
-      "h3{{margin-top:28px}}</style></head><body>\n<h1>Evaluation: {}</h1>\n<p>Protocol: {}.</p>\n",
+      "h3{{margin-top:28px}}.table-wrap{{overflow-x:auto;max-width:100%}}</style></head><body>\n<h1>Evaluation: {}</h1>\n<p>Protocol: {}.</p>\n",
       core::html_escape(report.method), core::html_escape(report.method), kProtocol);
   auto list = [](const std::vector<std::string>& items) {
     std::string s = "<ul>";

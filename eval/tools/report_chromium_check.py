@@ -120,6 +120,12 @@ CHECKER = r"""
       } catch (err) { errors.push('svg ' + i + ' getBBox: ' + err); }
     });
     if (document.querySelectorAll('parsererror').length) errors.push('parser error element in the DOM');
+    // Tables never widen the page: each sits in a scrolling box within the window.
+    var page = document.documentElement;
+    if (page.scrollWidth > page.clientWidth + 1) errors.push('page is ' + page.scrollWidth + ' px wide in a ' + page.clientWidth + ' px window');
+    document.querySelectorAll('table').forEach(function (t, i) {
+      if (!t.parentElement || !t.parentElement.classList.contains('table-wrap')) errors.push('table ' + i + ' is not in a scrolling box');
+    });
     REQUIRED.forEach(function (t) {
       if (document.body.textContent.indexOf(t) < 0) errors.push('missing text: ' + t);
     });
@@ -162,7 +168,7 @@ def main():
     profile = os.path.join(work, "chromium-profile")
     base = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-extensions",
             "--user-data-dir=" + profile, "--enable-logging=stderr", "--v=0", "--virtual-time-budget=5000"]
-    dom = subprocess.run(base + ["--dump-dom", "file://" + checked], capture_output=True, text=True, timeout=120)
+    dom = subprocess.run(base + ["--window-size=900,2400", "--dump-dom", "file://" + checked], capture_output=True, text=True, timeout=120)
     m = re.search(r'<pre id="host3r-check">(.*?)</pre>', dom.stdout, re.S)
     if dom.returncode != 0 or not m:
         print("FAIL: chromium exit %d, no checker verdict in the DOM\n%s" % (dom.returncode, dom.stderr[-3000:]))
