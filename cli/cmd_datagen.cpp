@@ -240,7 +240,9 @@ struct Sequence {
     const datagen::MvSceneGenerator generator(options);
     render::Renderer renderer;
     const datagen::MvSequenceReport r = datagen::write_mv_sequence(generator, renderer, seq_out);
-    fmt::print("wrote {}: {} frames of a {} grasp in {:.1f} s\n", seq_out, r.frames, r.category, r.seconds);
+    const std::string what = r.category.empty() ? fmt::format("a grasp of {}", r.object_name)
+                                                : fmt::format("a {} grasp", r.category);
+    fmt::print("wrote {}: {} frames of {} in {:.1f} s\n", seq_out, r.frames, what, r.seconds);
     return 0;
   }
 };

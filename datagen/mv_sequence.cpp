@@ -108,7 +108,7 @@ MvSequenceReport write_mv_sequence(const MvSceneGenerator& generator, render::Re
                                {"object_from_hand", ofh},
                                {"options", core::config_to_yaml(options)}};
   core::write_file_atomic(dir / "sequence.json", meta.dump(2) + "\n");
-  return MvSequenceReport{so.frames, timer.seconds(), spec.category};
+  return MvSequenceReport{so.frames, timer.seconds(), spec.category, spec.object_name};
 }
 
 }  // namespace host3r::datagen

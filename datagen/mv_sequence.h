@@ -25,7 +25,8 @@ namespace host3r::datagen {
 struct MvSequenceReport {
   int frames = 0;
   double seconds = 0;
-  std::string category;
+  std::string category;     // procedural category; empty for a user's mesh
+  std::string object_name;  // the object (a user mesh: its file)
 };
 
 // cam_from_object of frame t (the camera is fixed; the object moves).

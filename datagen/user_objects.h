@@ -22,8 +22,11 @@ struct UserObjectOptions {
 };
 
 // The mesh files under root, sorted (root itself when it is a file). In a folder that holds a
-// "model_normalized.obj" (ShapeNet), only that file of the folder is taken.
-std::vector<std::filesystem::path> find_mesh_files(const std::filesystem::path& root);
+// "model_normalized.obj" (ShapeNet), only that file of the folder is taken. Other files that are
+// not a mesh's companions (textures, materials, buffers, text) are passed over with a warning
+// and, when `skipped` is given, a "path: reason" line each (e.g. a .blend file).
+std::vector<std::filesystem::path> find_mesh_files(const std::filesystem::path& root,
+                                                   std::vector<std::string>* skipped = nullptr);
 
 // Loads and normalises one file to a diagonal drawn from rng; nullopt (and a logged warning
 // with the path and the reason) when it cannot be used.

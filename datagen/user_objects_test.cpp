@@ -42,6 +42,23 @@ TEST_F(UserObjects, FindsShapeNetAndPlainFiles) {
                                              "can.ply"}));
 }
 
+TEST_F(UserObjects, UnreadFormatsAreNamedNotPassedOverSilently) {
+  const fs::path extra = root_ / "extra";
+  fs::create_directories(extra);
+  for (const char* f : {"chair.blend", "cup.M3D", "README", "label.png", "cup.mtl", "notes.txt"})
+    core::write_file_atomic(extra / f, std::string("x"));
+  std::vector<std::string> skipped;
+  const auto files = find_mesh_files(root_, &skipped);
+  for (const auto& f : files) EXPECT_NE(f.parent_path(), extra) << f;
+  ASSERT_EQ(skipped.size(), 3u);  // sorted by path; textures, materials and text pass silently
+  EXPECT_NE(skipped[0].find((extra / "README").string() + ": '(no extension)' is not one of the mesh formats read"),
+            std::string::npos) << skipped[0];
+  EXPECT_NE(skipped[1].find((extra / "chair.blend").string() + ": '.blend' is not one of the mesh formats read (.obj"),
+            std::string::npos) << skipped[1];
+  EXPECT_NE(skipped[2].find("cup.M3D: '.m3d'"), std::string::npos) << skipped[2];
+  fs::remove_all(extra);
+}
+
 TEST_F(UserObjects, DegenerateFilesAreSkippedByName) {
   const UserObjectScan scan = load_user_objects(root_, 3);
   ASSERT_EQ(scan.objects.size(), 2u);
