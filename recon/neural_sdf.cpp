@@ -299,15 +299,6 @@ RayBatch draw_rays(const ReconInput& input, const std::vector<FrameData>& fd_fra
   rb.gt_rgb.resize(size_t(B) * 3);
   rb.gt_mask.resize(B);
   rb.fg.resize(B);
-  auto& ray_frame = rb.ray_frame;
-  auto& ray_dcam = rb.ray_dcam;
-  auto& ray_o = rb.ray_o;
-  auto& ray_d = rb.ray_d;
-  auto& ray_t0 = rb.ray_t0;
-  auto& ray_t1 = rb.ray_t1;
-  auto& gt_rgb = rb.gt_rgb;
-  auto& gt_mask = rb.gt_mask;
-  auto& fg = rb.fg;
   for (int b = 0; b < B; ++b) {
     for (int attempt = 0;; ++attempt) {
       const int i = int(train_rng.uniform_int(0, nf - 1));
@@ -322,12 +313,12 @@ RayBatch draw_rays(const ReconInput& input, const std::vector<FrameData>& fd_fra
         HOST3R_CHECK_MSG(attempt < 10000, "neural: no ray of the frames meets the working box");
         continue;
       }
-      ray_frame[b] = i, ray_dcam[b] = dc, ray_o[b] = on, ray_d[b] = dw, ray_t0[b] = t0, ray_t1[b] = t1;
+      rb.ray_frame[b] = i, rb.ray_dcam[b] = dc, rb.ray_o[b] = on, rb.ray_d[b] = dw, rb.ray_t0[b] = t0, rb.ray_t1[b] = t1;
       const size_t pix = size_t(y) * f.camera.width + x;
-      for (int c = 0; c < 3; ++c) gt_rgb[size_t(b) * 3 + c] = f.rgb.at(x, y, c) / 255.0f;
+      for (int c = 0; c < 3; ++c) rb.gt_rgb[size_t(b) * 3 + c] = f.rgb.at(x, y, c) / 255.0f;
       const bool m = masks ? f.mask[pix] != 0 : true;
-      gt_mask[b] = m ? 1.0f : 0.0f;
-      fg[b] = m ? 1.0f : 0.0f;
+      rb.gt_mask[b] = m ? 1.0f : 0.0f;
+      rb.fg[b] = m ? 1.0f : 0.0f;
       break;
     }
   }
