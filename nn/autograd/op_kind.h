@@ -47,6 +47,7 @@ enum class OpKind : int32_t {
   kUpsampleBilinear,
   kWhere,
   kMaskedSelect,
+  kIndexRows,
   kCheckpoint,
   kCount
 };

@@ -799,6 +799,25 @@ std::vector<OpCase> op_table() {
   t.push_back({OpKind::kMaskedSelect, "masked_select_none", {uniform({7, 13}), zeros({7, 13})},
                [](V x) { return masked_select(x[0], x[1]); }, masked_ref, 0.0, -1.0, 1e-2f, 1e-3f, -1.0f, {0}});
 
+  const auto rows_ref = [](const std::vector<int64_t>& rows) {
+    return [rows](Hs x) {
+      const int64_t row = x[0].shape.numel() / x[0].shape[0];
+      std::vector<int64_t> shape = x[0].shape.to_vector();
+      shape[0] = static_cast<int64_t>(rows.size());
+      Ref r{Dims(shape), {}, {}};
+      for (const int64_t i : rows)
+        for (int64_t k = 0; k < row; ++k) r.value.push_back(x[0].v[size_t(i * row + k)]);
+      return r;
+    };
+  };
+  const std::vector<int64_t> rows_repeat = {4, 0, 6, 0, 0, 3};
+  t.push_back({OpKind::kIndexRows, "index_rows_repeats", {uniform({7, 5})},
+               [rows_repeat](V x) { return index_rows(x[0], rows_repeat); }, rows_ref(rows_repeat), 0.0});
+  t.push_back({OpKind::kIndexRows, "index_rows_3d", {uniform({4, 3, 2})},
+               [](V x) { return index_rows(x[0], {3, 1}); }, rows_ref({3, 1}), 0.0});
+  t.push_back({OpKind::kIndexRows, "index_rows_none", {uniform({4, 3})},
+               [](V x) { return index_rows(x[0], {}); }, rows_ref({}), 0.0});
+
   // ---- activation recomputation ----
   t.push_back({OpKind::kCheckpoint, "checkpoint", {uniform({7, 13}, -2.0f, 2.0f), uniform({7, 13})},
                [](V x) {

@@ -127,5 +127,8 @@ Tensor upsample_bilinear(const Tensor& x, int64_t out_h, int64_t out_w, bool ali
 Tensor where(const Tensor& cond, const Tensor& a, const Tensor& b);
 // 1-D tensor of the x elements where mask != 0 (mask broadcast to x), in row-major order.
 Tensor masked_select(const Tensor& x, const Tensor& mask);
+// Rows of x [N, ...] in the given order (indices in [0, N), repeats allowed): [rows.size(), ...].
+// The backward adds each row's gradient back at its index (repeats accumulate).
+Tensor index_rows(const Tensor& x, const std::vector<int64_t>& rows);
 
 }  // namespace host3r::nn

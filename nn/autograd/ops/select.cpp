@@ -1,7 +1,10 @@
-// Selection for losses: where (elementwise choice by a mask) and masked_select (gather of the
-// masked elements into a 1-D tensor; the backward scatters back).
+// Selection for losses: where (elementwise choice by a mask), masked_select (gather of the
+// masked elements into a 1-D tensor; the backward scatters back) and index_rows (gather of
+// rows by index, e.g. the descriptors at sampled correspondences; the backward scatter-adds).
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <memory>
 #include <vector>
 
 #include "nn/autograd/graph.h"
@@ -65,6 +68,35 @@ Tensor masked_select(const Tensor& x, const Tensor& mask) {
     float* pgx = gx.data();
     const float* pg = gc.data();
     for (size_t i = 0; i < index->size(); ++i) pgx[(*index)[i]] = pg[i];
+    grads.set(0, std::move(gx));
+  });
+  return out;
+}
+
+Tensor index_rows(const Tensor& x, const std::vector<int64_t>& rows) {
+  if (!x.defined() || x.ndim() < 1) throw ShapeError(fmt::format("index_rows: x {} must have a first dimension", shape_str(x)));
+  const int64_t n = x.size(0);
+  for (const int64_t r : rows)
+    if (r < 0 || r >= n) throw ShapeError(fmt::format("index_rows: row {} outside [0, {}) of x {}", r, n, shape_str(x)));
+  const int64_t row = n == 0 ? 0 : x.numel() / n;
+  std::vector<int64_t> out_shape = x.shape().to_vector();
+  out_shape[0] = static_cast<int64_t>(rows.size());
+  const Tensor xc = x.detach().contiguous();
+  Tensor out = Tensor::empty(Dims(out_shape));
+  const float* px = xc.data();
+  float* po = out.data();
+  for (size_t i = 0; i < rows.size(); ++i) std::copy(px + rows[i] * row, px + (rows[i] + 1) * row, po + int64_t(i) * row);
+  auto index = std::make_shared<std::vector<int64_t>>(rows);
+  record(out, OpKind::kIndexRows, {x}, [index, row, xs = x.shape()](const Tensor& g, InputGrads& grads) {
+    const Tensor gc = g.contiguous();
+    Tensor gx = Tensor::zeros(xs);
+    float* pgx = gx.data();
+    const float* pg = gc.data();
+    for (size_t i = 0; i < index->size(); ++i) {
+      float* dst = pgx + (*index)[i] * row;
+      const float* src = pg + int64_t(i) * row;
+      for (int64_t k = 0; k < row; ++k) dst[k] += src[k];
+    }
     grads.set(0, std::move(gx));
   });
   return out;
