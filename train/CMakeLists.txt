@@ -1,8 +1,10 @@
 host3r_add_library(train
   SOURCES
     checkpoint.cpp
+    correspondences.cpp
     dist.cpp
     loss.cpp
+    matching_loss.cpp
     optimizer.cpp
     pair_data.cpp
     trainer.cpp
@@ -28,7 +30,9 @@ host3r_add_library(train_testing
 
 host3r_add_test(train
   SOURCES
+    correspondences_test.cpp
     loss_test.cpp
+    matching_loss_test.cpp
     pair_data_test.cpp
     trainer_test.cpp
   DEPS host3r::train host3r::train_testing nlohmann_json::nlohmann_json

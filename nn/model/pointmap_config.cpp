@@ -37,6 +37,8 @@ void PointmapNetConfig::check() const {
     core::throw_input_error("dec_dim / dec_heads must be an integer divisible by 4 (RoPE2D), got {} / {}", dec_dim,
                             dec_heads);
   }
+  if (desc_dim < 0) core::throw_input_error("desc_dim must be 0 (no matching head) or positive, got {}", desc_dim);
+  if (desc_dim > 0) positive("desc_mlp_ratio", desc_mlp_ratio);
   if (!(rope_base > 0)) core::throw_input_error("rope_base must be positive, got {}", rope_base);
   if (image_size <= 0 || image_size % patch_size != 0) {
     core::throw_input_error("image_size must be a positive multiple of patch_size {}, got {}", patch_size, image_size);

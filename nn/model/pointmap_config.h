@@ -38,6 +38,13 @@ struct PointmapNetConfig {
   std::array<int64_t, 4> dpt_layer_dims = {96, 192, 384, 768};
   int64_t dpt_feature_dim = 256;
   int64_t dpt_last_dim = 128;
+  // Matching head (MASt3R "catmlp+dpt", shared/spec/matching-head.md): per view an MLP on the
+  // concatenated encoder and last-decoder tokens, pixel-shuffled to one L2-normalised
+  // desc_dim-vector per pixel (plus a descriptor confidence exp(x) with desc_conf).
+  // desc_dim 0 = no matching head (DUSt3R).
+  int64_t desc_dim = 0;
+  bool desc_conf = true;
+  int64_t desc_mlp_ratio = 4;  // hidden width / (enc_dim + dec_dim); MASt3R: 4
   // Input pipeline.
   ResizeMode resize = ResizeMode::kLongSide;
   int image_size = 512;
@@ -57,10 +64,14 @@ struct PointmapNetConfig {
     v("dpt_layer_dims", dpt_layer_dims, "DPT reassemble widths of hooks 0..3");
     v("dpt_feature_dim", dpt_feature_dim, "DPT fusion width");
     v("dpt_last_dim", dpt_last_dim, "DPT width before the output conv");
+    v("desc_dim", desc_dim, "matching-head descriptor dimension (0 = no matching head; MASt3R: 24)");
+    v("desc_conf", desc_conf, "matching head also predicts a descriptor confidence");
+    v("desc_mlp_ratio", desc_mlp_ratio, "matching-head MLP hidden width / (enc_dim + dec_dim)");
     v("resize", resize, "long_side (512 models) | short_side (224 models)");
     v("image_size", image_size, "target long side (long_side) or crop size (short_side), pixels");
   }
   void check() const;
+  bool has_matching_head() const { return desc_dim > 0; }
 
   // Token maps the DPT head reads: [0] = encoder output, [i] = output of decoder block i
   // (DUSt3R: 0, dec_depth/2, 3*dec_depth/4, dec_depth).

@@ -114,6 +114,12 @@ std::vector<WeightSpec> weight_table(const PointmapNetConfig& c) {
     } else {
       add_dpt(t, h, c);
     }
+    if (c.has_matching_head()) {
+      const int64_t in = c.enc_dim + c.dec_dim, hidden = c.desc_mlp_ratio * in;
+      const std::string m = std::string(h) + ".head_local_features";
+      add_linear(t, m + ".fc1", hidden, in);
+      add_linear(t, m + ".fc2", (c.desc_dim + (c.desc_conf ? 1 : 0)) * p * p, hidden);
+    }
   }
   return t;
 }
@@ -317,6 +323,23 @@ ViewOutput PointmapNet::postprocess(const Tensor& raw) {
   return out;
 }
 
+Tensor PointmapNet::local_features(int view, const Tensor& enc_tokens, const Tensor& dec_tokens, int64_t gh,
+                                   int64_t gw) const {
+  const std::string m = std::string(view == 1 ? "downstream_head1" : "downstream_head2") + ".head_local_features";
+  const Tensor x = concat({enc_tokens, dec_tokens}, 2);
+  const Tensor feat = linear(gelu(linear(x, p(m + ".fc1.weight"), p(m + ".fc1.bias"))), p(m + ".fc2.weight"),
+                             p(m + ".fc2.bias"));  // [B, N, (d + c) p^2]
+  return pixel_shuffle(tokens_to_map(feat, gh, gw), config_.patch_size);
+}
+
+void PointmapNet::describe(const Tensor& raw, ViewOutput& out) const {
+  const int64_t d = config_.desc_dim;
+  const Tensor f = permute(raw, {0, 2, 3, 1});  // [B, H, W, d (+1)]
+  const Tensor desc = slice(f, 3, 0, d);
+  out.desc = div(desc, clamp_min(norm(desc, {3}, true), 1e-8f));
+  if (config_.desc_conf) out.desc_conf = exp(select(f, 3, d));
+}
+
 PairOutput PointmapNet::forward(const Tensor& img1, const Tensor& img2, PairTrace* trace) const {
   if (img1.ndim() != 4 || img2.ndim() != 4 || img1.size(0) != img2.size(0)) {
     throw ShapeError("PointmapNet: views must be [B, 3, H, W] with one batch size, got " + shape_str(img1) + " and " +
@@ -343,8 +366,9 @@ PairOutput PointmapNet::forward(const Tensor& img1, const Tensor& img2, PairTrac
   const int64_t depth = config_.dec_depth;
   // levels[i]: token map i (0 = encoder output, i = decoder block i); only those the head
   // reads are kept unless a trace is wanted, so inference holds at most four maps per view.
+  const bool matching = config_.has_matching_head();
   auto wanted = [&](int64_t i) {
-    if (trace != nullptr || i == depth) return true;
+    if (trace != nullptr || i == depth || (matching && i == 0)) return true;
     return dpt && (i == hooks[0] || i == hooks[1] || i == hooks[2]);
   };
   std::vector<Tensor> levels1(depth + 1), levels2(depth + 1);
@@ -388,6 +412,13 @@ PairOutput PointmapNet::forward(const Tensor& img1, const Tensor& img2, PairTrac
   PairOutput out;
   out.view1 = postprocess(raw1);
   out.view2 = postprocess(raw2);
+  Tensor local1, local2;
+  if (matching) {
+    local1 = local_features(1, levels1[0], levels1[depth], h1, w1);
+    local2 = local_features(2, levels2[0], levels2[depth], h2, w2);
+    describe(local1, out.view1);
+    describe(local2, out.view2);
+  }
   if (trace != nullptr) {
     trace->enc1 = levels1[0];
     trace->enc2 = levels2[0];
@@ -395,6 +426,8 @@ PairOutput PointmapNet::forward(const Tensor& img1, const Tensor& img2, PairTrac
     trace->dec2.assign(levels2.begin() + 1, levels2.end());
     trace->head1 = raw1;
     trace->head2 = raw2;
+    trace->local1 = local1;
+    trace->local2 = local2;
   }
   return out;
 }

@@ -37,6 +37,9 @@ std::vector<WeightSpec> weight_table(const PointmapNetConfig& config);
 struct ViewOutput {
   Tensor pts3d;  // [B, H, W, 3]; view 1: its own camera frame; view 2: view 1's frame
   Tensor conf;   // [B, H, W], 1 + exp(raw) >= 1
+  // Matching head only (config desc_dim > 0), else undefined:
+  Tensor desc;       // [B, H, W, desc_dim], unit length per pixel
+  Tensor desc_conf;  // [B, H, W], exp(raw) > 0 (desc_conf only)
 };
 struct PairOutput {
   ViewOutput view1;
@@ -48,6 +51,7 @@ struct PairTrace {
   Tensor enc1, enc2;                // enc_norm outputs
   std::vector<Tensor> dec1, dec2;   // outputs of decoder blocks 1..dec_depth (last with dec_norm)
   Tensor head1, head2;
+  Tensor local1, local2;  // raw matching-head outputs [B, desc_dim (+1), H, W] (matching head only)
 };
 
 class PointmapNet {
@@ -87,6 +91,11 @@ class PointmapNet {
   Tensor encode(const Tensor& img, int64_t& grid_h, int64_t& grid_w) const;
   Tensor head(int view, const std::vector<Tensor>& token_maps, int64_t grid_h, int64_t grid_w) const;
   static ViewOutput postprocess(const Tensor& raw);
+  // Matching head of a view: encoder tokens [B, N, E] and last decoder tokens [B, N, D] ->
+  // raw [B, desc_dim (+1), H, W]; describe() turns it into desc / desc_conf of `out`.
+  Tensor local_features(int view, const Tensor& enc_tokens, const Tensor& dec_tokens, int64_t grid_h,
+                        int64_t grid_w) const;
+  void describe(const Tensor& raw, ViewOutput& out) const;
 
  private:
   const Tensor& p(const std::string& name) const { return param(name); }
