@@ -3,6 +3,8 @@ host3r_add_library(infer
     block_system.cpp
     focal.cpp
     global_poses.cpp
+    match_pose.cpp
+    matching.cpp
     pair_graph.cpp
     pair_measurement.cpp
     pnp.cpp
@@ -38,6 +40,8 @@ host3r_add_test(infer
     block_system_test.cpp
     focal_test.cpp
     global_poses_test.cpp
+    match_pose_test.cpp
+    matching_test.cpp
     pair_graph_test.cpp
     pnp_test.cpp
     procrustes_test.cpp
