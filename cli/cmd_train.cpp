@@ -44,17 +44,7 @@ int cmd_train(int argc, char** argv) {
     }
     const train::ValidationResult r = train::evaluate_model(weights, dir, config, model_config);
     std::printf("%s\n", train::validation_summary(r).c_str());
-    std::printf(
-        "{\"pairs\": %d, \"loss\": %.6f, \"pointmap_rel_error\": %.6f, \"pointmap_error_mm\": %.3f, "
-        "\"rotation_median_deg\": %.3f, \"rotation_under_15\": %.4f, \"translation_median_deg\": %.3f, "
-        "\"pnp_failures\": %d, \"rotation_both_median_deg\": %.3f, \"rotation_both_under_15\": %.4f, "
-        "\"translation_both_median_deg\": %.3f, \"rotation_both_scale\": %.4f, "
-        "\"rotation_procrustes_median_deg\": %.3f, \"rotation_procrustes_under_15\": %.4f, "
-        "\"translation_procrustes_median_deg\": %.3f, \"rotation_procrustes_scale\": %.4f}\n",
-        r.pairs, r.loss, r.pointmap_rel_error, r.pointmap_error_mm, r.rotation_median_deg, r.rotation_under_15,
-        r.translation_median_deg, r.pnp_failures, r.rotation_both_median_deg, r.rotation_both_under_15,
-        r.translation_both_median_deg, r.rotation_both_scale, r.rotation_procrustes_median_deg,
-        r.rotation_procrustes_under_15, r.translation_procrustes_median_deg, r.rotation_procrustes_scale);
+    std::printf("%s\n", train::validation_json(r).dump().c_str());
     return 0;
   }
   if (data.empty() || out.empty()) {

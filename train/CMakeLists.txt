@@ -10,8 +10,8 @@ host3r_add_library(train
     trainer.cpp
     validation.cpp
   DEPS host3r::nn_model host3r::nn host3r::datagen_mv host3r::infer host3r::core_io host3r::core_util
-       Eigen3::Eigen
-  PRIVATE_DEPS nlohmann_json::nlohmann_json Threads::Threads)
+       Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE_DEPS Threads::Threads)
 # Data parallel training over MPI when it is installed (optional: single process otherwise).
 if(MPI_C_FOUND)
   target_link_libraries(host3r_train PRIVATE MPI::MPI_C)

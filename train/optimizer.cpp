@@ -21,6 +21,10 @@ void OptimOptions::check() const {
   if (!(weight_decay >= 0)) core::throw_input_error("optim.weight_decay must be >= 0, got {}", weight_decay);
   if (!(clip_grad_norm >= 0)) core::throw_input_error("optim.clip_grad_norm must be >= 0, got {}", clip_grad_norm);
   if (!(alpha > 0)) core::throw_input_error("optim.alpha must be > 0, got {}", alpha);
+  if (!(matching_weight >= 0)) core::throw_input_error("optim.matching_weight must be >= 0, got {}", matching_weight);
+  if (!(matching_temperature > 0))
+    core::throw_input_error("optim.matching_temperature must be > 0, got {}", matching_temperature);
+  if (!(matching_alpha >= 0)) core::throw_input_error("optim.matching_alpha must be >= 0, got {}", matching_alpha);
   if (max_bad_steps < 1) core::throw_input_error("optim.max_bad_steps must be >= 1, got {}", max_bad_steps);
 }
 

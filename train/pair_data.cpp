@@ -1,5 +1,7 @@
 #include "train/pair_data.h"
 
+#include "train/correspondences.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -27,6 +29,7 @@ void DataOptions::check() const {
   for (const auto& r : resolutions)
     if (r[0] < 16 || r[1] < 16 || r[0] % 16 != 0 || r[1] % 16 != 0)
       core::throw_input_error("data.resolutions: sizes must be multiples of 16 (>= 16), got [{}, {}]", r[0], r[1]);
+  if (matches_per_pair < 1) core::throw_input_error("data.matches_per_pair must be >= 1, got {}", matches_per_pair);
   if (!(max_zoom >= 1.0 && max_zoom <= 4.0)) core::throw_input_error("data.max_zoom must be in [1, 4], got {}", max_zoom);
   nn::parse_crop_mode(crop, "data.crop");
   if (!(crop_margin >= 0.0 && crop_margin < 0.5))
@@ -271,6 +274,7 @@ PairSample PairSample::swapped() const {
   s.view1 = view2;
   s.view2 = view1;
   s.covisibility = covisibility;
+  s.matches = train::swapped(matches);
   return s;
 }
 
@@ -457,12 +461,14 @@ Batch collate(const std::vector<PairSample>& items, bool keep_samples) {
       b.mask2.data()[i * n + k] = s.valid2[size_t(k)] ? 1.0f : 0.0f;
     }
   }
+  b.matches.reserve(items.size());
+  for (const PairSample& s : items) b.matches.push_back(s.matches);
   if (keep_samples) b.samples = items;
   return b;
 }
 
 std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, int64_t step, int micro, int rank,
-                                   int world, int items, bool symmetrize) {
+                                   int world, int items, bool symmetrize, bool with_matches) {
   HOST3R_CHECK(items >= 1 && (!symmetrize || items % 2 == 0));
   const core::Rng step_rng = core::Rng(seed, 1).substream(uint64_t(step));
   core::Rng res_rng = step_rng.substream(0);
@@ -475,6 +481,7 @@ std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, in
     const int64_t g = (int64_t(micro) * world + rank) * pairs + k;
     core::Rng rng = step_rng.substream(uint64_t(1 + g));
     PairSample p = sampler.draw(rng, res, true);
+    if (with_matches) p.matches = sample_correspondences(ground_truth_correspondences(p), sampler.options().matches_per_pair, rng);
     if (symmetrize) {
       PairSample q = p.swapped();
       out.push_back(std::move(p));
@@ -497,7 +504,7 @@ std::vector<PairSample> draw_validation_pairs(const PairSampler& sampler, uint64
 }
 
 BatchLoader::BatchLoader(const PairSampler& sampler, uint64_t seed, int64_t first_step, int accumulation, int rank,
-                         int world, int items, bool symmetrize, int depth)
+                         int world, int items, bool symmetrize, int depth, bool with_matches)
     : sampler_(sampler),
       seed_(seed),
       step_(first_step),
@@ -506,6 +513,7 @@ BatchLoader::BatchLoader(const PairSampler& sampler, uint64_t seed, int64_t firs
       world_(world),
       items_(items),
       symmetrize_(symmetrize),
+      with_matches_(with_matches),
       depth_(size_t(std::max(depth, 1))) {
   thread_ = std::thread([this] { run(); });
 }
@@ -530,7 +538,7 @@ void BatchLoader::run() {
     }
     Batch b;
     try {
-      b = collate(draw_items(sampler_, seed_, step, micro, rank_, world_, items_, symmetrize_), false);
+      b = collate(draw_items(sampler_, seed_, step, micro, rank_, world_, items_, symmetrize_, with_matches_), false);
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
       error_ = std::current_exception();

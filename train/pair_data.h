@@ -37,6 +37,7 @@
 #include "core/util/rng.h"
 #include "datagen/mv_obman.h"
 #include "nn/autograd/tensor.h"
+#include "train/correspondences.h"
 #include "train/train_config.h"
 
 namespace host3r::datagen {
@@ -117,6 +118,9 @@ struct PairSample {
   int64_t scene = 0;  // SceneIndex position
   int view1 = 0, view2 = 0;
   double covisibility = 0;
+  // Sampled ground-truth correspondences (train/correspondences.h), training pairs of a model
+  // with a matching head only.
+  std::vector<Correspondence> matches;
   // The same pair in the other order (view 2 first).
   PairSample swapped() const;
 };
@@ -158,15 +162,18 @@ struct Batch {
   nn::Tensor gt1, gt2;        // [B, H, W, 3]
   nn::Tensor mask1, mask2;    // [B, H, W], 1 = valid
   std::vector<PairSample> samples;  // with images (for validation metrics); empty in training batches
+  std::vector<std::vector<Correspondence>> matches;  // per item (empty without a matching head)
 };
 Batch collate(const std::vector<PairSample>& items, bool keep_samples);
 
 // Items of micro-batch `micro` of step `step` for process `rank` of `world`: with
 // symmetrisation, items/2 pairs each in both orders. Global pair g = (micro * world + rank) *
 // pairs + k draws from Rng(seed, 1).substream(step).substream(1 + g); the resolution from
-// substream(0), shared by every process and micro-batch of the step.
+// substream(0), shared by every process and micro-batch of the step. with_matches: each pair
+// also samples data.matches_per_pair ground-truth correspondences (after its augmentation
+// draws, from the same stream).
 std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, int64_t step, int micro, int rank,
-                                   int world, int items, bool symmetrize);
+                                   int world, int items, bool symmetrize, bool with_matches = false);
 
 // Fixed held-out pairs (no augmentation), `pairs` of them, cycling through the resolutions.
 std::vector<PairSample> draw_validation_pairs(const PairSampler& sampler, uint64_t seed, int pairs);
@@ -176,7 +183,7 @@ std::vector<PairSample> draw_validation_pairs(const PairSampler& sampler, uint64
 class BatchLoader {
  public:
   BatchLoader(const PairSampler& sampler, uint64_t seed, int64_t first_step, int accumulation, int rank, int world,
-              int items, bool symmetrize, int depth);
+              int items, bool symmetrize, int depth, bool with_matches = false);
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -189,6 +196,7 @@ class BatchLoader {
   int64_t step_;
   int accumulation_, rank_, world_, items_;
   bool symmetrize_;
+  bool with_matches_;
   size_t depth_;
   std::deque<Batch> queue_;
   std::exception_ptr error_;

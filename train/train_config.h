@@ -44,6 +44,10 @@ struct DataOptions {
   double saturation = 0.25;
   double hue = 0.03;
   bool symmetrize = true;   // every pair appears as (A, B) and (B, A) in the same batch
+  // Ground-truth correspondences (train/correspondences.h) sampled per pair for the matching
+  // head's loss; used only when the model has a matching head (MASt3R: 8192 at 512 x 384, the
+  // same share of pixels at 128 x 96 is 512).
+  int matches_per_pair = 512;
   int prefetch_batches = 3; // batches prepared ahead by the loader thread (the memory bound)
 
   template <typename V>
@@ -63,6 +67,7 @@ struct DataOptions {
     v("saturation", saturation, "colour jitter: saturation factor range +-");
     v("hue", hue, "colour jitter: hue shift range +-, turns");
     v("symmetrize", symmetrize, "both orders of each pair in a batch");
+    v("matches_per_pair", matches_per_pair, "GT correspondences sampled per pair for the matching loss (matching head only)");
     v("prefetch_batches", prefetch_batches, "batches prepared ahead (memory bound)");
   }
   void check() const;
@@ -83,6 +88,10 @@ struct OptimOptions {
   double alpha = 0.2;          // confidence regulariser of the loss
   std::vector<std::string> freeze;  // parameter-name prefixes kept fixed, e.g. "enc_", "patch_embed"
   int max_bad_steps = 10;      // consecutive non-finite steps before the run stops
+  // Matching head only (train/matching_loss.h): total = regression + matching_weight * matching.
+  double matching_weight = 0.075;
+  double matching_temperature = 0.05;
+  double matching_alpha = 10.0;
 
   template <typename V>
   void visit(V& v) {
@@ -100,6 +109,9 @@ struct OptimOptions {
     v("alpha", alpha, "loss: C*l - alpha*log C");
     v("freeze", freeze, "parameter-name prefixes to freeze");
     v("max_bad_steps", max_bad_steps, "consecutive non-finite steps before stopping");
+    v("matching_weight", matching_weight, "weight of the matching head's InfoNCE loss (matching head only)");
+    v("matching_temperature", matching_temperature, "InfoNCE temperature");
+    v("matching_alpha", matching_alpha, "matching loss: conf*l - alpha*log conf");
   }
   void check() const;
 };

@@ -22,6 +22,7 @@
 #include "train/checkpoint.h"
 #include "train/dist.h"
 #include "train/loss.h"
+#include "train/matching_loss.h"
 #include "train/optimizer.h"
 #include "train/pair_data.h"
 
@@ -98,25 +99,10 @@ void write_curves(const fs::path& out, const History& h) {
 }
 
 nlohmann::json val_record(int64_t step, const ValidationResult& v) {
-  return {{"type", "val"},
-          {"step", step},
-          {"pairs", v.pairs},
-          {"loss", v.loss},
-          {"pointmap_rel_error", v.pointmap_rel_error},
-          {"pointmap_error_mm", v.pointmap_error_mm},
-          {"rotation_median_deg", v.rotation_median_deg},
-          {"rotation_under_15", v.rotation_under_15},
-          {"translation_median_deg", v.translation_median_deg},
-          {"pnp_failures", v.pnp_failures},
-          {"rotation_both_median_deg", v.rotation_both_median_deg},
-          {"rotation_both_under_15", v.rotation_both_under_15},
-          {"translation_both_median_deg", v.translation_both_median_deg},
-          {"rotation_both_scale", v.rotation_both_scale},
-          {"rotation_procrustes_median_deg", v.rotation_procrustes_median_deg},
-          {"rotation_procrustes_under_15", v.rotation_procrustes_under_15},
-          {"translation_procrustes_median_deg", v.translation_procrustes_median_deg},
-          {"rotation_procrustes_scale", v.rotation_procrustes_scale},
-          {"seconds", v.seconds}};
+  nlohmann::json j = validation_json(v);
+  j["type"] = "val";
+  j["step"] = step;
+  return j;
 }
 
 // Keeps the log records up to `step` (a killed run may have logged past its last
@@ -187,8 +173,11 @@ TrainerState initial_state(const TrainConfig& config, const RunStart& start, con
     net.init_vit(rng);
   }
   if (!start.resumed && !config.init.empty()) {
-    nn::load_weights(net, config.init);
+    const std::vector<std::string> fresh = nn::load_weights(net, config.init, nn::LoadOptions{true});
     HOST3R_LOG_INFO("train: initial weights from {}", config.init);
+    if (!fresh.empty())
+      HOST3R_LOG_INFO("train: {} has no matching head: its {} tensors start from the initialisation", config.init,
+                      fresh.size());
   }
   TrainerState state;
   if (start.resumed) {
@@ -227,6 +216,7 @@ bool stop_requested(const TrainConfig& config, const Communicator& comm, const c
 struct StepGradients {
   bool finite = true;
   double loss = 0, regression = 0, grad_norm = NAN;
+  double matching = 0, match_accuracy = 0;  // InfoNCE (no confidence) and accuracy, matching head only
 };
 
 StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& opt, BatchLoader& loader,
@@ -234,7 +224,9 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
                                    float alpha, int64_t step, const std::vector<nn::Tensor>& trainable) {
   opt.zero_grad();
   bool finite = true;
-  double step_loss = 0, step_reg = 0;
+  double step_loss = 0, step_reg = 0, step_match = 0, step_acc = 0;
+  const bool matching = net.config().has_matching_head() && oo.matching_weight > 0;
+  const MatchingLossOptions match_options{float(oo.matching_temperature), float(oo.matching_alpha)};
   for (int m = 0; m < oo.accumulation; ++m) {
     Batch b = loader.next();
     if (inputs.on_batch) inputs.on_batch(b);
@@ -244,20 +236,35 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
     const LossDenominators denominators{counts[0], counts[1]};
     const nn::PairOutput o = net.forward(b.img1, b.img2);
     const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators);
-    if (!std::isfinite(l.value)) {
+    nn::Tensor total = l.loss;
+    double value = l.value;
+    if (matching) {
+      double count = 0;
+      for (const auto& ms : b.matches) count += double(ms.size());
+      comm.allreduce_sum(&count, 1);
+      const MatchingLossOutput ml = matching_loss(o.view1.desc, o.view1.desc_conf, o.view2.desc, o.view2.desc_conf,
+                                                  b.matches, match_options, count);
+      total = nn::add(total, nn::mul(ml.loss, float(oo.matching_weight)));
+      value += oo.matching_weight * ml.value;
+      step_match += ml.infonce / oo.accumulation;
+      step_acc += ml.accuracy / oo.accumulation;
+    }
+    if (!std::isfinite(value)) {
       finite = false;
       continue;
     }
-    step_loss += l.value / oo.accumulation;
+    step_loss += value / oo.accumulation;
     step_reg += 0.5 * (l.regression1 + l.regression2) / oo.accumulation;
-    if (finite) nn::mul(l.loss, 1.0f / float(oo.accumulation)).backward();
+    if (finite) nn::mul(total, 1.0f / float(oo.accumulation)).backward();
   }
-  double shared[3] = {finite ? 0.0 : 1.0, step_loss, step_reg};
-  comm.allreduce_sum(shared, 3);
+  double shared[5] = {finite ? 0.0 : 1.0, step_loss, step_reg, step_match, step_acc};
+  comm.allreduce_sum(shared, 5);
   StepGradients g;
   g.finite = shared[0] == 0.0;
   g.loss = shared[1];
   g.regression = shared[2] / comm.size();
+  g.matching = shared[3] / comm.size();
+  g.match_accuracy = shared[4] / comm.size();
   if (g.finite) comm.allreduce_sum_grads(trainable);
   g.grad_norm = g.finite ? opt.grad_norm() : NAN;
   return g;
@@ -345,12 +352,13 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   SignalGuard signals;
   core::Timer wall;
   const double elapsed_before = state.elapsed_s;
+  const bool matching = model_config.has_matching_head() && oo.matching_weight > 0;
   BatchLoader loader(sampler, config.seed, state.step, oo.accumulation, comm.rank(), comm.size(), items,
-                     config.data.symmetrize, config.data.prefetch_batches);
+                     config.data.symmetrize, config.data.prefetch_batches, matching);
   const std::vector<nn::Tensor> trainable = opt.params();
   const int64_t items_per_step = int64_t(items) * oo.accumulation * comm.size();
   core::Progress progress("train", std::max<int64_t>(oo.steps - state.step, 0), core::ProgressOptions{30.0, stderr, root});
-  double acc_loss = 0, acc_reg = 0, acc_gn = 0;
+  double acc_loss = 0, acc_reg = 0, acc_gn = 0, acc_match = 0, acc_macc = 0;
   int acc_n = 0;
   core::Timer interval;
   int64_t interval_items = 0;
@@ -384,6 +392,8 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
       acc_loss += step_loss;
       acc_reg += step_reg;
       acc_gn += gn;
+      acc_match += grads.matching;
+      acc_macc += grads.match_accuracy;
       ++acc_n;
     }
     state.step = step + 1;
@@ -391,21 +401,28 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
     if (state.step % config.run.log_every == 0 && acc_n > 0) {
       const double rate = double(interval_items) / std::max(interval.seconds(), 1e-9);
       const double eta = rate > 0 ? double((oo.steps - state.step) * items_per_step) / rate : 0;
+      const std::string match_text =
+          matching ? fmt::format(" match {:.3f} acc {:.2f}", acc_match / acc_n, acc_macc / acc_n) : "";
       if (root)
-        HOST3R_LOG_INFO("train: step {}/{} loss {:.4f} regr {:.4f} lr {:.3g} |g| {:.3g} {:.2f} pairs/s ETA {}",
-                      state.step, oo.steps, acc_loss / acc_n, acc_reg / acc_n, learning_rate(oo, step),
+        HOST3R_LOG_INFO("train: step {}/{} loss {:.4f} regr {:.4f}{} lr {:.3g} |g| {:.3g} {:.2f} pairs/s ETA {}",
+                      state.step, oo.steps, acc_loss / acc_n, acc_reg / acc_n, match_text, learning_rate(oo, step),
                       acc_gn / acc_n, rate, core::format_duration(eta));
-      write_record({{"type", "train"},
-                    {"step", state.step},
-                    {"loss", acc_loss / acc_n},
-                    {"regression", acc_reg / acc_n},
-                    {"lr", learning_rate(oo, step)},
-                    {"grad_norm", acc_gn / acc_n},
-                    {"pairs_per_s", rate},
-                    {"elapsed_s", elapsed_before + wall.seconds()},
-                    {"skipped_steps", state.skipped_steps}});
+      nlohmann::json record = {{"type", "train"},
+                               {"step", state.step},
+                               {"loss", acc_loss / acc_n},
+                               {"regression", acc_reg / acc_n},
+                               {"lr", learning_rate(oo, step)},
+                               {"grad_norm", acc_gn / acc_n},
+                               {"pairs_per_s", rate},
+                               {"elapsed_s", elapsed_before + wall.seconds()},
+                               {"skipped_steps", state.skipped_steps}};
+      if (matching) {
+        record["matching"] = acc_match / acc_n;
+        record["match_accuracy"] = acc_macc / acc_n;
+      }
+      write_record(record);
       summary.final_loss = acc_loss / acc_n;
-      acc_loss = acc_reg = acc_gn = 0;
+      acc_loss = acc_reg = acc_gn = acc_match = acc_macc = 0;
       acc_n = 0;
       interval.reset();
       interval_items = 0;

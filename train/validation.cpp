@@ -1,6 +1,7 @@
 #include "train/validation.h"
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +14,10 @@
 #include "core/util/timer.h"
 #include "core/util/stats.h"
 #include "infer/focal.h"
+#include "infer/match_pose.h"
+#include "infer/matching.h"
 #include "infer/pair_measurement.h"
+#include "train/correspondences.h"
 #include "train/loss.h"
 
 namespace host3r::train {
@@ -67,6 +71,43 @@ std::optional<core::Rigid3d> cam_a_from_cam_b(const infer::PairMeasurement& m) {
 
 double angle_of_deg(const Eigen::Matrix3d& r) { return core::rad_to_deg(Eigen::AngleAxisd(r).angle()); }
 
+// Rotation and translation-direction errors (degrees) and the rotation angle of the pose from
+// matches (pixel of A, pixel of B) with X^{A,A} = own_a and X^{B,B} = own_b; 180 on failure.
+struct MatchPoseErrors {
+  double rotation = 180, translation = 180, angle = -1;
+};
+MatchPoseErrors pose_from_matches(const PairSample& p, const float* own_a, const float* own_b,
+                                  const std::vector<std::pair<int, int>>& matches, const std::vector<double>& weights) {
+  std::vector<Eigen::Vector3d> a, b;
+  a.reserve(matches.size());
+  b.reserve(matches.size());
+  for (const auto& [i, j] : matches) {
+    a.emplace_back(own_a[3 * i], own_a[3 * i + 1], own_a[3 * i + 2]);
+    b.emplace_back(own_b[3 * j], own_b[3 * j + 1], own_b[3 * j + 2]);
+  }
+  MatchPoseErrors e;
+  const infer::MatchPose pose = infer::relative_pose_from_matches(a, b, weights);
+  if (!pose.ok) return e;
+  const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
+  e.rotation = core::rad_to_deg(core::so3::geodesic_distance(pose.cam_a_from_cam_b.rotation, r_gt));
+  e.translation = angle_deg(pose.cam_a_from_cam_b.translation, p.cam1_from_cam2.topRightCorner<3, 1>());
+  e.angle = angle_of_deg(pose.cam_a_from_cam_b.rotation);
+  return e;
+}
+
+infer::DescriptorMap descriptor_map(const nn::Tensor& desc, const nn::Tensor& conf, int item) {
+  const int h = int(desc.size(1)), w = int(desc.size(2)), d = int(desc.size(3));
+  const size_t n = size_t(w) * size_t(h);
+  infer::DescriptorMap m{w, h, d, {}, {}};
+  const float* pd = desc.data() + size_t(item) * n * size_t(d);
+  m.desc.assign(pd, pd + n * size_t(d));
+  if (conf.defined()) {
+    const float* pc = conf.data() + size_t(item) * n;
+    m.conf.assign(pc, pc + n);
+  }
+  return m;
+}
+
 }  // namespace
 
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
@@ -101,6 +142,8 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
   core::Timer timer;
   ValidationResult r;
   std::vector<double> rot, trans, rot_both, trans_both, scale_both, rot_proc, trans_proc, scale_proc;
+  std::vector<double> rot_gtm, rot_m, trans_m, scale_m;
+  double match_count = 0, match_precision = 0;
   for (const PairSample& p : pairs) {
     const Batch b = collate({p, p.swapped()}, false);
     const nn::PairOutput out = net.infer(b.img1, b.img2);
@@ -154,6 +197,37 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     for (auto [angle, scales] : {std::pair{e.rotation_both_angle_deg, &scale_both},
                                  std::pair{e.rotation_procrustes_angle_deg, &scale_proc}})
       if (e.gt_rotation_deg >= 5.0 && angle >= 0.0) scales->push_back(angle / e.gt_rotation_deg);
+    // Ground-truth matches with the own-view pointmaps: X^{A,A} = item 0 view 1, X^{B,B} = item 1 view 1.
+    const std::vector<Correspondence> gt = ground_truth_correspondences(p);
+    std::vector<std::pair<int, int>> gt_pairs;
+    for (const Correspondence& c : gt) gt_pairs.emplace_back(c.pixel1, c.pixel2);
+    rot_gtm.push_back(pose_from_matches(p, pr1, pr1 + 3 * n, gt_pairs, {}).rotation);
+    if (out.view1.desc.defined()) {
+      const nn::Tensor d1 = out.view1.desc.contiguous(), d2 = out.view2.desc.contiguous();
+      const nn::Tensor q1 = out.view1.desc_conf.defined() ? out.view1.desc_conf.contiguous() : nn::Tensor();
+      const nn::Tensor q2 = out.view2.desc_conf.defined() ? out.view2.desc_conf.contiguous() : nn::Tensor();
+      const std::vector<infer::PixelMatch> m = infer::reciprocal_matches(
+          descriptor_map(d1, q1, 0), descriptor_map(d2, q2, 0), p.valid1, p.valid2, infer::MatchOptions{4, 10});
+      std::vector<int> gt_of(size_t(n), -1);
+      for (const Correspondence& c : gt) gt_of[size_t(c.pixel1)] = c.pixel2;
+      std::vector<std::pair<int, int>> pairs;
+      std::vector<double> weights;
+      int correct = 0;
+      for (const infer::PixelMatch& x : m) {
+        pairs.emplace_back(x.pixel_a, x.pixel_b);
+        weights.push_back(x.confidence);
+        const int g = gt_of[size_t(x.pixel_a)];
+        if (g >= 0 && std::abs(g % w - x.pixel_b % w) <= 2 && std::abs(g / w - x.pixel_b / w) <= 2) ++correct;
+      }
+      const MatchPoseErrors e = pose_from_matches(p, pr1, pr1 + 3 * n, pairs, weights);
+      rot_m.push_back(e.rotation);
+      trans_m.push_back(e.translation);
+      const double gt_angle = angle_of_deg(p.cam1_from_cam2.topLeftCorner<3, 3>());
+      if (gt_angle >= 5.0 && e.angle >= 0.0) scale_m.push_back(e.angle / gt_angle);
+      match_count += double(m.size());
+      match_precision += m.empty() ? 0.0 : double(correct) / double(m.size());
+      ++r.matching_pairs;
+    }
     ++r.pairs;
   }
   if (r.pairs > 0) {
@@ -171,13 +245,61 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     r.rotation_procrustes_under_15 = share_under_15(rot_proc);
     r.translation_procrustes_median_deg = median(trans_proc);
     r.rotation_procrustes_scale = median(scale_proc);
+    r.rotation_gt_matches_median_deg = median(rot_gtm);
+    r.rotation_gt_matches_under_15 = share_under_15(rot_gtm);
+  }
+  if (r.matching_pairs > 0) {
+    r.rotation_matches_median_deg = median(rot_m);
+    r.rotation_matches_under_15 = share_under_15(rot_m);
+    r.translation_matches_median_deg = median(trans_m);
+    r.rotation_matches_scale = median(scale_m);
+    r.matches_per_pair = match_count / r.matching_pairs;
+    r.match_precision = match_precision / r.matching_pairs;
   }
   r.seconds = timer.seconds();
   return r;
 }
 
+nlohmann::json validation_json(const ValidationResult& v) {
+  return {{"pairs", v.pairs},
+          {"loss", v.loss},
+          {"pointmap_rel_error", v.pointmap_rel_error},
+          {"pointmap_error_mm", v.pointmap_error_mm},
+          {"rotation_median_deg", v.rotation_median_deg},
+          {"rotation_under_15", v.rotation_under_15},
+          {"translation_median_deg", v.translation_median_deg},
+          {"pnp_failures", v.pnp_failures},
+          {"rotation_both_median_deg", v.rotation_both_median_deg},
+          {"rotation_both_under_15", v.rotation_both_under_15},
+          {"translation_both_median_deg", v.translation_both_median_deg},
+          {"rotation_both_scale", v.rotation_both_scale},
+          {"rotation_procrustes_median_deg", v.rotation_procrustes_median_deg},
+          {"rotation_procrustes_under_15", v.rotation_procrustes_under_15},
+          {"translation_procrustes_median_deg", v.translation_procrustes_median_deg},
+          {"rotation_procrustes_scale", v.rotation_procrustes_scale},
+          {"rotation_gt_matches_median_deg", v.rotation_gt_matches_median_deg},
+          {"rotation_gt_matches_under_15", v.rotation_gt_matches_under_15},
+          {"matching_pairs", v.matching_pairs},
+          {"rotation_matches_median_deg", v.rotation_matches_median_deg},
+          {"rotation_matches_under_15", v.rotation_matches_under_15},
+          {"translation_matches_median_deg", v.translation_matches_median_deg},
+          {"rotation_matches_scale", v.rotation_matches_scale},
+          {"matches_per_pair", v.matches_per_pair},
+          {"match_precision", v.match_precision},
+          {"seconds", v.seconds}};
+}
+
 std::string validation_summary(const ValidationResult& r) {
-  return fmt::format(
+  std::string matching = fmt::format("; from ground-truth matches with the own-view pointmaps: rotation median {:.2f} deg, under 15 deg {:.1f}%",
+                                     r.rotation_gt_matches_median_deg, 100.0 * r.rotation_gt_matches_under_15);
+  if (r.matching_pairs > 0)
+    matching += fmt::format("; from the matching head (infer --relative-pose matches): rotation median {:.2f} deg, under 15 "
+                            "deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale {:.2f}, {:.0f} matches "
+                            "per pair, precision {:.1f}%",
+                            r.rotation_matches_median_deg, 100.0 * r.rotation_matches_under_15,
+                            r.translation_matches_median_deg, r.rotation_matches_scale, r.matches_per_pair,
+                            100.0 * r.match_precision);
+  return matching.insert(0, fmt::format(
       "{} pairs: loss {:.4f}, pointmap error {:.4f} (rel) {:.1f} mm, rotation median {:.2f} deg, under 15 deg "
       "{:.1f}%, translation-direction median {:.2f} deg, PnP failures {}; both directions (as infer): rotation "
       "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale "
@@ -186,7 +308,7 @@ std::string validation_summary(const ValidationResult& r) {
       r.pairs, r.loss, r.pointmap_rel_error, r.pointmap_error_mm, r.rotation_median_deg, 100.0 * r.rotation_under_15,
       r.translation_median_deg, r.pnp_failures, r.rotation_both_median_deg, 100.0 * r.rotation_both_under_15,
       r.translation_both_median_deg, r.rotation_both_scale, r.rotation_procrustes_median_deg,
-      100.0 * r.rotation_procrustes_under_15, r.translation_procrustes_median_deg, r.rotation_procrustes_scale);
+      100.0 * r.rotation_procrustes_under_15, r.translation_procrustes_median_deg, r.rotation_procrustes_scale));
 }
 
 }  // namespace host3r::train

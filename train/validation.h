@@ -16,6 +16,16 @@
 //    mean of the two (infer::mean_relative_pose); one direction alone when the other fails,
 //    180 degrees when both do. (rotation_median_deg stays the one-direction number of earlier
 //    logs.)
+//  - relative pose from ground-truth matches (every model): the ground-truth correspondences
+//    of the pair (train/correspondences.h) with each view's own predicted pointmap (X^{A,A} of
+//    order (A, B), X^{B,B} of order (B, A)), by infer/match_pose.h - the pose a perfect matcher
+//    would give with this network's single-view geometry (the bound of the matches route);
+//  - relative pose from the matching head (models with one): reciprocal descriptor matches
+//    (infer/matching.h, stride 4, inside both views' hand-object masks) of order (A, B), pose
+//    as above; match precision = share of those matches within 2 px (each axis) of the
+//    ground-truth correspondence of their view-A pixel (pixels without one count as wrong).
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -47,6 +57,17 @@ struct ValidationResult {
   double rotation_procrustes_under_15 = 0;
   double translation_procrustes_median_deg = 0;
   double rotation_procrustes_scale = 0;
+  // Ground-truth matches with the predicted own-view pointmaps (see above); 180 on failure.
+  double rotation_gt_matches_median_deg = 0;
+  double rotation_gt_matches_under_15 = 0;
+  // Matching head only (matching_pairs > 0): the pose from its matches; 180 on failure.
+  int matching_pairs = 0;
+  double rotation_matches_median_deg = 0;
+  double rotation_matches_under_15 = 0;
+  double translation_matches_median_deg = 0;
+  double rotation_matches_scale = 0;
+  double matches_per_pair = 0;   // mean
+  double match_precision = 0;    // mean over pairs
   double seconds = 0;
 };
 
@@ -69,5 +90,8 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
 ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha);
 
 std::string validation_summary(const ValidationResult& r);
+// Every field of the result as a JSON object (the log.jsonl "val" record without type and step;
+// `host3r train --eval-only` prints it).
+nlohmann::json validation_json(const ValidationResult& r);
 
 }  // namespace host3r::train

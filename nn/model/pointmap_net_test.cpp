@@ -244,6 +244,91 @@ TEST(PointmapNet, MismatchedFileReportsEveryProblemAtOnce) {
   EXPECT_EQ(net.param("enc_norm.weight").to_vector(), std::vector<float>(64, 0.0f));
 }
 
+// Matching head (MASt3R "catmlp+dpt"): names and shapes of the official layout, one unit
+// descriptor and a positive confidence per pixel, gradients into both heads and the trunk.
+TEST(PointmapNet, MatchingHeadLayoutOutputsAndGradients) {
+  PointmapNetConfig c = load("tiny");
+  c.desc_dim = 6;
+  c.desc_mlp_ratio = 2;
+  PointmapNet net(c);
+  const int64_t in = c.enc_dim + c.dec_dim;
+  EXPECT_EQ(net.param("downstream_head1.head_local_features.fc1.weight").shape(), (Dims{2 * in, in}));
+  EXPECT_EQ(net.param("downstream_head2.head_local_features.fc2.weight").shape(), (Dims{7 * 16 * 16, 2 * in}));
+  EXPECT_EQ(net.param("downstream_head2.head_local_features.fc2.bias").shape(), (Dims{7 * 16 * 16}));
+  EXPECT_EQ(net.num_parameters() - PointmapNet(load("tiny")).num_parameters(),
+            2 * (2 * in * in + 2 * in + 7 * 256 * 2 * in + 7 * 256));
+  core::Rng rng(5);
+  net.init_vit(rng);
+  net.set_requires_grad(true);
+  const Tensor a = Tensor::uniform({2, 3, 32, 48}, rng, -1.0f, 1.0f), b = Tensor::uniform({2, 3, 32, 48}, rng, -1.0f, 1.0f);
+  PairTrace trace;
+  const PairOutput out = net.forward(a, b, &trace);
+  ASSERT_TRUE(out.view1.desc.defined() && out.view2.desc_conf.defined());
+  EXPECT_EQ(out.view2.desc.shape(), (Dims{2, 32, 48, 6}));
+  EXPECT_EQ(out.view1.desc_conf.shape(), (Dims{2, 32, 48}));
+  EXPECT_EQ(trace.local1.shape(), (Dims{2, 7, 32, 48}));
+  const std::vector<float> d = out.view1.desc.contiguous().to_vector();
+  for (size_t p = 0; p < d.size(); p += 6) {
+    double n = 0;
+    for (int k = 0; k < 6; ++k) n += double(d[p + size_t(k)]) * d[p + size_t(k)];
+    ASSERT_NEAR(n, 1.0, 1e-5);
+  }
+  const std::vector<float> raw = trace.local1.contiguous().to_vector();
+  const std::vector<float> conf = out.view1.desc_conf.to_vector();
+  // Channel 6 of the raw map is the confidence's exponent (pixel 0 of item 0).
+  EXPECT_NEAR(conf[0], std::exp(raw[size_t(6 * 32 * 48)]), 1e-5 * conf[0]);
+  nn::add(nn::sum(nn::mul(out.view1.desc, out.view2.desc)), nn::sum(out.view2.desc_conf)).backward();
+  for (const char* name : {"downstream_head1.head_local_features.fc2.weight",
+                           "downstream_head2.head_local_features.fc1.weight", "enc_blocks.0.attn.qkv.weight"}) {
+    double g = 0;
+    for (float x : net.param(name).grad().to_vector()) g += std::abs(x);
+    EXPECT_GT(g, 0.0) << name;
+  }
+  // Without a descriptor confidence: d channels only.
+  c.desc_conf = false;
+  PointmapNet plain(c);
+  plain.init_vit(rng);
+  const PairOutput p = plain.infer(a, b);
+  EXPECT_EQ(p.view1.desc.shape(), (Dims{2, 32, 48, 6}));
+  EXPECT_FALSE(p.view1.desc_conf.defined());
+  EXPECT_EQ(plain.param("downstream_head1.head_local_features.fc2.weight").shape(), (Dims{6 * 256, 2 * in}));
+  c.desc_dim = -1;
+  EXPECT_THROW(c.check(), core::InputError);
+}
+
+// A DUSt3R file loads into a model with a matching head only when asked, leaving the head.
+TEST(PointmapNet, FileWithoutMatchingHeadLoadsWhenAllowed) {
+  PointmapNet dust3r(load("tiny"));
+  core::Rng rng(2);
+  dust3r.init_vit(rng);
+  const core::fs::path path = temp_path("no_head.safetensors");
+  save_safetensors(dust3r, path);
+  PointmapNetConfig c = load("tiny");
+  c.desc_dim = 4;
+  PointmapNet net(c);
+  net.init_vit(rng);
+  const std::vector<float> head_before = net.param("downstream_head1.head_local_features.fc1.weight").to_vector();
+  try {
+    load_weights(net, path);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing tensor 'downstream_head2.head_local_features.fc2.bias'"),
+              std::string::npos)
+        << e.what();
+  }
+  const std::vector<std::string> left = load_weights(net, path, LoadOptions{true});
+  EXPECT_EQ(left.size(), 8u);
+  EXPECT_EQ(net.param("downstream_head1.head_local_features.fc1.weight").to_vector(), head_before);
+  EXPECT_EQ(net.param("enc_norm.weight").to_vector(), dust3r.param("enc_norm.weight").to_vector());
+  // A save of the model with the head round-trips strictly.
+  const core::fs::path with_head = temp_path("with_head.safetensors");
+  save_safetensors(net, with_head);
+  PointmapNet back(c);
+  EXPECT_TRUE(load_weights(back, with_head).empty());
+  EXPECT_EQ(back.param("downstream_head2.head_local_features.fc2.weight").to_vector(),
+            net.param("downstream_head2.head_local_features.fc2.weight").to_vector());
+}
+
 TEST(Preprocess, CropRulesOf512And224Models) {
   core::ImageU8 img(640, 480, 3, 100);
   const PointmapNetConfig c512 = load("dust3r_vitl_512_dpt");

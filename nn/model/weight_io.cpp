@@ -26,8 +26,13 @@ std::string shape_text(const std::vector<int64_t>& s) {
   return out + "]";
 }
 
-// Checks all names and shapes, then copies. `file` names the source in messages.
-void assign(PointmapNet& net, const std::map<std::string, SourceTensor>& src, const std::string& file) {
+bool is_matching_head(const std::string& name) { return name.find(".head_local_features.") != std::string::npos; }
+
+// Checks all names and shapes, then copies. `file` names the source in messages. Returns the
+// tensors left at their current values (missing matching head, when allowed).
+std::vector<std::string> assign(PointmapNet& net, const std::map<std::string, SourceTensor>& src,
+                                const std::string& file, const LoadOptions& options) {
+  std::vector<std::string> left;
   std::map<std::string, const SourceTensor*> by_canonical;
   std::vector<std::string> problems;
   for (const auto& [name, t] : src) {
@@ -41,7 +46,9 @@ void assign(PointmapNet& net, const std::map<std::string, SourceTensor>& src, co
   }
   for (const auto& w : net.table()) {
     const auto it = by_canonical.find(w.name);
-    if (it == by_canonical.end()) {
+    if (it == by_canonical.end() && options.allow_missing_matching_head && is_matching_head(w.name)) {
+      left.push_back(w.name);
+    } else if (it == by_canonical.end()) {
       problems.push_back(fmt::format("missing tensor '{}' {}", w.name, w.shape.str()));
     } else if (it->second->shape != w.shape.to_vector()) {
       problems.push_back(fmt::format("tensor '{}' has shape {}, expected {}", w.name, shape_text(it->second->shape),
@@ -54,11 +61,13 @@ void assign(PointmapNet& net, const std::map<std::string, SourceTensor>& src, co
     throw core::InputError(msg);
   }
   for (const auto& w : net.table()) {
+    if (by_canonical.count(w.name) == 0) continue;  // left (checked above)
     const std::vector<float> v = by_canonical.at(w.name)->read();
     const Tensor& t = net.param(w.name);
     HOST3R_CHECK(t.is_contiguous() && static_cast<int64_t>(v.size()) == t.numel());
     std::memcpy(t.data(), v.data(), v.size() * sizeof(float));
   }
+  return left;
 }
 
 std::map<std::string, core::TorchTensor> pth_state_dict(const core::TorchCheckpoint& ckpt) {
@@ -79,17 +88,17 @@ std::string canonical_weight_name(const std::string& name) {
   return name.substr(0, at) + ".dpt.scratch.layer" + std::to_string(digits[0] - '0' + 1) + "_rn.weight";
 }
 
-void load_safetensors(PointmapNet& net, const core::fs::path& path) {
+std::vector<std::string> load_safetensors(PointmapNet& net, const core::fs::path& path, const LoadOptions& options) {
   const core::SafetensorsFile file = core::SafetensorsFile::open(path);
   std::map<std::string, SourceTensor> src;
   for (const auto& t : file.tensors()) {
     const std::string name = t.name;
     src[name] = SourceTensor{t.shape, [&file, name] { return file.read_f32(name); }};
   }
-  assign(net, src, path.string());
+  return assign(net, src, path.string(), options);
 }
 
-void load_pth(PointmapNet& net, const core::fs::path& path) {
+std::vector<std::string> load_pth(PointmapNet& net, const core::fs::path& path, const LoadOptions& options) {
   const core::TorchCheckpoint ckpt = core::TorchCheckpoint::open(path);
   const auto sd = pth_state_dict(ckpt);
   std::map<std::string, SourceTensor> src;
@@ -97,13 +106,13 @@ void load_pth(PointmapNet& net, const core::fs::path& path) {
     const core::TorchTensor* tp = &t;
     src[name] = SourceTensor{t.shape, [tp] { return tp->to_f32(); }};
   }
-  assign(net, src, path.string());
+  return assign(net, src, path.string(), options);
 }
 
-void load_weights(PointmapNet& net, const core::fs::path& path) {
+std::vector<std::string> load_weights(PointmapNet& net, const core::fs::path& path, const LoadOptions& options) {
   const std::string ext = path.extension().string();
-  if (ext == ".safetensors") return load_safetensors(net, path);
-  if (ext == ".pth" || ext == ".pt" || ext == ".bin") return load_pth(net, path);
+  if (ext == ".safetensors") return load_safetensors(net, path, options);
+  if (ext == ".pth" || ext == ".pt" || ext == ".bin") return load_pth(net, path, options);
   core::throw_input_error("{}: unknown weight file type '{}' (expected .safetensors or .pth)", path.string(), ext);
 }
 

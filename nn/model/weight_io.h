@@ -19,10 +19,16 @@
 
 namespace host3r::nn {
 
-void load_safetensors(PointmapNet& net, const core::fs::path& path);
-void load_pth(PointmapNet& net, const core::fs::path& path);
+struct LoadOptions {
+  // A model with a matching head may load a file without one (a DUSt3R file as the start of
+  // MASt3R-style training): its `*.head_local_features.*` tensors keep their current values.
+  bool allow_missing_matching_head = false;
+};
+// Each returns the names of the model's tensors the file did not set (empty unless allowed).
+std::vector<std::string> load_safetensors(PointmapNet& net, const core::fs::path& path, const LoadOptions& options = {});
+std::vector<std::string> load_pth(PointmapNet& net, const core::fs::path& path, const LoadOptions& options = {});
 // By extension: .safetensors or .pth/.pt/.bin (torch zip).
-void load_weights(PointmapNet& net, const core::fs::path& path);
+std::vector<std::string> load_weights(PointmapNet& net, const core::fs::path& path, const LoadOptions& options = {});
 void save_safetensors(const PointmapNet& net, const core::fs::path& path);
 
 // Metadata key of a model file that carries its PointmapNetConfig as YAML text, so that a
