@@ -40,8 +40,9 @@ int cmd_infer(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--relative-pose", relative_pose,
                  "pose of a directed pair: pnp (PnP RANSAC of view b's points in camera a on b's pixels) | procrustes "
-                 "(3-D alignment of view b's two pointmaps; PnP still verifies the pair)")
-      ->check(CLI::IsMember({"pnp", "procrustes"}))
+                 "(3-D alignment of view b's two pointmaps; PnP still verifies the pair) | matches (the matching "
+                 "head's reciprocal matches with each view's own pointmap; models with a matching head)")
+      ->check(CLI::IsMember({"pnp", "procrustes", "matches"}))
       ->capture_default_str();
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
@@ -88,7 +89,9 @@ int cmd_infer(int argc, char** argv) {
   c.options.global.translation.scale =
       translation_scale == "measured" ? infer::TranslationScale::kMeasured : infer::TranslationScale::kPerEdge;
   c.options.direction = direction == "best" ? infer::EdgeDirection::kBest : infer::EdgeDirection::kMean;
-  c.options.relative_pose = relative_pose == "procrustes" ? infer::RelativePose::kProcrustes : infer::RelativePose::kPnp;
+  c.options.relative_pose = relative_pose == "procrustes" ? infer::RelativePose::kProcrustes
+                            : relative_pose == "matches" ? infer::RelativePose::kMatches
+                                                         : infer::RelativePose::kPnp;
   if (threads > 0) nn::set_num_threads(threads);
   infer::run_infer_command(c);
   return 0;

@@ -31,7 +31,7 @@ struct PixelMatch {
 };
 
 struct MatchOptions {
-  int stride = 8;           // start grid spacing, pixels
+  int stride = 4;           // start grid spacing, pixels (MASt3R: 8 at 512 px; 4 at the tiny model's 128 px)
   int max_iterations = 10;  // rounds of the reciprocal search
   void check() const;       // throws InputError on out-of-range values
 };

@@ -81,9 +81,11 @@ TEST(ReciprocalMatches, MasksAndConfidences) {
     EXPECT_FLOAT_EQ(x.confidence, x.pixel_a == 2 ? 0.5f : 2.0f);
   }
   // Every pixel whose partner is in play is matched to it.
-  for (int p = 0; p < 48; ++p)
-    if (mask_a[size_t(p)] && mask_b[size_t(s.perm[size_t(p)])])
+  for (int p = 0; p < 48; ++p) {
+    if (mask_a[size_t(p)] && mask_b[size_t(s.perm[size_t(p)])]) {
       EXPECT_NE(std::find(m.begin(), m.end(), PixelMatch{p, s.perm[size_t(p)], 1}), m.end()) << p;
+    }
+  }
   EXPECT_TRUE(reciprocal_matches(s.a, s.b, std::vector<uint8_t>(48, 0), mask_b).empty());
   EXPECT_THROW(reciprocal_matches(s.a, s.b, {}, {}, MatchOptions{0, 10}), core::InputError);
 }

@@ -2,10 +2,21 @@
 
 #include "infer/procrustes.h"
 
+#include <Eigen/Core>
+
+#include "core/util/check.h"
+
 namespace host3r::infer {
 
 const char* edge_direction_name(EdgeDirection d) { return d == EdgeDirection::kMean ? "mean" : "best"; }
-const char* relative_pose_name(RelativePose p) { return p == RelativePose::kPnp ? "pnp" : "procrustes"; }
+const char* relative_pose_name(RelativePose p) {
+  switch (p) {
+    case RelativePose::kPnp: return "pnp";
+    case RelativePose::kProcrustes: return "procrustes";
+    case RelativePose::kMatches: return "matches";
+  }
+  return "invalid";
+}
 
 namespace {
 double mean_over_mask(const std::vector<float>& conf, const std::vector<uint8_t>& mask) {
@@ -49,6 +60,34 @@ void align_direction(DirectedPnp& d, const PairPointmaps& ab, const PairPointmap
   }
   d.cam_b_from_cam_a = a.cam_a_from_cam_b.inverse();
   d.pose_from = RelativePose::kProcrustes;
+}
+
+DirectedPnp match_direction(const PairPointmaps& ab, const PairPointmaps& ba, const std::vector<uint8_t>& mask_a,
+                            const std::vector<uint8_t>& mask_b, const MatchOptions& matching,
+                            const MatchPoseOptions& pose_options) {
+  HOST3R_CHECK(ab.has_descriptors());
+  const std::vector<PixelMatch> m = reciprocal_matches(ab.desc_a, ab.desc_b, mask_a, mask_b, matching);
+  std::vector<Eigen::Vector3d> pa, pb;
+  std::vector<double> w;
+  pa.reserve(m.size());
+  pb.reserve(m.size());
+  for (const PixelMatch& x : m) {
+    const size_t i = size_t(x.pixel_a), j = size_t(x.pixel_b);
+    pa.emplace_back(ab.pts_a.xyz[3 * i], ab.pts_a.xyz[3 * i + 1], ab.pts_a.xyz[3 * i + 2]);
+    pb.emplace_back(ba.pts_a.xyz[3 * j], ba.pts_a.xyz[3 * j + 1], ba.pts_a.xyz[3 * j + 2]);
+    w.push_back(x.confidence);
+  }
+  const MatchPose r = relative_pose_from_matches(pa, pb, w, pose_options);
+  DirectedPnp d;
+  d.ok = r.ok;
+  d.failure = r.ok ? "" : "pose from matches: " + r.failure;
+  d.cam_b_from_cam_a = r.cam_a_from_cam_b.inverse();
+  d.pnp_cam_b_from_cam_a = d.cam_b_from_cam_a;
+  d.num_correspondences = int(m.size());
+  d.num_inliers = r.num_inliers;
+  d.mean_confidence = 0.5 * (mean_over_mask(ab.conf_a, mask_a) + mean_over_mask(ab.conf_b, mask_b));
+  d.pose_from = RelativePose::kMatches;
+  return d;
 }
 
 PairMeasurement measure_pair(const DirectedPnp& forward, const DirectedPnp& backward, EdgeDirection direction,

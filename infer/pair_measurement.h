@@ -11,6 +11,10 @@
 //     pointmaps (infer/procrustes.h: b in camera b from the order (b, a) onto b in camera a
 //     from (a, b)); PnP's inliers still verify the pair; a failed alignment keeps PnP's pose
 //     (pose_from says which).
+//  2'. relative_pose = kMatches (match_direction, instead of 1 and 2): the matching head's
+//     reciprocal matches of the order (a, b) inside both masks (infer/matching.h) and the pose
+//     from them with view a's own pointmap (order (a, b)) and view b's (order (b, a))
+//     (infer/match_pose.h); its inliers and matches stand for PnP's in the statistics.
 //  3. Both directions (measure_pair): with EdgeDirection::kMean and both succeeded, the pair's
 //     cam_i_from_cam_j is their mean (infer::mean_relative_pose: the geodesic midpoint of the
 //     rotations, the mean translation direction at the mean length); otherwise (kBest, or one
@@ -18,6 +22,8 @@
 //     direction with more inliers either way.
 #include "core/geometry/camera.h"
 #include "core/geometry/rigid3.h"
+#include "infer/match_pose.h"
+#include "infer/matching.h"
 #include "infer/pnp.h"
 #include "infer/pair_pointmaps.h"
 
@@ -29,15 +35,15 @@ namespace host3r::infer {
 
 enum class EdgeDirection { kMean, kBest };
 const char* edge_direction_name(EdgeDirection d);
-enum class RelativePose { kPnp, kProcrustes };
+enum class RelativePose { kPnp, kProcrustes, kMatches };
 const char* relative_pose_name(RelativePose p);
 
 // One direction (a, b) of a pair.
 struct DirectedPnp {
-  bool ok = false;                   // PnP succeeded
+  bool ok = false;                   // PnP succeeded (kMatches: the pose from matches did)
   core::Rigid3d cam_b_from_cam_a;    // the direction's pose (from pose_from)
   core::Rigid3d pnp_cam_b_from_cam_a;  // PnP's own pose (ok only)
-  int num_correspondences = 0;
+  int num_correspondences = 0;       // kMatches: the matches
   int num_inliers = 0;
   double mean_confidence = 0.0;      // of views a and b over their masks (all pixels without)
   std::string failure;
@@ -53,6 +59,11 @@ DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera
 // Step 2 for direction (a, b), given the predictions of both orders; no-op when PnP failed.
 void align_direction(DirectedPnp& d, const PairPointmaps& ab, const PairPointmaps& ba,
                      const std::vector<uint8_t>& mask_b);
+
+// Step 2': direction (a, b) from the matching head; ab and ba must carry descriptors.
+DirectedPnp match_direction(const PairPointmaps& ab, const PairPointmaps& ba, const std::vector<uint8_t>& mask_a,
+                            const std::vector<uint8_t>& mask_b, const MatchOptions& matching,
+                            const MatchPoseOptions& pose);
 
 // Step 3.
 struct PairMeasurement {

@@ -22,6 +22,8 @@ void InferOptions::check() const {
   if (!(relative_confidence >= 0.0 && relative_confidence < 1.0))
     core::throw_input_error("relative_confidence: expected in [0, 1), got {}", relative_confidence);
   pnp.check();
+  matching.check();
+  match_pose.check();
   filter.check();
   global.rotation.check();
   global.translation.check();
@@ -158,9 +160,18 @@ void measure_edges(Run& run) {
   // kProcrustes: a direction's pointmaps wait here until its reverse is handled (both
   // directions of a pair are queued together, so this holds at most a batch).
   PointmapsByPair waiting;
+  const bool by_matches = options.relative_pose == RelativePose::kMatches;
   auto handle = [&](const Directed& d, const PairPointmaps& pm) {
-    pnp[d] = measure_direction(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
-    if (options.relative_pose == RelativePose::kProcrustes) {
+    if (by_matches) {
+      if (!pm.has_descriptors())
+        core::throw_input_error("infer: --relative-pose matches needs a model with a matching head (desc_dim > 0); "
+                                "the pointmaps from the {} have no descriptors",
+                                run.source.name());
+      pnp[d] = DirectedPnp{};  // measured below once its reverse is here
+    } else {
+      pnp[d] = measure_direction(pm, result.camera(d.second), masks[d.first], masks[d.second], options.pnp);
+    }
+    if (options.relative_pose != RelativePose::kPnp) {
       const Directed rev{d.second, d.first};
       if (pnp.count(rev)) {
         auto w = waiting.find(rev);
@@ -168,8 +179,14 @@ void measure_edges(Run& run) {
         if (!other)
           if (auto a = run.adjacent.find(rev); a != run.adjacent.end()) other = &a->second;
         HOST3R_CHECK(other != nullptr);
-        align_direction(pnp[d], pm, *other, masks[d.second]);
-        align_direction(pnp[rev], *other, pm, masks[rev.second]);
+        if (by_matches) {
+          pnp[d] = match_direction(pm, *other, masks[d.first], masks[d.second], options.matching, options.match_pose);
+          pnp[rev] =
+              match_direction(*other, pm, masks[rev.first], masks[rev.second], options.matching, options.match_pose);
+        } else {
+          align_direction(pnp[d], pm, *other, masks[d.second]);
+          align_direction(pnp[rev], *other, pm, masks[rev.second]);
+        }
         if (w != waiting.end()) waiting.erase(w);
       } else if (!run.adjacent.count(d)) {
         waiting.emplace(d, pm);
@@ -212,7 +229,8 @@ void measure_edges(Run& run) {
     e.num_inliers = d.ok ? d.num_inliers : 0;
     e.inlier_ratio = d.num_correspondences > 0 ? static_cast<double>(e.num_inliers) / d.num_correspondences : 0.0;
     e.mean_confidence = d.mean_confidence;
-    if (!d.ok) rec.drop_reason = "PnP failed both ways: " + rec.forward.failure;
+    if (!d.ok)
+      rec.drop_reason = (by_matches ? "pose from matches failed both ways: " : "PnP failed both ways: ") + rec.forward.failure;
     result.edges.push_back(std::move(rec));
   }
 }
@@ -288,10 +306,15 @@ void depth_maps(Run& run) {
       if (known != run.pnp.end()) {
         d = known->second;
       } else {
-        d = measure_direction(it->second, result.camera(g), masks[f], masks[g], options.pnp);
-        if (options.relative_pose == RelativePose::kProcrustes)
-          if (auto rev = run.adjacent.find({g, f}); rev != run.adjacent.end())
+        auto rev = run.adjacent.find({g, f});
+        if (options.relative_pose == RelativePose::kMatches) {
+          if (rev != run.adjacent.end())
+            d = match_direction(it->second, rev->second, masks[f], masks[g], options.matching, options.match_pose);
+        } else {
+          d = measure_direction(it->second, result.camera(g), masks[f], masks[g], options.pnp);
+          if (options.relative_pose == RelativePose::kProcrustes && rev != run.adjacent.end())
             align_direction(d, it->second, rev->second, masks[g]);
+        }
       }
       const double t_pair = d.cam_b_from_cam_a.translation.norm();
       if (!d.ok || !(t_pair > 0.0)) continue;

@@ -13,8 +13,9 @@
 //     adjacent predictions are kept for stage 2 and for the depth maps (not recomputed).
 //  2. Edges: each selected pair (i, j) goes through the source in both directions (batched)
 //     and is measured by the pair rule of infer/pair_measurement.h (PnP per direction with
-//     camera b's focal, inside b's mask; 3-D alignment with relative_pose = kProcrustes; the
-//     mean of both directions with direction = kMean). (bench/e2e, phase-3 step-41,000 model:
+//     camera b's focal, inside b's mask; 3-D alignment with relative_pose = kProcrustes; with
+//     kMatches instead the matching head's matches inside both masks and each view's own
+//     pointmap, no PnP; the mean of both directions with direction = kMean). (bench/e2e, phase-3 step-41,000 model:
 //     the mean's median edge rotation error was 47.5 / 44.1 / 79.9 deg on three sequences,
 //     49.4 / 56.7 / 88.2 kBest.)
 //  3. Edge filter (replaces the paper's learned pair classifier; the network's own outputs):
@@ -71,6 +72,8 @@ struct InferOptions {
   RelativePose relative_pose = RelativePose::kProcrustes;
   int batch_size = 8;          // directed pairs per forward pass
   PnpOptions pnp;
+  MatchOptions matching;       // kMatches
+  MatchPoseOptions match_pose; // kMatches
   EdgeFilterOptions filter;
   double relative_confidence = 0.5;  // see stage 3; 0 = off
   GlobalPoseOptions global;

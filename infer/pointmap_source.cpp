@@ -44,10 +44,31 @@ std::vector<PairPointmaps> NetworkPointmaps::predict(const std::vector<std::pair
   const nn::PairOutput res = net_.infer(nn::concat(a, 0), nn::concat(b, 0));
   const nn::Tensor p1 = res.view1.pts3d.contiguous(), c1 = res.view1.conf.contiguous();
   const nn::Tensor p2 = res.view2.pts3d.contiguous(), c2 = res.view2.conf.contiguous();
+  const bool desc = res.view1.desc.defined();
+  const nn::Tensor d1 = desc ? res.view1.desc.contiguous() : nn::Tensor(), d2 = desc ? res.view2.desc.contiguous() : nn::Tensor();
+  const bool dconf = desc && res.view1.desc_conf.defined();
+  const nn::Tensor q1 = dconf ? res.view1.desc_conf.contiguous() : nn::Tensor();
+  const nn::Tensor q2 = dconf ? res.view2.desc_conf.contiguous() : nn::Tensor();
+  const size_t npix = static_cast<size_t>(width_) * height_;
+  auto descriptors = [&](const nn::Tensor& d, const nn::Tensor& q, size_t k) {
+    DescriptorMap m;
+    m.width = width_;
+    m.height = height_;
+    m.dim = static_cast<int>(d.size(3));
+    const float* pd = d.data() + k * npix * static_cast<size_t>(m.dim);
+    m.desc.assign(pd, pd + npix * static_cast<size_t>(m.dim));
+    if (q.defined()) m.conf.assign(q.data() + k * npix, q.data() + (k + 1) * npix);
+    return m;
+  };
   for (size_t k = 0; k < pairs.size(); ++k) {
     const auto kb = static_cast<int64_t>(k);
-    out.push_back({pointmap_of(p1, kb, width_, height_), conf_of(c1, kb, width_, height_),
-                   pointmap_of(p2, kb, width_, height_), conf_of(c2, kb, width_, height_)});
+    PairPointmaps pm{pointmap_of(p1, kb, width_, height_), conf_of(c1, kb, width_, height_),
+                     pointmap_of(p2, kb, width_, height_), conf_of(c2, kb, width_, height_), {}, {}};
+    if (desc) {
+      pm.desc_a = descriptors(d1, q1, k);
+      pm.desc_b = descriptors(d2, q2, k);
+    }
+    out.push_back(std::move(pm));
   }
   return out;
 }
@@ -74,7 +95,7 @@ std::vector<PairPointmaps> DepthPointmaps::predict(const std::vector<std::pair<i
   for (auto [a, b] : pairs) {
     out.push_back({own_[a], conf(valid_[a]),
                    core::pointmap_in_other_view(own_[b], cam_from_world_[b], cam_from_world_[a], valid_[b]),
-                   conf(valid_[b])});
+                   conf(valid_[b]), {}, {}});
   }
   return out;
 }

@@ -375,6 +375,83 @@ TEST(InferPipeline, ProcrustesPoseNeedsNoFocal) {
   EXPECT_GT(worst_pnp, 10.0 * worst_procrustes);
 }
 
+// Ground-truth pointmaps of the sphere with "oracle" descriptors: each pixel's unit outward
+// normal (X_world - centre) / |X_world - centre|, so the largest dot product is the nearest
+// surface point and the matching head's route sees correct matches up to the pixel grid. The
+// cross-view pointmap is replaced by garbage: kMatches must not use it.
+class OracleDescriptors final : public PointmapSource {
+ public:
+  OracleDescriptors(DepthPointmaps& gt, std::vector<core::Rigid3d> cams, Eigen::Vector3d centre)
+      : gt_(gt), cams_(std::move(cams)), centre_(centre) {}
+  int width() const override { return gt_.width(); }
+  int height() const override { return gt_.height(); }
+  Eigen::Vector2d principal_point() const override { return gt_.principal_point(); }
+  std::vector<uint8_t> focal_mask(int frame) const override { return gt_.focal_mask(frame); }
+  const char* name() const override { return "oracle descriptors"; }
+  std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override {
+    std::vector<PairPointmaps> out = gt_.predict(pairs);
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      PairPointmaps& pm = out[k];
+      const core::Rigid3d world_from_a = cams_[size_t(pairs[k].first)].inverse();
+      pm.desc_a = describe(pm.pts_a, world_from_a);
+      pm.desc_b = describe(pm.pts_b_in_a, world_from_a);
+      for (float& x : pm.pts_b_in_a.xyz) x = x * 3.0f + 1.0f;
+    }
+    return out;
+  }
+
+ private:
+  DescriptorMap describe(const core::Pointmap& pts, const core::Rigid3d& world_from_cam) const {
+    DescriptorMap d{pts.width, pts.height, 3, std::vector<float>(3 * pts.num_pixels(), 0.0f), {}};
+    for (size_t p = 0; p < pts.num_pixels(); ++p) {
+      const Eigen::Vector3d x(pts.xyz[3 * p], pts.xyz[3 * p + 1], pts.xyz[3 * p + 2]);
+      if (!(x.z() > 0)) continue;
+      const Eigen::Vector3d n = (world_from_cam * x - centre_).normalized();
+      for (int c = 0; c < 3; ++c) d.desc[3 * p + size_t(c)] = float(n[c]);
+    }
+    return d;
+  }
+  DepthPointmaps& gt_;
+  std::vector<core::Rigid3d> cams_;
+  Eigen::Vector3d centre_;
+};
+
+TEST(InferPipeline, MatchesPoseFromOracleDescriptors) {
+  const Eigen::Vector3d centre(0.01, 0.02, -0.01);
+  const OrbitSphere o = orbit_sphere(4, 13, centre);
+  DepthPointmaps gt(o.depths, std::vector<core::PinholeCamera>(o.cams.size(), o.cam), o.cams);
+  OracleDescriptors source(gt, o.cams, centre);
+  InferOptions options;
+  options.progress = false;
+  options.relative_pose = RelativePose::kMatches;
+  options.matching.stride = 2;
+  std::vector<std::vector<uint8_t>> masks;
+  for (const auto& d : o.depths) {
+    std::vector<uint8_t> m(d.size());
+    for (size_t p = 0; p < d.size(); ++p) m[p] = d[p] > 0 ? 1 : 0;
+    masks.push_back(std::move(m));
+  }
+  const InferResult r = run_inference(source, masks, options);
+  ASSERT_EQ(r.edges.size(), 6u);
+  int measured = 0;
+  for (const EdgeRecord& e : r.edges) {
+    if (!e.forward.ok) continue;  // pairs seeing too little of the same side of the sphere
+    ++measured;
+    EXPECT_EQ(e.forward.pose_from, RelativePose::kMatches);
+    EXPECT_GE(e.forward.num_inliers, options.match_pose.min_inliers);
+    const core::Rigid3d truth = o.cams[e.i] * o.cams[e.j].inverse();
+    EXPECT_LT(core::rotation_distance(e.edge.cam_i_from_cam_j, truth) * 180.0 / M_PI, 2.0) << e.i << "-" << e.j;
+  }
+  EXPECT_GE(measured, 3);
+  // Pointmaps without descriptors: a clear error.
+  try {
+    run_inference(gt, masks, options);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs a model with a matching head"), std::string::npos) << e.what();
+  }
+}
+
 TEST(HandObjectCrop, CentredAspectKeptAndTheUnionInside) {
   // Two 160x120 masks with blobs on either side of the centre: the crop holds their union.
   core::ImageU8 a(160, 120, 1), b(160, 120, 1);

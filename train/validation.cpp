@@ -203,27 +203,41 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     for (const Correspondence& c : gt) gt_pairs.emplace_back(c.pixel1, c.pixel2);
     rot_gtm.push_back(pose_from_matches(p, pr1, pr1 + 3 * n, gt_pairs, {}).rotation);
     if (out.view1.desc.defined()) {
+      // Both orders' descriptors, as `host3r infer --relative-pose matches` measures a pair.
       const nn::Tensor d1 = out.view1.desc.contiguous(), d2 = out.view2.desc.contiguous();
       const nn::Tensor q1 = out.view1.desc_conf.defined() ? out.view1.desc_conf.contiguous() : nn::Tensor();
       const nn::Tensor q2 = out.view2.desc_conf.defined() ? out.view2.desc_conf.contiguous() : nn::Tensor();
-      const std::vector<infer::PixelMatch> m = infer::reciprocal_matches(
-          descriptor_map(d1, q1, 0), descriptor_map(d2, q2, 0), p.valid1, p.valid2, infer::MatchOptions{4, 10});
-      std::vector<int> gt_of(size_t(n), -1);
-      for (const Correspondence& c : gt) gt_of[size_t(c.pixel1)] = c.pixel2;
-      std::vector<std::pair<int, int>> pairs;
-      std::vector<double> weights;
-      int correct = 0;
-      for (const infer::PixelMatch& x : m) {
-        pairs.emplace_back(x.pixel_a, x.pixel_b);
-        weights.push_back(x.confidence);
-        const int g = gt_of[size_t(x.pixel_a)];
-        if (g >= 0 && std::abs(g % w - x.pixel_b % w) <= 2 && std::abs(g / w - x.pixel_b / w) <= 2) ++correct;
+      infer::PairPointmaps ab = directed(pr1, pr2, c2, w, h), ba = directed(pr1 + 3 * n, pr2 + 3 * n, c2 + n, w, h);
+      ab.desc_a = descriptor_map(d1, q1, 0);
+      ab.desc_b = descriptor_map(d2, q2, 0);
+      ba.desc_a = descriptor_map(d1, q1, 1);
+      ba.desc_b = descriptor_map(d2, q2, 1);
+      const infer::MatchOptions match_options;
+      const infer::MatchPoseOptions pose_options;
+      const infer::DirectedPnp forward = infer::match_direction(ab, ba, p.valid1, p.valid2, match_options, pose_options);
+      const infer::DirectedPnp backward = infer::match_direction(ba, ab, p.valid2, p.valid1, match_options, pose_options);
+      const infer::PairMeasurement pm = infer::measure_pair(forward, backward, infer::EdgeDirection::kMean);
+      MatchPoseErrors e;
+      if (pm.ok) {
+        const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
+        e.rotation = core::rad_to_deg(core::so3::geodesic_distance(pm.cam_i_from_cam_j.rotation, r_gt));
+        e.translation = angle_deg(pm.cam_i_from_cam_j.translation, p.cam1_from_cam2.topRightCorner<3, 1>());
+        e.angle = angle_of_deg(pm.cam_i_from_cam_j.rotation);
       }
-      const MatchPoseErrors e = pose_from_matches(p, pr1, pr1 + 3 * n, pairs, weights);
       rot_m.push_back(e.rotation);
       trans_m.push_back(e.translation);
       const double gt_angle = angle_of_deg(p.cam1_from_cam2.topLeftCorner<3, 3>());
       if (gt_angle >= 5.0 && e.angle >= 0.0) scale_m.push_back(e.angle / gt_angle);
+      // Precision of order (A, B)'s matches against the ground truth.
+      const std::vector<infer::PixelMatch> m =
+          infer::reciprocal_matches(ab.desc_a, ab.desc_b, p.valid1, p.valid2, match_options);
+      std::vector<int> gt_of(size_t(n), -1);
+      for (const Correspondence& c : gt) gt_of[size_t(c.pixel1)] = c.pixel2;
+      int correct = 0;
+      for (const infer::PixelMatch& x : m) {
+        const int g = gt_of[size_t(x.pixel_a)];
+        if (g >= 0 && std::abs(g % w - x.pixel_b % w) <= 2 && std::abs(g / w - x.pixel_b / w) <= 2) ++correct;
+      }
       match_count += double(m.size());
       match_precision += m.empty() ? 0.0 : double(correct) / double(m.size());
       ++r.matching_pairs;

@@ -5,13 +5,16 @@
 #   held-out pairs (train --eval-only on --val): all rotations and pairs <= 60 deg apart:
 #     median rotation error as infer measures a pair (3-D alignment, both directions), share
 #     under 15 deg, rotation scale (estimated / true angle), pointmap error;
+#   the same pairs' pose from ground-truth matches with the own-view pointmaps (the bound of
+#     the matches route) and, for a model with a matching head, from its matches;
 #   tuning sequences (datagen sequence seeds 2001.., not bench/e2e's 1001..): RRE and
-#     @30cm&30deg of `host3r infer` + `host3r eval run` with the variant's model.
+#     @30cm&30deg of `host3r infer --relative-pose R` + `host3r eval run` with the variant's
+#     model (R = --relative-pose, default procrustes; matches for a matching-head variant).
 # Rows are appended to OUT/rows.md (Markdown) and OUT/rows.jsonl; the run folder is
 # OUT/NAME/run (resumable: the same command continues a killed variant).
 #   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
-#       [--tuning K] [--frames F] [--host3r EXE] [--out DIR]
+#       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--host3r EXE] [--out DIR]
 # --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
 # none) is only a safety bound: a variant stopped by it is marked "(time bound)" in its row.
 # Read every difference against the baseline's seed-to-seed spread: run the baseline with two
@@ -30,6 +33,7 @@ max_minutes=0
 tuning=2
 frames=60
 out=recipes_out
+relative_pose=procrustes
 sets=()
 command_line="$*"
 while [ $# -gt 0 ]; do
@@ -47,7 +51,8 @@ while [ $# -gt 0 ]; do
     --frames) frames=$2; shift 2 ;;
     --host3r) host3r=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --relative-pose) relative_pose=$2; shift 2 ;;
+    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -93,25 +98,26 @@ for ((i = 0; i < tuning; i++)); do
   fi
   echo "== $name: infer seq_$s"
   "$host3r" infer --frames "$seqdir/rgb" --masks "$seqdir/mask" --weights "$model" --num-frames "$frames" \
-    --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
+    --relative-pose "$relative_pose" --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
   seq_args+=(--sequence "$seqdir" --name "seq_$s" --est "$dir/infer/seq_$s")
 done
 if [ "$tuning" -gt 0 ]; then
   "$host3r" eval run "${seq_args[@]}" --method "$name" --out "$dir/eval" > "$dir/eval.log" 2>&1
 fi
 
-python3 - "$dir" "$name" "$last_step" "$steps" "$train_s" "$tuning" "$out" "$command_line" <<'EOF'
+python3 - "$dir" "$name" "$last_step" "$steps" "$train_s" "$tuning" "$out" "$command_line" "$relative_pose" <<'EOF'
 import json, os, sys
-d, name, last, steps, train_s, tuning, out, cmd = sys.argv[1:]
+d, name, last, steps, train_s, tuning, out, cmd, relative_pose = sys.argv[1:]
 def val(f):
     with open(os.path.join(d, f)) as fh:
         return json.loads(fh.read())
 a, b = val("val_all.json"), val("val_60.json")
+keys = ("rotation_procrustes_median_deg", "rotation_procrustes_under_15", "rotation_procrustes_scale",
+        "pointmap_error_mm", "rotation_gt_matches_median_deg", "rotation_matches_median_deg",
+        "rotation_matches_under_15", "match_precision", "matching_pairs")
 row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": int(train_s), "command": cmd,
-       "all": {k: a[k] for k in ("rotation_procrustes_median_deg", "rotation_procrustes_under_15",
-                                 "rotation_procrustes_scale", "pointmap_error_mm")},
-       "le60": {k: b[k] for k in ("rotation_procrustes_median_deg", "rotation_procrustes_under_15",
-                                  "rotation_procrustes_scale", "pointmap_error_mm")}}
+       "relative_pose": relative_pose,
+       "all": {k: a.get(k, 0) for k in keys}, "le60": {k: b.get(k, 0) for k in keys}}
 if int(tuning) > 0:
     agg = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["aggregate"]
     row["tuning"] = {"rre_mean_deg": agg["rre_mean_deg"], "at30_percent": agg["score_at_30deg_30cm_percent"]}
@@ -123,10 +129,15 @@ for part in ("all", "le60"):
     r = row[part]
     cells += [f"{r['rotation_procrustes_median_deg']:.1f}", f"{100 * r['rotation_procrustes_under_15']:.1f}",
               f"{r['rotation_procrustes_scale']:.2f}", f"{r['pointmap_error_mm']:.1f}"]
+r = row["all"]
+cells += [f"{r['rotation_gt_matches_median_deg']:.1f}"]
+cells += ([f"{r['rotation_matches_median_deg']:.1f} / {100 * r['rotation_matches_under_15']:.1f}",
+           f"{100 * r['match_precision']:.1f}"] if r["matching_pairs"] else ["-", "-"])
 t = row.get("tuning")
-cells += [f"{t['rre_mean_deg']:.1f}", f"{t['at30_percent']:.1f}"] if t else ["", ""]
+cells += [relative_pose, f"{t['rre_mean_deg']:.1f}", f"{t['at30_percent']:.1f}"] if t else [relative_pose, "", ""]
 header = ("| variant | steps | train min | all: median deg | all: % < 15 | all: scale | all: mm | "
-          "<=60: median deg | <=60: % < 15 | <=60: scale | <=60: mm | tuning RRE deg | tuning @30 % |")
+          "<=60: median deg | <=60: % < 15 | <=60: scale | <=60: mm | all: GT-match bound deg | "
+          "all: matches deg / % < 15 | match precision % | tuning pose | tuning RRE deg | tuning @30 % |")
 md = os.path.join(out, "rows.md")
 new = not os.path.exists(md)
 with open(md, "a") as fh:
