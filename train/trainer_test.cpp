@@ -91,6 +91,61 @@ TEST_F(TrainerTest, ResumeAfterKillContinuesBitIdentically) {
   EXPECT_TRUE(fs::exists(root_ / "whole" / "curves_loss.svg"));
 }
 
+// A model with a matching head: the matching loss is trained and logged, its config keys are
+// saved with the run, a kill + resume continues bit-identically, validation reports the
+// matches route, and a file without the head (a DUSt3R-style model) can start the run.
+TEST_F(TrainerTest, MatchingHeadTrainsLogsResumesAndStartsFromAModelWithoutHead) {
+  TrainConfig c = config();
+  c.model = std::string(HOST3R_TEST_SOURCE_DIR) + "/configs/model/tiny_match.yaml";
+  c.data.matches_per_pair = 64;
+  c.optim.matching_weight = 0.5;
+  c.optim.matching_temperature = 0.1;
+  c.optim.matching_alpha = 2.0;
+  const TrainSummary whole = run_training(c, inputs("match_whole"));
+  EXPECT_EQ(whole.last_step, 6);
+  const TrainConfig saved = core::load_config<TrainConfig>(root_ / "match_whole" / "train_config.yaml");
+  EXPECT_EQ(saved.data.matches_per_pair, 64);
+  EXPECT_DOUBLE_EQ(saved.optim.matching_weight, 0.5);
+  EXPECT_DOUBLE_EQ(saved.optim.matching_temperature, 0.1);
+  EXPECT_DOUBLE_EQ(saved.optim.matching_alpha, 2.0);
+  EXPECT_EQ(model_config_from_file(root_ / "match_whole" / "model.safetensors").desc_dim, 8);
+  std::istringstream log(bytes(root_ / "match_whole" / "log.jsonl"));
+  std::string line;
+  int with_matching = 0;
+  while (std::getline(log, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j["type"] == "train" && j.contains("matching")) {
+      ++with_matching;
+      EXPECT_GT(j["matching"].get<double>(), 0.0);
+    }
+  }
+  EXPECT_EQ(with_matching, 6);
+
+  TrainInputs killed = inputs("match_killed");
+  killed.after_step = [](int64_t step) { return step < 4; };
+  run_training(c, killed);
+  TrainInputs resumed = inputs("match_killed");
+  resumed.resume = true;
+  run_training(c, resumed);
+  EXPECT_EQ(bytes(root_ / "match_whole" / "checkpoints" / "step_00000006" / "model.safetensors"),
+            bytes(root_ / "match_killed" / "checkpoints" / "step_00000006" / "model.safetensors"));
+
+  // Validation with the head reports the matches route.
+  TrainInputs with_val = inputs("match_val");
+  with_val.val_dir = root_ / "val";
+  const TrainSummary v = run_training(c, with_val);
+  ASSERT_TRUE(v.validation.has_value());
+  EXPECT_EQ(v.validation->matching_pairs, 2);
+  EXPECT_GE(v.validation->match_precision, 0.0);
+
+  // Start from a model without a matching head (the plain tiny model of another run).
+  const TrainSummary plain = run_training(config(), inputs("match_plain"));
+  EXPECT_EQ(plain.last_step, 6);
+  TrainConfig from_plain = c;
+  from_plain.init = (root_ / "match_plain" / "model.safetensors").string();
+  EXPECT_EQ(run_training(from_plain, inputs("match_from_plain")).last_step, 6);
+}
+
 TEST_F(TrainerTest, NanBatchIsSkipped) {
   TrainInputs in = inputs("nan");
   in.on_batch = [](Batch& b) {
