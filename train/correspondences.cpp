@@ -64,6 +64,27 @@ std::vector<Correspondence> sample_correspondences(std::vector<Correspondence> a
   return all;
 }
 
+std::vector<Correspondence> sample_correspondences_per_cell(std::vector<Correspondence> all, int width, int patch,
+                                                            int n, core::Rng& rng) {
+  HOST3R_CHECK(width > 0 && patch > 0 && n >= 0);
+  for (int64_t i = int64_t(all.size()) - 1; i > 0; --i) std::swap(all[size_t(i)], all[size_t(rng.uniform_int(0, i))]);
+  const int cells_x = (width + patch - 1) / patch;
+  auto cell = [&](int32_t pixel) { return (pixel / width) / patch * cells_x + (pixel % width) / patch; };
+  std::vector<int> used1, used2;
+  std::vector<Correspondence> out;
+  for (const Correspondence& c : all) {
+    if (int(out.size()) >= n) break;
+    const int a = cell(c.pixel1), b = cell(c.pixel2);
+    if (std::find(used1.begin(), used1.end(), a) != used1.end() || std::find(used2.begin(), used2.end(), b) != used2.end())
+      continue;
+    used1.push_back(a);
+    used2.push_back(b);
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end(), [](const Correspondence& a, const Correspondence& b) { return a.pixel1 < b.pixel1; });
+  return out;
+}
+
 std::vector<Correspondence> swapped(const std::vector<Correspondence>& matches) {
   std::vector<Correspondence> out;
   out.reserve(matches.size());

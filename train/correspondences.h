@@ -31,6 +31,13 @@ std::vector<Correspondence> ground_truth_correspondences(const PairSample& pair,
 // ascending pixel1 order.
 std::vector<Correspondence> sample_correspondences(std::vector<Correspondence> all, int n, core::Rng& rng);
 
+// At most one match per patch x patch cell of each view (cells of the W-wide pixel grid), drawn
+// in a uniformly random order and kept while both cells are free, then at most n of them, in
+// ascending pixel1 order: the InfoNCE negatives of a match then never share its cell, so the
+// loss asks for descriptors that tell cells (tokens) apart, not the pixels inside one.
+std::vector<Correspondence> sample_correspondences_per_cell(std::vector<Correspondence> all, int width, int patch,
+                                                            int n, core::Rng& rng);
+
 // The same matches for the pair in the other order (PairSample::swapped()).
 std::vector<Correspondence> swapped(const std::vector<Correspondence>& matches);
 

@@ -84,6 +84,23 @@ TEST(Correspondences, SamplingIsUniqueSortedAndBounded) {
   EXPECT_EQ(sample_correspondences(all, 1000, rng3), all);
 }
 
+TEST(Correspondences, PerCellSamplingKeepsOneMatchPerCellOfEachView) {
+  const std::vector<Correspondence> all = ground_truth_correspondences(plane_pair());
+  core::Rng rng(3);
+  const std::vector<Correspondence> some = sample_correspondences_per_cell(all, 8, 4, 100, rng);
+  // 8 x 6 pixels in 4 x 4 cells: 2 x 2 cells per view, so at most 4 matches.
+  ASSERT_GE(some.size(), 2u);
+  ASSERT_LE(some.size(), 4u);
+  std::set<int> cells1, cells2;
+  for (const Correspondence& c : some) {
+    EXPECT_NE(std::find(all.begin(), all.end(), c), all.end());
+    EXPECT_TRUE(cells1.insert((c.pixel1 / 8) / 4 * 2 + (c.pixel1 % 8) / 4).second);
+    EXPECT_TRUE(cells2.insert((c.pixel2 / 8) / 4 * 2 + (c.pixel2 % 8) / 4).second);
+  }
+  core::Rng rng1(3);
+  EXPECT_EQ(sample_correspondences_per_cell(all, 8, 4, 1, rng1).size(), 1u);
+}
+
 // On the analytic ellipsoid shards: every match reprojects within half a pixel on each axis,
 // passes the depth test, is one-to-one, and lies on the side of the (convex) surface that
 // faces camera 2 - a pixel occluded in view 2 by the ellipsoid itself is never matched. At the

@@ -30,6 +30,7 @@ void DataOptions::check() const {
     if (r[0] < 16 || r[1] < 16 || r[0] % 16 != 0 || r[1] % 16 != 0)
       core::throw_input_error("data.resolutions: sizes must be multiples of 16 (>= 16), got [{}, {}]", r[0], r[1]);
   if (matches_per_pair < 1) core::throw_input_error("data.matches_per_pair must be >= 1, got {}", matches_per_pair);
+  if (match_cell < 0) core::throw_input_error("data.match_cell must be >= 0, got {}", match_cell);
   if (!(max_zoom >= 1.0 && max_zoom <= 4.0)) core::throw_input_error("data.max_zoom must be in [1, 4], got {}", max_zoom);
   nn::parse_crop_mode(crop, "data.crop");
   if (!(crop_margin >= 0.0 && crop_margin < 0.5))
@@ -481,7 +482,12 @@ std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, in
     const int64_t g = (int64_t(micro) * world + rank) * pairs + k;
     core::Rng rng = step_rng.substream(uint64_t(1 + g));
     PairSample p = sampler.draw(rng, res, true);
-    if (with_matches) p.matches = sample_correspondences(ground_truth_correspondences(p), sampler.options().matches_per_pair, rng);
+    if (with_matches) {
+      const DataOptions& o = sampler.options();
+      p.matches = o.match_cell > 0 ? sample_correspondences_per_cell(ground_truth_correspondences(p), p.width,
+                                                                      o.match_cell, o.matches_per_pair, rng)
+                                   : sample_correspondences(ground_truth_correspondences(p), o.matches_per_pair, rng);
+    }
     if (symmetrize) {
       PairSample q = p.swapped();
       out.push_back(std::move(p));

@@ -48,6 +48,9 @@ struct DataOptions {
   // head's loss; used only when the model has a matching head (MASt3R: 8192 at 512 x 384, the
   // same share of pixels at 128 x 96 is 512).
   int matches_per_pair = 512;
+  // 0: matches sampled uniformly over pixels (MASt3R); > 0: at most one per match_cell x
+  // match_cell cell of each view (train/correspondences.h), e.g. the patch size.
+  int match_cell = 0;
   int prefetch_batches = 3; // batches prepared ahead by the loader thread (the memory bound)
 
   template <typename V>
@@ -68,6 +71,7 @@ struct DataOptions {
     v("hue", hue, "colour jitter: hue shift range +-, turns");
     v("symmetrize", symmetrize, "both orders of each pair in a batch");
     v("matches_per_pair", matches_per_pair, "GT correspondences sampled per pair for the matching loss (matching head only)");
+    v("match_cell", match_cell, "0 = sample matches over pixels; N = at most one match per N x N cell of each view");
     v("prefetch_batches", prefetch_batches, "batches prepared ahead (memory bound)");
   }
   void check() const;
