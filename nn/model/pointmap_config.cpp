@@ -39,6 +39,8 @@ void PointmapNetConfig::check() const {
   }
   if (desc_dim < 0) core::throw_input_error("desc_dim must be 0 (no matching head) or positive, got {}", desc_dim);
   if (desc_dim > 0) positive("desc_mlp_ratio", desc_mlp_ratio);
+  if (desc_subgrid < 0 || (desc_subgrid > 0 && patch_size % desc_subgrid != 0))
+    core::throw_input_error("desc_subgrid must be 0 or divide patch_size {}, got {}", patch_size, desc_subgrid);
   if (!(rope_base > 0)) core::throw_input_error("rope_base must be positive, got {}", rope_base);
   if (image_size <= 0 || image_size % patch_size != 0) {
     core::throw_input_error("image_size must be a positive multiple of patch_size {}, got {}", patch_size, image_size);

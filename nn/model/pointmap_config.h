@@ -45,6 +45,11 @@ struct PointmapNetConfig {
   int64_t desc_dim = 0;
   bool desc_conf = true;
   int64_t desc_mlp_ratio = 4;  // hidden width / (enc_dim + dec_dim); MASt3R: 4
+  // Sub-grid of descriptors per token: the MLP gives (d + c) x s x s values per token,
+  // pixel-shuffled by s, then bilinearly upsampled by patch_size / s to the image (s must
+  // divide patch_size). 0 = patch_size (MASt3R: one descriptor per pixel from the MLP).
+  int64_t desc_subgrid = 0;
+  int64_t desc_shuffle() const { return desc_subgrid > 0 ? desc_subgrid : patch_size; }
   // Input pipeline.
   ResizeMode resize = ResizeMode::kLongSide;
   int image_size = 512;
@@ -67,6 +72,7 @@ struct PointmapNetConfig {
     v("desc_dim", desc_dim, "matching-head descriptor dimension (0 = no matching head; MASt3R: 24)");
     v("desc_conf", desc_conf, "matching head also predicts a descriptor confidence");
     v("desc_mlp_ratio", desc_mlp_ratio, "matching-head MLP hidden width / (enc_dim + dec_dim)");
+    v("desc_subgrid", desc_subgrid, "descriptors per token side before bilinear upsampling (0 = patch_size, MASt3R)");
     v("resize", resize, "long_side (512 models) | short_side (224 models)");
     v("image_size", image_size, "target long side (long_side) or crop size (short_side), pixels");
   }

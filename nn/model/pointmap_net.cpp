@@ -118,7 +118,8 @@ std::vector<WeightSpec> weight_table(const PointmapNetConfig& c) {
       const int64_t in = c.enc_dim + c.dec_dim, hidden = c.desc_mlp_ratio * in;
       const std::string m = std::string(h) + ".head_local_features";
       add_linear(t, m + ".fc1", hidden, in);
-      add_linear(t, m + ".fc2", (c.desc_dim + (c.desc_conf ? 1 : 0)) * p * p, hidden);
+      const int64_t sg = c.desc_shuffle();
+      add_linear(t, m + ".fc2", (c.desc_dim + (c.desc_conf ? 1 : 0)) * sg * sg, hidden);
     }
   }
   return t;
@@ -328,8 +329,11 @@ Tensor PointmapNet::local_features(int view, const Tensor& enc_tokens, const Ten
   const std::string m = std::string(view == 1 ? "downstream_head1" : "downstream_head2") + ".head_local_features";
   const Tensor x = concat({enc_tokens, dec_tokens}, 2);
   const Tensor feat = linear(gelu(linear(x, p(m + ".fc1.weight"), p(m + ".fc1.bias"))), p(m + ".fc2.weight"),
-                             p(m + ".fc2.bias"));  // [B, N, (d + c) p^2]
-  return pixel_shuffle(tokens_to_map(feat, gh, gw), config_.patch_size);
+                             p(m + ".fc2.bias"));  // [B, N, (d + c) s^2]
+  const int64_t sg = config_.desc_shuffle(), ps = config_.patch_size;
+  const Tensor map = pixel_shuffle(tokens_to_map(feat, gh, gw), sg);
+  if (sg == ps) return map;
+  return upsample_bilinear(map, gh * ps, gw * ps, false);
 }
 
 void PointmapNet::describe(const Tensor& raw, ViewOutput& out) const {

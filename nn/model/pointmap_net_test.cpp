@@ -292,6 +292,18 @@ TEST(PointmapNet, MatchingHeadLayoutOutputsAndGradients) {
   EXPECT_EQ(p.view1.desc.shape(), (Dims{2, 32, 48, 6}));
   EXPECT_FALSE(p.view1.desc_conf.defined());
   EXPECT_EQ(plain.param("downstream_head1.head_local_features.fc2.weight").shape(), (Dims{6 * 256, 2 * in}));
+  // desc_subgrid 1: one descriptor per token, bilinearly upsampled to the pixels.
+  c.desc_conf = true;
+  c.desc_subgrid = 1;
+  PointmapNet coarse(c);
+  EXPECT_EQ(coarse.param("downstream_head1.head_local_features.fc2.weight").shape(), (Dims{7, 2 * in}));
+  coarse.init_vit(rng);
+  const PairOutput co = coarse.infer(a, b);
+  EXPECT_EQ(co.view2.desc.shape(), (Dims{2, 32, 48, 6}));
+  EXPECT_EQ(co.view2.desc_conf.shape(), (Dims{2, 32, 48}));
+  c.desc_subgrid = 3;  // does not divide 16
+  EXPECT_THROW(c.check(), core::InputError);
+  c.desc_subgrid = 0;
   c.desc_dim = -1;
   EXPECT_THROW(c.check(), core::InputError);
 }
