@@ -45,6 +45,9 @@ int cmd_infer(int argc, char** argv) {
       ->check(CLI::IsMember({"pnp", "procrustes", "matches"}))
       ->capture_default_str();
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
+  app.add_option("--encoder-reuse", c.encoder_reuse,
+                 "encode each frame once and reuse it in every pair (true) or encode per pair (false; same bits)")
+      ->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
       ->capture_default_str();
   app.add_option("--conf-quantile", c.options.pnp.confidence_quantile,

@@ -8,7 +8,9 @@
 
 namespace host3r::infer {
 
-NetworkPointmaps::NetworkPointmaps(const nn::PointmapNet& net, const std::vector<core::ImageU8>& images) : net_(net) {
+NetworkPointmaps::NetworkPointmaps(const nn::PointmapNet& net, const std::vector<core::ImageU8>& images,
+                                   bool reuse_encoder)
+    : net_(net), reuse_encoder_(reuse_encoder) {
   HOST3R_CHECK(!images.empty());
   width_ = images.front().width;
   height_ = images.front().height;
@@ -17,6 +19,21 @@ NetworkPointmaps::NetworkPointmaps(const nn::PointmapNet& net, const std::vector
                      img.width, img.height, width_, height_);
     tensors_.push_back(nn::image_to_tensor(img));
   }
+  encoded_.resize(tensors_.size());
+}
+
+void NetworkPointmaps::encode_missing(const std::vector<int>& frames) {
+  std::vector<int> todo;
+  for (int f : frames)
+    if (!encoded_.at(size_t(f)).defined() && std::find(todo.begin(), todo.end(), f) == todo.end()) todo.push_back(f);
+  if (todo.empty()) return;
+  std::vector<nn::Tensor> imgs;
+  for (int f : todo) imgs.push_back(tensors_[size_t(f)]);
+  const nn::PointmapNet::Encoded e = net_.encode_views(nn::concat(imgs, 0));
+  grid_h_ = e.grid_h;
+  grid_w_ = e.grid_w;
+  for (size_t k = 0; k < todo.size(); ++k)
+    encoded_[size_t(todo[k])] = nn::slice(e.tokens, 0, int64_t(k), int64_t(k) + 1).contiguous();
 }
 
 namespace {
@@ -37,11 +54,26 @@ std::vector<PairPointmaps> NetworkPointmaps::predict(const std::vector<std::pair
   if (pairs.empty()) return out;
   nn::NoGradGuard no_grad;
   std::vector<nn::Tensor> a, b;
-  for (auto [i, j] : pairs) {
-    a.push_back(tensors_.at(i));
-    b.push_back(tensors_.at(j));
+  nn::PairOutput res;
+  if (reuse_encoder_) {
+    std::vector<int> frames;
+    for (auto [i, j] : pairs) {
+      frames.push_back(i);
+      frames.push_back(j);
+    }
+    encode_missing(frames);
+    for (auto [i, j] : pairs) {
+      a.push_back(encoded_.at(size_t(i)));
+      b.push_back(encoded_.at(size_t(j)));
+    }
+    res = net_.decode({nn::concat(a, 0), grid_h_, grid_w_}, {nn::concat(b, 0), grid_h_, grid_w_});
+  } else {
+    for (auto [i, j] : pairs) {
+      a.push_back(tensors_.at(i));
+      b.push_back(tensors_.at(j));
+    }
+    res = net_.infer(nn::concat(a, 0), nn::concat(b, 0));
   }
-  const nn::PairOutput res = net_.infer(nn::concat(a, 0), nn::concat(b, 0));
   const nn::Tensor p1 = res.view1.pts3d.contiguous(), c1 = res.view1.conf.contiguous();
   const nn::Tensor p2 = res.view2.pts3d.contiguous(), c2 = res.view2.conf.contiguous();
   const bool desc = res.view1.desc.defined();

@@ -36,9 +36,13 @@ class PointmapSource {
 };
 
 // Network pointmaps. `images` are the preprocessed frames (nn::prepare_image), all one size.
+// With reuse_encoder (the default) each frame goes through the encoder once, the first time a
+// pair needs it, and its encoder output serves every later pair (the decoders and heads are the
+// pair-dependent part); the pointmaps are bit-identical to the per-pair forward. Memory: one
+// [N, enc_dim] float tensor per frame (tiny at 128x96: 24 KB; ViT-L at 512x384: 3 MB).
 class NetworkPointmaps final : public PointmapSource {
  public:
-  NetworkPointmaps(const nn::PointmapNet& net, const std::vector<core::ImageU8>& images);
+  NetworkPointmaps(const nn::PointmapNet& net, const std::vector<core::ImageU8>& images, bool reuse_encoder = true);
   int width() const override { return width_; }
   int height() const override { return height_; }
   std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override;
@@ -47,7 +51,12 @@ class NetworkPointmaps final : public PointmapSource {
  private:
   const nn::PointmapNet& net_;
   std::vector<nn::Tensor> tensors_;  // [1, 3, H, W] per frame
+  bool reuse_encoder_ = true;
+  std::vector<nn::Tensor> encoded_;  // [1, N, E] per frame once encoded (reuse_encoder)
+  int64_t grid_h_ = 0, grid_w_ = 0;
   int width_ = 0, height_ = 0;
+  // Encodes the frames of `frames` not encoded yet, in one batch.
+  void encode_missing(const std::vector<int>& frames);
 };
 
 // Ground-truth pointmaps from depth (metres, 0 = none), one camera and cam_from_world per

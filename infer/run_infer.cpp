@@ -216,7 +216,7 @@ Prepared prepare_network(const InferCommand& command, std::vector<InputFrame>& f
                               p.images.front().height);
     p.masks_img.push_back(f.mask.empty() ? core::ImageU8() : prepare_mask(f.mask, config));
   }
-  p.source = std::make_unique<NetworkPointmaps>(*p.net, p.images);
+  p.source = std::make_unique<NetworkPointmaps>(*p.net, p.images, command.encoder_reuse);
   p.source_json = {{"kind", "network"}, {"weights", command.weights.string()}, {"model_config", config_from},
                  {"model", core::config_to_yaml(config)}};
   return p;
@@ -246,6 +246,7 @@ json infer_json(const InferCommand& command, const InferOptions& options, const 
         {"pair_k", options.pair_k},
         {"direction", edge_direction_name(options.direction)},
         {"relative_pose", relative_pose_name(options.relative_pose)},
+        {"encoder_reuse", command.encoder_reuse},
         {"shared_focal", options.shared_focal},
         {"focal_px", command.focal_px},
         {"known_focal_network_px", options.known_focal},

@@ -49,6 +49,7 @@ struct InferCommand {
   double crop_margin = 0.1;
   double focal_px = 0.0;  // > 0: the camera's known focal in pixels of the input frames (no
                           // estimation; carried through the crop and resize to the network input)
+  bool encoder_reuse = true;  // network mode: each frame encoded once (infer/pointmap_source.h)
   InferOptions options;
 };
 

@@ -150,6 +150,42 @@ TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
   EXPECT_TRUE(fs::exists(tmp / "out" / "mask" / (name(0) + ".png")));
 }
 
+// Encoder reuse: every frame encoded once, then pairs decoded from the cached encoder outputs,
+// give the same bits as the per-pair forward of the same pair batches (with and without a
+// matching head). (Different pair batchings may differ in the last bit: GEMMs with fewer than
+// 16 output columns go to OpenBLAS, whose row blocking depends on the row count.)
+TEST(NetworkPointmaps, EncoderReuseIsBitIdenticalToThePerPairForward) {
+  for (const char* model : {"tiny.yaml", "tiny_match.yaml"}) {
+    const nn::PointmapNetConfig config =
+        core::load_config<nn::PointmapNetConfig>(fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / model);
+    nn::PointmapNet net(config);
+    core::Rng rng(9);
+    net.init_vit(rng);
+    std::vector<core::ImageU8> imgs;
+    for (int f = 0; f < 4; ++f) {
+      core::ImageU8 img(64, 48, 3);
+      for (auto& px : img.data) px = static_cast<uint8_t>(rng.uniform_int(0, 255));
+      imgs.push_back(std::move(img));
+    }
+    NetworkPointmaps reuse(net, imgs, true), plain(net, imgs, false);
+    const std::vector<std::pair<int, int>> pairs = {{0, 1}, {1, 0}, {2, 3}, {3, 1}, {0, 2}};
+    // Reuse: first one pair (encodes 0, 1), then the rest in one batch (encodes 2, 3 only).
+    std::vector<PairPointmaps> got = reuse.predict({pairs[0]});
+    for (PairPointmaps& pm : reuse.predict({pairs.begin() + 1, pairs.end()})) got.push_back(std::move(pm));
+    std::vector<PairPointmaps> ref = plain.predict({pairs[0]});
+    for (PairPointmaps& pm : plain.predict({pairs.begin() + 1, pairs.end()})) ref.push_back(std::move(pm));
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      const PairPointmaps& want = ref[k];
+      EXPECT_EQ(got[k].pts_a.xyz, want.pts_a.xyz) << model << " pair " << k;
+      EXPECT_EQ(got[k].pts_b_in_a.xyz, want.pts_b_in_a.xyz) << model << " pair " << k;
+      EXPECT_EQ(got[k].conf_a, want.conf_a) << model << " pair " << k;
+      EXPECT_EQ(got[k].conf_b, want.conf_b) << model << " pair " << k;
+      EXPECT_EQ(got[k].desc_b.desc, want.desc_b.desc) << model << " pair " << k;
+      EXPECT_EQ(got[k].desc_a.conf, want.desc_a.conf) << model << " pair " << k;
+    }
+  }
+}
+
 TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   core::testing::TempDir tmp("infer");
   write_sequence(tmp / "seq", 4, 96, 72, 60.0);

@@ -344,25 +344,34 @@ void PointmapNet::describe(const Tensor& raw, ViewOutput& out) const {
   if (config_.desc_conf) out.desc_conf = exp(select(f, 3, d));
 }
 
+PointmapNet::Encoded PointmapNet::encode_views(const Tensor& img) const {
+  Encoded e;
+  e.tokens = encode(img, e.grid_h, e.grid_w);
+  return e;
+}
+
 PairOutput PointmapNet::forward(const Tensor& img1, const Tensor& img2, PairTrace* trace) const {
   if (img1.ndim() != 4 || img2.ndim() != 4 || img1.size(0) != img2.size(0)) {
     throw ShapeError("PointmapNet: views must be [B, 3, H, W] with one batch size, got " + shape_str(img1) + " and " +
                      shape_str(img2));
   }
-  int64_t h1 = 0, w1 = 0, h2 = 0, w2 = 0;
-  Tensor e1, e2;
   if (img1.shape() == img2.shape()) {
     // One encoder pass over both views (shared weights): larger GEMMs.
     const int64_t B = img1.size(0);
-    const Tensor e = encode(concat({img1, img2}, 0), h1, w1);
-    h2 = h1;
-    w2 = w1;
-    e1 = slice(e, 0, 0, B);
-    e2 = slice(e, 0, B, 2 * B);
-  } else {
-    e1 = encode(img1, h1, w1);
-    e2 = encode(img2, h2, w2);
+    const Encoded e = encode_views(concat({img1, img2}, 0));
+    return decode({slice(e.tokens, 0, 0, B), e.grid_h, e.grid_w}, {slice(e.tokens, 0, B, 2 * B), e.grid_h, e.grid_w},
+                  trace);
   }
+  return decode(encode_views(img1), encode_views(img2), trace);
+}
+
+PairOutput PointmapNet::decode(const Encoded& view1, const Encoded& view2, PairTrace* trace) const {
+  if (view1.tokens.ndim() != 3 || view2.tokens.ndim() != 3 || view1.tokens.size(0) != view2.tokens.size(0)) {
+    throw ShapeError("PointmapNet: encoded views must be [B, N, E] with one batch size, got " +
+                     shape_str(view1.tokens) + " and " + shape_str(view2.tokens));
+  }
+  const int64_t h1 = view1.grid_h, w1 = view1.grid_w, h2 = view2.grid_h, w2 = view2.grid_w;
+  Tensor e1 = view1.tokens, e2 = view2.tokens;
   const RopePositions pos1 = RopePositions::grid(h1, w1);
   const RopePositions pos2 = RopePositions::grid(h2, w2);
   const bool dpt = config_.head == HeadKind::kDpt;

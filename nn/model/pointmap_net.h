@@ -84,6 +84,17 @@ class PointmapNet {
 
   // Full forward pass, recorded for backward when parameters require grad.
   PairOutput forward(const Tensor& img1, const Tensor& img2, PairTrace* trace = nullptr) const;
+  // The same in two parts, so that a view's encoder output can serve every pair it is in (a
+  // video's frames are encoded once, not once per pair): encode_views() is the encoder
+  // (enc_norm output [B, N, E] and its token grid), decode() the decoders and heads of a pair of
+  // encoded batches (same B). forward(img1, img2) == decode(encode_views(img1), encode_views(img2))
+  // bit for bit.
+  struct Encoded {
+    Tensor tokens;  // [B, N, E]
+    int64_t grid_h = 0, grid_w = 0;
+  };
+  Encoded encode_views(const Tensor& img) const;
+  PairOutput decode(const Encoded& view1, const Encoded& view2, PairTrace* trace = nullptr) const;
   // No-grad forward pass for inference.
   PairOutput infer(const Tensor& img1, const Tensor& img2) const;
 
