@@ -275,6 +275,7 @@ void write_infer_outputs(const fs::path& out, const std::vector<int64_t>& ids, c
               {"mean_confidence", r.edge.mean_confidence}, {"weight", r.edge.weight}};
     if (r.drop_reason.empty() || r.kept) e["cam_i_from_cam_j"] = pose_json(r.edge.cam_i_from_cam_j);
     if (!r.kept) e["drop_reason"] = r.drop_reason;
+    e["chosen_by"] = r.chosen_by;
     if (r.kept) {
       e["scale"] = r.scale;
       e["rotation_residual_deg"] = r.rotation_residual_deg;

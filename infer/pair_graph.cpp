@@ -3,6 +3,9 @@
 #include "core/util/check.h"
 
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <string>
 #include <numeric>
 #include <set>
 
@@ -12,6 +15,8 @@ std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection sele
   HOST3R_CHECK(num_frames >= 0);
   if (selection != PairSelection::kComplete && window < 1)
     core::throw_input_error("pairs: window must be >= 1, got {}", window);
+  if (selection == PairSelection::kSimilar)
+    core::throw_input_error("pairs: similar:K selects by per-frame features (select_similar_pairs), not by count");
   std::vector<std::pair<int, int>> pairs;
   if (selection == PairSelection::kNearest) {
     std::set<std::pair<int, int>> set;
@@ -29,6 +34,42 @@ std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection sele
     for (int j = i + 1; j <= last; ++j) pairs.emplace_back(i, j);
   }
   return pairs;
+}
+
+std::vector<std::pair<int, int>> select_similar_pairs(const std::vector<std::vector<float>>& features, int k,
+                                                      std::vector<std::string>* why) {
+  if (k < 1) core::throw_input_error("pairs: similar:K needs K >= 1, got {}", k);
+  const int n = static_cast<int>(features.size());
+  std::vector<std::vector<double>> unit(features.size());
+  for (int i = 0; i < n; ++i) {
+    HOST3R_CHECK(features[i].size() == features.front().size());
+    double norm = 0.0;
+    for (float x : features[i]) norm += double(x) * x;
+    norm = std::sqrt(norm);
+    for (float x : features[i]) unit[i].push_back(norm > 0 ? x / norm : 0.0);
+  }
+  std::map<std::pair<int, int>, std::string> chosen;
+  for (int i = 0; i + 1 < n; ++i) chosen[{i, i + 1}] = "consecutive";
+  for (int i = 0; i < n; ++i) {
+    std::vector<std::pair<double, int>> sim;
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double d = 0.0;
+      for (size_t c = 0; c < unit[i].size(); ++c) d += unit[i][c] * unit[j][c];
+      sim.emplace_back(-d, j);  // ascending: most similar first, then the earlier frame
+    }
+    std::sort(sim.begin(), sim.end());
+    for (int t = 0; t < std::min<int>(k, int(sim.size())); ++t) {
+      const int j = sim[size_t(t)].second;
+      chosen.emplace(std::pair{std::min(i, j), std::max(i, j)}, "similar");
+    }
+  }
+  std::vector<std::pair<int, int>> out;
+  for (const auto& [p, reason] : chosen) {
+    out.push_back(p);
+    if (why) why->push_back(reason);
+  }
+  return out;
 }
 
 void EdgeFilterOptions::check() const {

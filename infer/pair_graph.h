@@ -19,10 +19,19 @@ enum class PairSelection {
   kWindow,    // |i - j| <= window (k nearest in time on each side)
   kNearest,   // each frame with its `window` nearest frames in time (|i - j| ascending, the
               // earlier frame first on ties), union over frames; differs from kWindow at the ends
+  kSimilar,   // select_similar_pairs: by a cheap per-frame feature before the expensive forwards
 };
 
-// Pairs (i, j) with i < j, sorted. window is used by kWindow and kNearest (>= 1).
+// Pairs (i, j) with i < j, sorted. window is used by kWindow and kNearest (>= 1). kSimilar
+// needs features: use select_similar_pairs.
 std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection selection, int window = 0);
+
+// kSimilar: every consecutive pair (i, i + 1), so the graph stays connected, plus for each frame
+// its k most similar other frames by cosine similarity of `features` (one vector per frame, all
+// of one length; ties to the earlier frame), union over frames; sorted, i < j. why[p] says how
+// pair p was chosen: "consecutive" or "similar" (consecutive wins when both).
+std::vector<std::pair<int, int>> select_similar_pairs(const std::vector<std::vector<float>>& features, int k,
+                                                      std::vector<std::string>* why = nullptr);
 
 struct PairEdge {
   int i = 0;

@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <string>
+
 namespace host3r::infer {
 namespace {
 
@@ -29,6 +33,48 @@ TEST(PairGraph, SelectPairs) {
   const auto k = select_pairs(5, PairSelection::kNearest, 2);
   const std::vector<std::pair<int, int>> expected = {{0, 1}, {0, 2}, {1, 2}, {2, 3}, {2, 4}, {3, 4}};
   EXPECT_EQ(k, expected);
+}
+
+// Frames on a circle visited in a shuffled order (so time order says nothing), feature = the
+// viewing direction: similar:2 picks the angular neighbours, keeps the consecutive chain, and
+// says why each pair was chosen.
+TEST(PairGraph, SimilarPairsFollowTheFeaturesAndStayConnected) {
+  const int n = 12;
+  const std::vector<int> angle_step = {0, 7, 3, 10, 1, 5, 9, 2, 11, 6, 4, 8};  // frame f at 30 deg x angle_step[f]
+  std::vector<std::vector<float>> features;
+  for (int f = 0; f < n; ++f) {
+    const double a = angle_step[size_t(f)] * 30.0 * M_PI / 180.0;
+    features.push_back({float(std::cos(a)), float(std::sin(a)), 0.0f});
+  }
+  std::vector<std::string> why;
+  const auto pairs = select_similar_pairs(features, 2, &why);
+  ASSERT_EQ(pairs.size(), why.size());
+  int similar = 0;
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    const auto [i, j] = pairs[p];
+    ASSERT_LT(i, j);
+    const int d = std::abs(angle_step[size_t(i)] - angle_step[size_t(j)]);
+    const int steps = std::min(d, n - d);
+    if (why[p] == "similar") {
+      ++similar;
+      EXPECT_EQ(steps, 1) << i << "-" << j;  // the two angular neighbours of every frame
+    } else {
+      EXPECT_EQ(why[p], "consecutive");
+      EXPECT_EQ(j, i + 1);
+    }
+  }
+  // Every frame's two angular neighbours: the 12 edges of the circle (those between consecutive
+  // frames listed as consecutive).
+  int circle = 0;
+  for (const auto& [i, j] : pairs) {
+    const int d = std::abs(angle_step[size_t(i)] - angle_step[size_t(j)]);
+    circle += std::min(d, n - d) == 1;
+  }
+  EXPECT_EQ(circle, 12);
+  EXPECT_GT(similar, 0);
+  for (int f = 0; f + 1 < n; ++f) EXPECT_NE(std::find(pairs.begin(), pairs.end(), std::pair{f, f + 1}), pairs.end());
+  EXPECT_THROW(select_similar_pairs(features, 0), core::InputError);
+  EXPECT_THROW(select_pairs(5, PairSelection::kSimilar, 2), core::InputError);
 }
 
 TEST(PairGraph, FilterGivesReasons) {

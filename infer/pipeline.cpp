@@ -37,17 +37,19 @@ void parse_pair_selection(const std::string& text, PairSelection& selection, int
   }
   const auto colon = text.find(':');
   const std::string kind = text.substr(0, colon);
-  if (colon != std::string::npos && (kind == "window" || kind == "knn")) {
+  if (colon != std::string::npos && (kind == "window" || kind == "knn" || kind == "similar")) {
     const std::string num = text.substr(colon + 1);
     char* end = nullptr;
     const long v = std::strtol(num.c_str(), &end, 10);
     if (!num.empty() && end && *end == '\0' && v >= 1 && v < 1000000) {
-      selection = kind == "window" ? PairSelection::kWindow : PairSelection::kNearest;
+      selection = kind == "window" ? PairSelection::kWindow
+                  : kind == "knn"  ? PairSelection::kNearest
+                                   : PairSelection::kSimilar;
       k = static_cast<int>(v);
       return;
     }
   }
-  core::throw_input_error("--pairs: expected all, window:K or knn:K (K >= 1), got '{}'", text);
+  core::throw_input_error("--pairs: expected all, window:K, knn:K or similar:K (K >= 1), got '{}'", text);
 }
 
 core::PinholeCamera InferResult::camera(int frame) const {
@@ -149,7 +151,17 @@ void measure_edges(Run& run) {
   const InferOptions& options = run.options;
   const auto& masks = run.masks;
   PnpByPair& pnp = run.pnp;
-  const auto pairs = select_pairs(run.n, options.pairs, options.pair_k);
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<std::string> why;
+  if (options.pairs == PairSelection::kSimilar) {
+    const std::vector<std::vector<float>> features = run.source.frame_features();
+    if (int(features.size()) != run.n)
+      core::throw_input_error("infer: --pairs similar:K needs per-frame features, which the {} does not give",
+                              run.source.name());
+    pairs = select_similar_pairs(features, options.pair_k, &why);
+  } else {
+    pairs = select_pairs(run.n, options.pairs, options.pair_k);
+  }
   std::vector<Directed> todo;
   for (auto [i, j] : pairs) {
     todo.emplace_back(i, j);
@@ -215,6 +227,7 @@ void measure_edges(Run& run) {
     EdgeRecord rec;
     rec.i = i;
     rec.j = j;
+    rec.chosen_by = why.empty() ? "selection" : why[result.edges.size()];
     rec.forward = pnp[{i, j}];
     rec.backward = pnp[{j, i}];
     const PairMeasurement m = measure_pair(rec.forward, rec.backward, options.direction);

@@ -90,6 +90,8 @@ struct EdgeRecord {
   PairEdge edge;                  // the measurement (cam_i_from_cam_j, weight, statistics)
   bool kept = false;
   std::string drop_reason;
+  std::string chosen_by;          // how the pair was selected: "selection" (all / window / knn),
+                                  // "consecutive" or "similar" (--pairs similar:K)
   double scale = 0.0;             // per-edge scale from translation averaging (kept edges)
   double rotation_residual_deg = 0.0;
   double translation_residual = 0.0;

@@ -36,6 +36,24 @@ void NetworkPointmaps::encode_missing(const std::vector<int>& frames) {
     encoded_[size_t(todo[k])] = nn::slice(e.tokens, 0, int64_t(k), int64_t(k) + 1).contiguous();
 }
 
+std::vector<std::vector<float>> NetworkPointmaps::frame_features() {
+  nn::NoGradGuard no_grad;
+  std::vector<std::vector<float>> out;
+  const int n = static_cast<int>(tensors_.size());
+  std::vector<nn::Tensor> keep(encoded_.size());
+  for (int f0 = 0; f0 < n; f0 += 8) {
+    std::vector<int> frames;
+    for (int f = f0; f < std::min(n, f0 + 8); ++f) frames.push_back(f);
+    encode_missing(frames);
+    for (int f : frames) {
+      const nn::Tensor mean = nn::mean(encoded_[size_t(f)], {1}).contiguous();  // [1, E]
+      out.emplace_back(mean.data(), mean.data() + mean.numel());
+      if (!reuse_encoder_) encoded_[size_t(f)] = nn::Tensor();  // not kept without reuse
+    }
+  }
+  return out;
+}
+
 namespace {
 core::Pointmap pointmap_of(const nn::Tensor& pts, int64_t b, int w, int h) {
   core::Pointmap pm(w, h);

@@ -32,6 +32,9 @@ class PointmapSource {
   virtual Eigen::Vector2d principal_point() const { return {0.5 * width(), 0.5 * height()}; }
   // Mask of the pixels a view's own pointmap may use for focal estimation (empty = all).
   virtual std::vector<uint8_t> focal_mask(int /*frame*/) const { return {}; }
+  // A cheap per-frame feature for pair selection (--pairs similar:K), one vector per frame;
+  // empty when the source has none.
+  virtual std::vector<std::vector<float>> frame_features() { return {}; }
   virtual const char* name() const = 0;
 };
 
@@ -46,6 +49,9 @@ class NetworkPointmaps final : public PointmapSource {
   int width() const override { return width_; }
   int height() const override { return height_; }
   std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override;
+  // Each frame's encoder output averaged over its tokens (the encoder runs once per frame; with
+  // reuse_encoder those outputs then serve the pairs).
+  std::vector<std::vector<float>> frame_features() override;
   const char* name() const override { return "network"; }
 
  private:

@@ -95,6 +95,7 @@ const char* selection_name(PairSelection s) {
     case PairSelection::kComplete: return "all";
     case PairSelection::kWindow: return "window";
     case PairSelection::kNearest: return "knn";
+    case PairSelection::kSimilar: return "similar";
   }
   return "?";
 }

@@ -541,6 +541,46 @@ TEST(FrameSource, EvenlySpacedAndNumberedFiles) {
   EXPECT_THROW(list_numbered_files(tmp / "f"), core::InputError);
 }
 
+// --pairs similar:K with the network: the pairs come from the encoder features (every pair says
+// why), the consecutive chain is kept; a source without features is a clear error.
+TEST(InferPipeline, SimilarPairSelection) {
+  const nn::PointmapNetConfig config =
+      core::load_config<nn::PointmapNetConfig>(fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / "tiny.yaml");
+  nn::PointmapNet net(config);
+  core::Rng rng(4);
+  net.init_vit(rng);
+  std::vector<core::ImageU8> imgs;
+  for (int f = 0; f < 6; ++f) {
+    core::ImageU8 img(64, 48, 3);
+    for (auto& px : img.data) px = static_cast<uint8_t>(rng.uniform_int(0, 255));
+    imgs.push_back(std::move(img));
+  }
+  NetworkPointmaps source(net, imgs);
+  InferOptions options;
+  options.progress = false;
+  options.known_focal = 50.0;
+  options.pairs = PairSelection::kSimilar;
+  options.pair_k = 1;
+  const std::vector<std::vector<uint8_t>> masks(6);
+  const InferResult r = run_inference(source, masks, options);
+  ASSERT_GE(r.edges.size(), 5u);
+  ASSERT_LT(r.edges.size(), 15u);
+  int consecutive = 0;
+  for (const EdgeRecord& e : r.edges) {
+    EXPECT_TRUE(e.chosen_by == "consecutive" || e.chosen_by == "similar") << e.chosen_by;
+    consecutive += e.chosen_by == "consecutive";
+  }
+  EXPECT_EQ(consecutive, 5);
+  const OrbitSphere o = orbit_sphere(3, 14, Eigen::Vector3d::Zero());
+  DepthPointmaps gt(o.depths, std::vector<core::PinholeCamera>(o.cams.size(), o.cam), o.cams);
+  try {
+    run_inference(gt, std::vector<std::vector<uint8_t>>(3), options);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("needs per-frame features"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PairSelection, Parse) {
   PairSelection s;
   int k = 0;
@@ -549,6 +589,9 @@ TEST(PairSelection, Parse) {
   EXPECT_EQ(k, 3);
   parse_pair_selection("knn:5", s, k);
   EXPECT_EQ(s, PairSelection::kNearest);
+  parse_pair_selection("similar:4", s, k);
+  EXPECT_EQ(s, PairSelection::kSimilar);
+  EXPECT_EQ(k, 4);
   parse_pair_selection("all", s, k);
   EXPECT_EQ(s, PairSelection::kComplete);
   EXPECT_THROW(parse_pair_selection("window:0", s, k), core::InputError);
