@@ -60,7 +60,8 @@ struct SignalGuard {
 };
 
 struct History {
-  std::vector<double> step, loss, val_step, val_loss, val_rot, val_under15;
+  std::vector<double> step, loss, val_step, val_loss, val_rot, val_under15, val_proc, val_gtm_step, val_gtm,
+      val_match_step, val_match;
   void add(const nlohmann::json& j) {
     if (j.value("type", "") == "train") {
       step.push_back(j.at("step").get<double>());
@@ -70,6 +71,16 @@ struct History {
       val_loss.push_back(j.at("loss").get<double>());
       val_rot.push_back(j.at("rotation_median_deg").get<double>());
       val_under15.push_back(100.0 * j.at("rotation_under_15").get<double>());
+      // Records of earlier runs may lack the newer fields: their curves then start later.
+      val_proc.push_back(j.value("rotation_procrustes_median_deg", 0.0));
+      if (j.contains("rotation_gt_matches_median_deg")) {
+        val_gtm_step.push_back(j.at("step").get<double>());
+        val_gtm.push_back(j.at("rotation_gt_matches_median_deg").get<double>());
+      }
+      if (j.value("matching_pairs", 0) > 0) {
+        val_match_step.push_back(j.at("step").get<double>());
+        val_match.push_back(j.at("rotation_matches_median_deg").get<double>());
+      }
     }
   }
 };
@@ -88,13 +99,18 @@ void write_curves(const fs::path& out, const History& h) {
   if (h.val_step.empty()) return;
   core::PlotSpec val;
   val.id = "val";
-  val.title = "Validation: relative pose from PnP";
+  val.title = "Validation: relative pose of held-out pairs";
   val.x_label = "step";
   val.y_label = "deg / %";
   val.width = 640;
   val.height = 360;
-  val.series.push_back({"median rotation error (deg)", "#d62728", h.val_step, h.val_rot});
-  val.series.push_back({"pairs under 15 deg (%)", "#2ca02c", h.val_step, h.val_under15});
+  val.series.push_back({"median rotation error, one-direction PnP (deg)", "#d62728", h.val_step, h.val_rot});
+  val.series.push_back({"pairs under 15 deg, one-direction PnP (%)", "#2ca02c", h.val_step, h.val_under15});
+  val.series.push_back({"median rotation error as infer measures (deg)", "#1f77b4", h.val_step, h.val_proc});
+  if (!h.val_gtm.empty())
+    val.series.push_back({"median rotation error from GT matches (deg)", "#9467bd", h.val_gtm_step, h.val_gtm});
+  if (!h.val_match.empty())
+    val.series.push_back({"median rotation error from the matching head (deg)", "#ff7f0e", h.val_match_step, h.val_match});
   core::write_file_atomic(out / "curves_val.svg", core::svg_plot(val) + "\n");
 }
 
