@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <span>
 #include <vector>
 
 #include "core/io/json.h"
@@ -12,6 +14,7 @@
 #include "core/io/safetensors.h"
 #include "core/util/check.h"
 #include "core/util/log.h"
+#include "core/io/zip.h"
 #include "nn/model/weight_io.h"
 #include "train/optimizer.h"
 
@@ -53,7 +56,13 @@ std::string trainer_state_to_json(const TrainerState& s) {
                             {"threads", s.threads},
                             {"train_config", s.train_config_yaml},
                             {"model_config", s.model_config_yaml}};
-  return j.dump(2) + "\n";
+  nlohmann::json out = j;
+  if (!s.files.empty()) {
+    nlohmann::json files = nlohmann::json::object();
+    for (const auto& [name, d] : s.files) files[name] = {{"bytes", d.bytes}, {"crc32", fmt::format("{:08x}", d.crc32)}};
+    out["files"] = files;
+  }
+  return out.dump(2) + "\n";
 }
 
 TrainerState trainer_state_from_json(const std::string& text, const std::string& source) {
@@ -77,6 +86,18 @@ TrainerState trainer_state_from_json(const std::string& text, const std::string&
     s.threads = j.at("threads").get<int>();
     s.train_config_yaml = j.at("train_config").get<std::string>();
     s.model_config_yaml = j.at("model_config").get<std::string>();
+    if (j.contains("files")) {
+      for (const auto& [name, d] : j.at("files").items()) {
+        if (name.empty() || name.find('/') != std::string::npos || name.find("..") != std::string::npos)
+          core::throw_input_error("{}: 'files' names '{}', expected a file name of the checkpoint folder", source, name);
+        const std::string hex = d.at("crc32").get<std::string>();
+        char* end = nullptr;
+        const unsigned long v = std::strtoul(hex.c_str(), &end, 16);
+        if (hex.empty() || hex.size() > 8 || !end || *end != '\0')
+          core::throw_input_error("{}: files.{}.crc32 is '{}', expected 8 hex digits", source, name, hex);
+        s.files[name] = {d.at("bytes").get<uint64_t>(), static_cast<uint32_t>(v)};
+      }
+    }
   } catch (const core::InputError&) {
     throw;
   } catch (const std::exception& e) {
@@ -89,6 +110,12 @@ TrainerState trainer_state_from_json(const std::string& text, const std::string&
 namespace {
 
 std::string checkpoint_name(int64_t step) { return fmt::format("step_{:08d}", step); }
+
+TrainerState::FileDigest digest_of(const fs::path& file) {
+  const std::string bytes = core::read_file_text(file);
+  return {bytes.size(), core::crc32_of(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(bytes.data()),
+                                                                bytes.size()))};
+}
 
 }  // namespace
 
@@ -103,7 +130,10 @@ fs::path save_checkpoint(const fs::path& run_dir, const nn::PointmapNet& net, co
   core::ensure_directory(tmp);
   save_model_file(net, tmp / "model.safetensors", state.step);
   optimizer.save(tmp / "optimizer.safetensors");
-  core::write_file_atomic(tmp / "trainer_state.json", trainer_state_to_json(state));
+  TrainerState with_files = state;
+  with_files.files.clear();
+  for (const char* f : {"model.safetensors", "optimizer.safetensors"}) with_files.files[f] = digest_of(tmp / f);
+  core::write_file_atomic(tmp / "trainer_state.json", trainer_state_to_json(with_files));
   if (fs::exists(final_dir)) {
     // Same step written again (e.g. a final checkpoint right after a periodic one).
     const fs::path old = root / fmt::format(".{}.old.{}", name, ::getpid());
@@ -151,6 +181,17 @@ TrainerState read_trainer_state(const fs::path& dir) {
 }
 
 void load_checkpoint(const fs::path& dir, nn::PointmapNet& net, TrainOptimizer& optimizer, const TrainerState& state) {
+  for (const auto& [name, want] : state.files) {
+    const fs::path file = dir / name;
+    if (!fs::exists(file))
+      core::throw_input_error("{}: missing (trainer_state.json lists it with {} bytes)", file.string(), want.bytes);
+    const TrainerState::FileDigest got = digest_of(file);
+    if (got.bytes != want.bytes || got.crc32 != want.crc32)
+      core::throw_input_error("{}: {} bytes, CRC-32 {:08x}; trainer_state.json recorded {} bytes, {:08x} when the "
+                              "checkpoint was written: the file was changed or damaged since (restore it, or resume from "
+                              "another checkpoint by editing checkpoints/latest.json)",
+                              file.string(), got.bytes, got.crc32, want.bytes, want.crc32);
+  }
   nn::load_safetensors(net, dir / "model.safetensors");
   optimizer.load(dir / "optimizer.safetensors", state.step - state.skipped_steps);
 }

@@ -10,7 +10,9 @@
 //   RUN/checkpoints/step_%08d/            one folder per checkpoint:
 //       model.safetensors                   weights (same format as RUN/model.safetensors)
 //       optimizer.safetensors               AdamW moments (train/optimizer.h) + "steps"
-//       trainer_state.json                  TrainerState
+//       trainer_state.json                  TrainerState, with the size and CRC-32 of the two
+//                                           files above ("files"), checked before a resume
+//                                           loads them (a damaged copy is named, not loaded)
 //   RUN/checkpoints/latest.json           {"checkpoint": "step_%08d", "step": N}
 // A checkpoint folder is written under a temporary name and renamed into place, then
 // latest.json is replaced atomically, so a kill at any point leaves the previous checkpoint
@@ -20,6 +22,7 @@
 // "host3r.model_config" = the PointmapNetConfig as YAML (shared interfaces: `--weights FILE`
 // alone rebuilds the network) and "host3r.step".
 #include <cstdint>
+#include <map>
 #include <string>
 
 #include "core/util/fs.h"
@@ -44,6 +47,13 @@ struct TrainerState {
   int threads = 0;
   std::string train_config_yaml;
   std::string model_config_yaml;
+  // Digests of the checkpoint's files (name -> size, CRC-32), written by save_checkpoint;
+  // empty in states written before they existed (then nothing is checked).
+  struct FileDigest {
+    uint64_t bytes = 0;
+    uint32_t crc32 = 0;
+  };
+  std::map<std::string, FileDigest> files;
 };
 
 void save_model_file(const nn::PointmapNet& net, const core::fs::path& path, int64_t step);
@@ -64,7 +74,8 @@ core::fs::path save_checkpoint(const core::fs::path& run_dir, const nn::Pointmap
 core::fs::path latest_checkpoint(const core::fs::path& run_dir);
 // Reads trainer_state.json of a checkpoint folder.
 TrainerState read_trainer_state(const core::fs::path& checkpoint_dir);
-// Loads weights and optimiser moments (every file is checked; errors name it).
+// Loads weights and optimiser moments (every file is checked against state.files first, then
+// parsed; errors name the file).
 void load_checkpoint(const core::fs::path& checkpoint_dir, nn::PointmapNet& net, TrainOptimizer& optimizer,
                      const TrainerState& state);
 

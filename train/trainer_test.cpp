@@ -250,6 +250,24 @@ TEST_F(TrainerTest, OptimizerAndTrainerStepsMustAgreeOnResume) {
   EXPECT_EQ(run_training(c, again).last_step, 5);
 }
 
+// A trainer_state.json from before the file digests (no "files") still resumes.
+TEST_F(TrainerTest, CheckpointWithoutDigestsStillResumes) {
+  TrainConfig c = config();
+  c.optim.steps = 3;
+  const TrainInputs in = inputs("no_digests");
+  run_training(c, in);
+  const fs::path state = latest_checkpoint(in.out_dir) / "trainer_state.json";
+  nlohmann::json j = nlohmann::json::parse(bytes(state));
+  ASSERT_TRUE(j.contains("files"));
+  EXPECT_EQ(j["files"].size(), 2u);
+  j.erase("files");
+  core::write_file_atomic(state, j.dump(2) + "\n");
+  TrainInputs again = in;
+  again.resume = true;
+  c.optim.steps = 5;
+  EXPECT_EQ(run_training(c, again).last_step, 5);
+}
+
 TEST_F(TrainerTest, CorruptCheckpointIsAnErrorNamingTheFile) {
   TrainConfig c = config();
   c.optim.steps = 3;
@@ -268,6 +286,23 @@ TEST_F(TrainerTest, CorruptCheckpointIsAnErrorNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find((ckpt / "trainer_state.json").string()), std::string::npos) << e.what();
   }
   core::write_file_atomic(ckpt / "trainer_state.json", good_state);
+  // One flipped byte in the optimiser file (same size, still valid safetensors framing): the
+  // digest in trainer_state.json catches it before anything loads.
+  const std::string good_optimizer = bytes(ckpt / "optimizer.safetensors");
+  {
+    std::string opt = good_optimizer;
+    opt[opt.size() - 3] = char(opt[opt.size() - 3] ^ 0x40);
+    core::write_file_atomic(ckpt / "optimizer.safetensors", opt);
+  }
+  try {
+    run_training(c, again);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((ckpt / "optimizer.safetensors").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("CRC-32"), std::string::npos) << m;
+  }
+  core::write_file_atomic(ckpt / "optimizer.safetensors", good_optimizer);
   {
     std::string model = bytes(ckpt / "model.safetensors");
     model.resize(model.size() - 100);
