@@ -129,6 +129,9 @@ struct RunOptions {
   uint64_t val_seed = 12345;
   double max_minutes = 0;          // wall-clock bound of this invocation (0 = none)
   int threads = 0;                 // nn thread budget (0 = HOST3R_NUM_THREADS / cores)
+  // GEMM backend of the run (nn/autograd/gemm.h): auto (HOST3R_GEMM, else float32 AVX-512) |
+  // openblas | avx512 | avx512_bf16 (inputs rounded to bfloat16, float32 accumulation).
+  std::string gemm = "auto";
 
   template <typename V>
   void visit(V& v) {
@@ -140,6 +143,7 @@ struct RunOptions {
     v("val_seed", val_seed, "seed of the validation pair draw");
     v("max_minutes", max_minutes, "stop cleanly with a checkpoint after this long (0 = no bound)");
     v("threads", threads, "thread budget (0 = default)");
+    v("gemm", gemm, "GEMM backend: auto | openblas | avx512 | avx512_bf16");
   }
   void check() const;
 };

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "core/io/json.h"
@@ -17,6 +18,7 @@
 #include "core/util/rng.h"
 #include "core/util/timer.h"
 #include "core/util/svg_plot.h"
+#include "nn/autograd/gemm.h"
 #include "nn/autograd/threads.h"
 #include "nn/model/weight_io.h"
 #include "train/checkpoint.h"
@@ -38,6 +40,7 @@ void RunOptions::check() const {
   if (val_pairs < 1) core::throw_input_error("run.val_pairs must be >= 1, got {}", val_pairs);
   if (!(max_minutes >= 0)) core::throw_input_error("run.max_minutes must be >= 0, got {}", max_minutes);
   if (threads < 0) core::throw_input_error("run.threads must be >= 0, got {}", threads);
+  if (gemm != "auto") nn::parse_gemm_backend(gemm, "run.gemm");
 }
 
 namespace {
@@ -295,6 +298,9 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   if (config.data.symmetrize && config.optim.batch_size % 2 != 0)
     core::throw_input_error("optim.batch_size must be even with data.symmetrize (got {})", config.optim.batch_size);
   if (config.run.threads > 0) nn::set_num_threads(config.run.threads);
+  std::optional<nn::ScopedGemmBackend> gemm;
+  if (config.run.gemm != "auto") gemm.emplace(nn::parse_gemm_backend(config.run.gemm, "run.gemm"));
+  HOST3R_LOG_INFO("train: GEMM backend {}", nn::gemm_backend_name(nn::gemm_backend()));
   const Communicator& comm = inputs.comm ? *inputs.comm : Communicator::world();
   const bool root = comm.is_root();
   const fs::path out = inputs.out_dir;
@@ -467,6 +473,8 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
 ValidationResult evaluate_model(const fs::path& weights, const fs::path& val_dir, const TrainConfig& config,
                                 const fs::path& model_config) {
   if (config.run.threads > 0) nn::set_num_threads(config.run.threads);
+  std::optional<nn::ScopedGemmBackend> gemm;
+  if (config.run.gemm != "auto") gemm.emplace(nn::parse_gemm_backend(config.run.gemm, "run.gemm"));
   nn::PointmapNet net(model_config.empty() ? model_config_from_file(weights)
                                            : core::load_config<nn::PointmapNetConfig>(model_config));
   nn::load_weights(net, weights);

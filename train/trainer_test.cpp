@@ -13,6 +13,7 @@
 #include "core/io/safetensors.h"
 #include "core/util/rng.h"
 #include "core/util/check.h"
+#include "nn/autograd/gemm.h"
 #include "train/checkpoint.h"
 #include "train/testing/synthetic_shards.h"
 
@@ -251,6 +252,32 @@ TEST_F(TrainerTest, OptimizerAndTrainerStepsMustAgreeOnResume) {
 }
 
 // A trainer_state.json from before the file digests (no "files") still resumes.
+// run.gemm picks the GEMM backend for the run (restored afterwards); bad names are errors.
+TEST_F(TrainerTest, GemmBackendKey) {
+  const nn::GemmBackend before = nn::gemm_backend();
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  c.run.gemm = nn::gemm_backend_supported(nn::GemmBackend::kAvx512Bf16) ? "avx512_bf16" : "openblas";
+  const nn::GemmBackend want = nn::parse_gemm_backend(c.run.gemm, "test");
+  TrainInputs in = inputs("gemm_key");
+  std::vector<nn::GemmBackend> seen;
+  in.after_step = [&](int64_t) {
+    seen.push_back(nn::gemm_backend());
+    return true;
+  };
+  EXPECT_EQ(run_training(c, in).last_step, 2);
+  EXPECT_EQ(seen, (std::vector<nn::GemmBackend>{want, want}));
+  EXPECT_EQ(nn::gemm_backend(), before);
+  EXPECT_EQ(core::load_config<TrainConfig>(root_ / "gemm_key" / "train_config.yaml").run.gemm, c.run.gemm);
+  c.run.gemm = "fp8";
+  try {
+    c.run.check();
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("run.gemm=fp8"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(TrainerTest, CheckpointWithoutDigestsStillResumes) {
   TrainConfig c = config();
   c.optim.steps = 3;

@@ -41,18 +41,21 @@ bool cpu_has(GemmBackend backend) {
 #endif
 }
 
-GemmBackend backend_from_environment() {
-  const char* v = std::getenv("HOST3R_GEMM");
-  const std::string name = v ? v : "auto";
+GemmBackend backend_named(const std::string& name, const std::string& source) {
   if (name == "auto" || name.empty()) return cpu_has(GemmBackend::kAvx512) ? GemmBackend::kAvx512 : GemmBackend::kOpenBlas;
   for (GemmBackend b : {GemmBackend::kOpenBlas, GemmBackend::kAvx512, GemmBackend::kAvx512Bf16}) {
     if (name != gemm_backend_name(b)) continue;
     if (!cpu_has(b))
-      core::throw_input_error("HOST3R_GEMM={}: this CPU or build cannot run it (needs avx512f{})", name,
+      core::throw_input_error("{}={}: this CPU or build cannot run it (needs avx512f{})", source, name,
                               b == GemmBackend::kAvx512Bf16 ? ", avx512bw and avx512_bf16" : "");
     return b;
   }
-  core::throw_input_error("HOST3R_GEMM={}: expected one of auto, openblas, avx512, avx512_bf16", name);
+  core::throw_input_error("{}={}: expected one of auto, openblas, avx512, avx512_bf16", source, name);
+}
+
+GemmBackend backend_from_environment() {
+  const char* v = std::getenv("HOST3R_GEMM");
+  return backend_named(v ? v : "auto", "HOST3R_GEMM");
 }
 
 #ifdef HOST3R_NN_AVX512_SGEMM
@@ -89,6 +92,10 @@ void set_gemm_backend(GemmBackend backend) {
 ScopedGemmBackend::ScopedGemmBackend(GemmBackend backend) : previous_(gemm_backend()) { set_gemm_backend(backend); }
 
 ScopedGemmBackend::~ScopedGemmBackend() { g_backend.store(static_cast<int>(previous_), std::memory_order_relaxed); }
+
+GemmBackend parse_gemm_backend(const std::string& name, const std::string& source) {
+  return backend_named(name, source);
+}
 
 const char* gemm_backend_name(GemmBackend backend) {
   switch (backend) {

@@ -13,6 +13,7 @@
 // The environment variable HOST3R_GEMM = auto | openblas | avx512 | avx512_bf16 picks the
 // backend at first use; set_gemm_backend overrides it.
 #include <cstdint>
+#include <string>
 
 namespace host3r::nn {
 
@@ -33,6 +34,9 @@ GemmBackend gemm_backend();
 void set_gemm_backend(GemmBackend backend);
 // "openblas", "avx512", "avx512_bf16".
 const char* gemm_backend_name(GemmBackend backend);
+// The backend of a name ("auto" = the default of this CPU, as HOST3R_GEMM reads it); throws
+// core::InputError naming `source` (e.g. a config key) when unknown or not runnable here.
+GemmBackend parse_gemm_backend(const std::string& name, const std::string& source);
 
 // Sets the backend for its scope (set_gemm_backend) and restores the previous active backend at
 // exit, also when a test assertion or an exception leaves the scope. Throws like
