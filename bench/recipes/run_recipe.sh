@@ -120,7 +120,8 @@ row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": 
        "all": {k: a.get(k, 0) for k in keys}, "le60": {k: b.get(k, 0) for k in keys}}
 if int(tuning) > 0:
     agg = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["aggregate"]
-    row["tuning"] = {"rre_mean_deg": agg["rre_mean_deg"], "at30_percent": agg["score_at_30deg_30cm_percent"]}
+    row["tuning"] = {"rre_mean_deg": agg["rre_mean_deg"], "at30_percent": agg["score_at_30deg_30cm_percent"],
+                     "detection_percent": agg["detection_rate_percent"]}
 with open(os.path.join(out, "rows.jsonl"), "a") as fh:
     fh.write(json.dumps(row) + "\n")
 bound = "" if int(last) >= int(steps) else " (time bound)"
@@ -134,10 +135,12 @@ cells += [f"{r['rotation_gt_matches_median_deg']:.1f}"]
 cells += ([f"{r['rotation_matches_median_deg']:.1f} / {100 * r['rotation_matches_under_15']:.1f}",
            f"{100 * r['match_precision']:.1f}"] if r["matching_pairs"] else ["-", "-"])
 t = row.get("tuning")
-cells += [relative_pose, f"{t['rre_mean_deg']:.1f}", f"{t['at30_percent']:.1f}"] if t else [relative_pose, "", ""]
+cells += ([relative_pose, f"{t['rre_mean_deg']:.1f}", f"{t['at30_percent']:.1f}", f"{t['detection_percent']:.1f}"]
+          if t else [relative_pose, "", "", ""])
 header = ("| variant | steps | train min | all: median deg | all: % < 15 | all: scale | all: mm | "
           "<=60: median deg | <=60: % < 15 | <=60: scale | <=60: mm | all: GT-match bound deg | "
-          "all: matches deg / % < 15 | match precision % | tuning pose | tuning RRE deg | tuning @30 % |")
+          "all: matches deg / % < 15 | match precision % | tuning pose | tuning RRE deg (posed frames) | tuning @30 % | "
+          "tuning detection % |")
 md = os.path.join(out, "rows.md")
 new = not os.path.exists(md)
 with open(md, "a") as fh:
