@@ -47,6 +47,12 @@ check_run(${dir}/default mean procrustes)
 expect_run(ARGS infer ${common} --direction best --relative-pose pnp --out ${dir}/best_pnp RC 0)
 check_run(${dir}/best_pnp best pnp)
 expect_run(ARGS infer ${common} --relative-pose homography --out ${dir}/bad RC 105
-           STDERR "--relative-pose: homography not in \\{pnp,procrustes\\}")
+           STDERR "--relative-pose: homography not in \\{pnp,procrustes,matches\\}")
 expect_run(ARGS infer ${common} --direction worst --out ${dir}/bad RC 105
            STDERR "--direction: worst not in \\{mean,best\\}")
+# Ground-truth pointmaps have no descriptors and no per-frame features: the matches route and
+# the similarity pair selection say so.
+expect_run(ARGS infer ${common} --relative-pose matches --out ${dir}/bad RC 1
+           STDERR "needs a model with a matching head")
+expect_run(ARGS infer ${common} --pairs similar:2 --out ${dir}/bad RC 1
+           STDERR "needs per-frame features")
