@@ -150,24 +150,33 @@ TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
   EXPECT_TRUE(fs::exists(tmp / "out" / "mask" / (name(0) + ".png")));
 }
 
+// A randomly initialised network of configs/model/NAME and `frames` random 64 x 48 images.
+struct RandomNetwork {
+  nn::PointmapNet net;
+  std::vector<core::ImageU8> frames;
+};
+RandomNetwork random_network(const std::string& name, int frames, uint64_t seed) {
+  RandomNetwork r{nn::PointmapNet(core::load_config<nn::PointmapNetConfig>(fs::path(HOST3R_SOURCE_DIR) / "configs" /
+                                                                          "model" / name)),
+                  {}};
+  core::Rng rng(seed);
+  r.net.init_vit(rng);
+  for (int f = 0; f < frames; ++f) {
+    core::ImageU8 img(64, 48, 3);
+    for (auto& px : img.data) px = static_cast<uint8_t>(rng.uniform_int(0, 255));
+    r.frames.push_back(std::move(img));
+  }
+  return r;
+}
+
 // Encoder reuse: every frame encoded once, then pairs decoded from the cached encoder outputs,
 // give the same bits as the per-pair forward of the same pair batches (with and without a
 // matching head). (Different pair batchings may differ in the last bit: GEMMs with fewer than
 // 16 output columns go to OpenBLAS, whose row blocking depends on the row count.)
 TEST(NetworkPointmaps, EncoderReuseIsBitIdenticalToThePerPairForward) {
   for (const char* model : {"tiny.yaml", "tiny_match.yaml"}) {
-    const nn::PointmapNetConfig config =
-        core::load_config<nn::PointmapNetConfig>(fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / model);
-    nn::PointmapNet net(config);
-    core::Rng rng(9);
-    net.init_vit(rng);
-    std::vector<core::ImageU8> imgs;
-    for (int f = 0; f < 4; ++f) {
-      core::ImageU8 img(64, 48, 3);
-      for (auto& px : img.data) px = static_cast<uint8_t>(rng.uniform_int(0, 255));
-      imgs.push_back(std::move(img));
-    }
-    NetworkPointmaps reuse(net, imgs, true), plain(net, imgs, false);
+    const RandomNetwork r = random_network(model, 4, 9);
+    NetworkPointmaps reuse(r.net, r.frames, true), plain(r.net, r.frames, false);
     const std::vector<std::pair<int, int>> pairs = {{0, 1}, {1, 0}, {2, 3}, {3, 1}, {0, 2}};
     // Reuse: first one pair (encodes 0, 1), then the rest in one batch (encodes 2, 3 only).
     std::vector<PairPointmaps> got = reuse.predict({pairs[0]});
@@ -544,18 +553,8 @@ TEST(FrameSource, EvenlySpacedAndNumberedFiles) {
 // --pairs similar:K with the network: the pairs come from the encoder features (every pair says
 // why), the consecutive chain is kept; a source without features is a clear error.
 TEST(InferPipeline, SimilarPairSelection) {
-  const nn::PointmapNetConfig config =
-      core::load_config<nn::PointmapNetConfig>(fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / "tiny.yaml");
-  nn::PointmapNet net(config);
-  core::Rng rng(4);
-  net.init_vit(rng);
-  std::vector<core::ImageU8> imgs;
-  for (int f = 0; f < 6; ++f) {
-    core::ImageU8 img(64, 48, 3);
-    for (auto& px : img.data) px = static_cast<uint8_t>(rng.uniform_int(0, 255));
-    imgs.push_back(std::move(img));
-  }
-  NetworkPointmaps source(net, imgs);
+  const RandomNetwork network = random_network("tiny.yaml", 6, 4);
+  NetworkPointmaps source(network.net, network.frames);
   InferOptions options;
   options.progress = false;
   options.known_focal = 50.0;
