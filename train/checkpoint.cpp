@@ -126,7 +126,11 @@ fs::path save_checkpoint(const fs::path& run_dir, const nn::PointmapNet& net, co
   const std::string name = checkpoint_name(state.step);
   const fs::path final_dir = root / name;
   const fs::path tmp = root / fmt::format(".{}.tmp.{}", name, ::getpid());
-  fs::remove_all(tmp);
+  // Temp folders of earlier, killed invocations (".step_N.tmp.PID"): never complete, never read.
+  for (const auto& e : fs::directory_iterator(root)) {
+    const std::string n = e.path().filename().string();
+    if (e.is_directory() && n.rfind(".step_", 0) == 0 && n.find(".tmp.") != std::string::npos) fs::remove_all(e.path());
+  }
   core::ensure_directory(tmp);
   save_model_file(net, tmp / "model.safetensors", state.step);
   optimizer.save(tmp / "optimizer.safetensors");
@@ -171,7 +175,20 @@ fs::path latest_checkpoint(const fs::path& run_dir) {
     core::throw_input_error("{}: names '{}', expected a checkpoint folder of this run (step_ and digits)", file.string(),
                             name);
   const fs::path dir = run_dir / "checkpoints" / name;
-  if (!fs::is_directory(dir)) core::throw_input_error("{}: names '{}', which does not exist", file.string(), dir.string());
+  if (!fs::is_directory(dir)) {
+    // A run killed between the two renames of a rewritten checkpoint (save_checkpoint) left the
+    // complete previous version as .NAME.old.PID: put it back.
+    for (const auto& e : fs::directory_iterator(run_dir / "checkpoints")) {
+      const std::string n = e.path().filename().string();
+      if (e.is_directory() && n.rfind("." + name + ".old.", 0) == 0 && fs::exists(e.path() / "trainer_state.json")) {
+        HOST3R_LOG_WARN("train: {} was missing; restoring it from {} (a run was killed while rewriting it)",
+                        dir.string(), e.path().string());
+        fs::rename(e.path(), dir);
+        return dir;
+      }
+    }
+    core::throw_input_error("{}: names '{}', which does not exist", file.string(), dir.string());
+  }
   return dir;
 }
 

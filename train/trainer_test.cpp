@@ -251,6 +251,27 @@ TEST_F(TrainerTest, OptimizerAndTrainerStepsMustAgreeOnResume) {
   EXPECT_EQ(run_training(c, again).last_step, 5);
 }
 
+// A kill between the two renames of a rewritten checkpoint: latest.json names step_N, which
+// sits as .step_N.old.PID; the next resume puts it back. Temp folders of killed runs go.
+TEST_F(TrainerTest, CheckpointLeftMidRewriteIsRestoredAndTempFoldersCleaned) {
+  TrainConfig c = config();
+  c.optim.steps = 3;
+  const TrainInputs in = inputs("mid_rewrite");
+  run_training(c, in);
+  const fs::path ckpt = latest_checkpoint(in.out_dir);
+  const fs::path old = ckpt.parent_path() / ("." + ckpt.filename().string() + ".old.12345");
+  fs::rename(ckpt, old);
+  fs::create_directories(ckpt.parent_path() / ".step_00000009.tmp.4242");
+  EXPECT_EQ(latest_checkpoint(in.out_dir), ckpt);
+  EXPECT_TRUE(fs::exists(ckpt / "model.safetensors"));
+  EXPECT_FALSE(fs::exists(old));
+  TrainInputs again = in;
+  again.resume = true;
+  c.optim.steps = 5;
+  EXPECT_EQ(run_training(c, again).last_step, 5);
+  EXPECT_FALSE(fs::exists(ckpt.parent_path() / ".step_00000009.tmp.4242"));
+}
+
 // A trainer_state.json from before the file digests (no "files") still resumes.
 // run.gemm picks the GEMM backend for the run (restored afterwards); bad names are errors.
 TEST_F(TrainerTest, GemmBackendKey) {
