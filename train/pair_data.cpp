@@ -1,5 +1,8 @@
 #include "train/pair_data.h"
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "train/correspondences.h"
 
 #include <algorithm>
@@ -9,6 +12,7 @@
 #include "core/geometry/angles.h"
 #include "core/geometry/rigid3.h"
 #include "core/io/image.h"
+#include "core/io/json.h"
 #include "core/util/check.h"
 #include "datagen/mv_shard.h"
 #include "nn/model/preprocess.h"
@@ -51,7 +55,34 @@ void DataOptions::check() const {
   if (prefetch_batches < 1) core::throw_input_error("data.prefetch_batches must be >= 1, got {}", prefetch_batches);
 }
 
-SceneIndex::SceneIndex(const fs::path& dir) {
+namespace {
+
+// The sidecar of a shard written by `datagen generate` (shard_N.h5 -> shard_N.json), when present.
+void check_against_sidecar(const fs::path& shard, bool verify_checksum) {
+  fs::path side = shard;
+  side.replace_extension(".json");
+  if (!fs::exists(side)) return;
+  const nlohmann::json j = core::read_json_file(side);
+  if (!j.is_object() || !j.contains("bytes") || !j["bytes"].is_number_unsigned() || !j.contains("checksum") ||
+      !j["checksum"].is_string())
+    core::throw_input_error("{}: expected a shard sidecar with \"bytes\" and \"checksum\"", side.string());
+  const uint64_t want = j["bytes"].get<uint64_t>(), got = fs::file_size(shard);
+  if (got != want)
+    core::throw_input_error("{}: {} bytes, but its sidecar {} records {} (truncated or replaced; `host3r datagen "
+                            "generate` with the same --out rewrites it)",
+                            shard.string(), got, side.filename().string(), want);
+  if (!verify_checksum) return;
+  const datagen::MvShardInfo info = datagen::verify_mv_shard(shard);
+  const std::string hex = fmt::format("{:016x}", info.checksum);
+  if (hex != j["checksum"].get<std::string>())
+    core::throw_input_error("{}: content checksum {}, but its sidecar {} records {} (the data changed since it was "
+                            "written)",
+                            shard.string(), hex, side.filename().string(), j["checksum"].get<std::string>());
+}
+
+}  // namespace
+
+SceneIndex::SceneIndex(const fs::path& dir, bool verify_checksums) {
   if (!fs::exists(dir)) core::throw_input_error("shard folder '{}' does not exist", dir.string());
   fs::path shard_dir = dir;
   if (fs::is_directory(dir / "shards")) shard_dir = dir / "shards";
@@ -61,6 +92,7 @@ SceneIndex::SceneIndex(const fs::path& dir) {
   if (paths_.empty()) core::throw_input_error("{}: no shard files (*.h5)", shard_dir.string());
   std::lock_guard<std::mutex> lock(hdf5_mutex());
   for (size_t s = 0; s < paths_.size(); ++s) {
+    check_against_sidecar(paths_[s], verify_checksums);
     auto reader = std::make_unique<datagen::MvShardReader>(paths_[s]);
     for (int64_t i = 0; i < reader->num_scenes(); ++i) {
       datagen::MvScene scene;

@@ -65,9 +65,13 @@ struct SceneMeta {
 // Every scene of the shards (*.h5) in a folder (or its shards/ subfolder), metadata only.
 // Every HDF5 call of this module goes through one process-wide lock (Debian's HDF5 is not
 // thread-safe), so indexes may be read from any thread. Errors name the shard file.
+// A shard with the sidecar `shard_N.json` that `datagen generate` writes must have the size it
+// records (a truncated or replaced shard is an error, not trained on); with verify_checksums
+// every shard is also read whole and its content checksum compared (datagen's verify_mv_shard:
+// about a second per 8 MB shard here).
 class SceneIndex {
  public:
-  explicit SceneIndex(const std::filesystem::path& dir);
+  explicit SceneIndex(const std::filesystem::path& dir, bool verify_checksums = false);
   ~SceneIndex();
   SceneIndex(const SceneIndex&) = delete;
   SceneIndex& operator=(const SceneIndex&) = delete;

@@ -1,5 +1,6 @@
 #include "train/pair_data.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 
 #include "core/io/image.h"
 #include "core/util/check.h"
+#include "datagen/mv_shard.h"
 #include "train/testing/synthetic_shards.h"
 #include "train/validation.h"
 
@@ -341,6 +343,38 @@ TEST_F(PairDataTest, CorruptShardIsAnErrorNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find("shard_00001.h5"), std::string::npos) << e.what();
   }
   fs::remove_all(bad);
+}
+
+
+// A shard with datagen's sidecar: a size that disagrees is an error; a content checksum that
+// disagrees is one with verify_checksums.
+TEST(SceneIndexSidecar, SizeAlwaysAndChecksumOnRequest) {
+  const fs::path dir = fs::temp_directory_path() / ("host3r_sidecar_" + std::to_string(::getpid()));
+  testing::write_synthetic_shards(dir, 2, 3, 48, 32, 4, 2);
+  const fs::path shard = dir / "shard_00000.h5", side = dir / "shard_00000.json";
+  const datagen::MvShardInfo info = datagen::verify_mv_shard(shard);
+  auto write_side = [&](uint64_t bytes, uint64_t checksum) {
+    std::ofstream(side) << "{\"bytes\": " << bytes << ", \"checksum\": \"" << fmt::format("{:016x}", checksum) << "\"}";
+  };
+  write_side(fs::file_size(shard), info.checksum);
+  EXPECT_NO_THROW(SceneIndex(dir, true));
+  write_side(fs::file_size(shard) + 1, info.checksum);
+  try {
+    SceneIndex index(dir);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(shard.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("sidecar"), std::string::npos) << e.what();
+  }
+  write_side(fs::file_size(shard), info.checksum ^ 1);
+  EXPECT_NO_THROW(SceneIndex(dir, false));
+  try {
+    SceneIndex index(dir, true);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("content checksum"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -152,7 +152,7 @@ History load_history(const fs::path& log, int64_t step) {
 
 std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConfig& config,
                                         std::unique_ptr<SceneIndex>& index) {
-  index = std::make_unique<SceneIndex>(val_dir);
+  index = std::make_unique<SceneIndex>(val_dir, config.data.verify_checksums);
   const PairSampler sampler(*index, config.data);
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }
@@ -323,7 +323,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   state.train_config_yaml = core::config_to_yaml(config);
   state.model_config_yaml = core::config_to_yaml(model_config);
 
-  SceneIndex train_index(inputs.data_dir);
+  SceneIndex train_index(inputs.data_dir, config.data.verify_checksums);
   const PairSampler sampler(train_index, config.data);
   HOST3R_LOG_INFO("train: {} scenes, {} views in {} shards; {} parameters ({} trainable), {} threads",
                   train_index.scenes().size(), train_index.num_views(), train_index.shard_paths().size(),
