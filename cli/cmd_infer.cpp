@@ -24,8 +24,9 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--out", c.out, "output folder")->required();
   app.add_option("--num-frames", c.num_frames, "evenly spaced frames to use (<= 0: all)")->capture_default_str();
   app.add_option("--pairs", c.pairs,
-                 "all | window:K | knn:K | similar:K (consecutive frames + each frame's K most similar by its "
-                 "encoder features, chosen before the pair forwards)")
+                 "auto (similar:3 with the network, all with --pointmaps-from-depth) | all | window:K | knn:K | "
+                 "similar:K (consecutive frames + each frame's K most similar by its encoder features, chosen "
+                 "before the pair forwards)")
       ->capture_default_str();
   app.add_option("--crop", c.crop,
                  "hand-object: crop every frame to one centred rectangle around the masks' union (needs --masks); "

@@ -44,7 +44,10 @@ struct InferCommand {
   core::fs::path depth_dir;     // ground-truth mode
   core::fs::path out;
   int num_frames = 60;
-  std::string pairs = "all";
+  // "auto": similar:3 with the network (encoder features choose the pairs before the pair
+  // forwards; chosen on the tuning sequences, infer/README.md), all with --pointmaps-from-depth
+  // (no features); or all | window:K | knn:K | similar:K.
+  std::string pairs = "auto";
   std::string crop = "hand-object";  // "hand-object" (used when masks are given) or "full"
   double crop_margin = 0.1;
   double focal_px = 0.0;  // > 0: the camera's known focal in pixels of the input frames (no
