@@ -10,6 +10,7 @@
 # (GNU time) go to OUT/stages.tsv; OUT/RESULTS.md collects everything.
 #   bench/e2e/run_e2e.sh [--host3r EXE] [--sequences K] [--frames N] [--weights FILE]
 #                        [--method tsdf|vh|neural] [--out DIR] [--no-colmap] [--seed0 S]
+#                        [--pairs P]   (host3r infer --pairs of the network rows; default: infer's)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 host3r=build/default/cli/host3r
@@ -20,6 +21,7 @@ method=tsdf
 out=bench_e2e_out
 colmap=1
 seed0=1001
+pairs=()
 command_line="$*"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -31,7 +33,8 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --no-colmap) colmap=0; shift ;;
     --seed0) seed0=$2; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --pairs) pairs=(--pairs "$2"); shift 2 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "run_e2e.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -65,13 +68,13 @@ for ((i = 0; i < k; i++)); do
       --set seed="$seed" --set sequence.frames="$frames" --out "$s"
   fi
   run_stage "$name" infer "$host3r" infer --frames "$s/rgb" --masks "$s/mask" --weights "$weights" \
-    --num-frames "$frames" --out "$out/host3r/$name/infer"
+    --num-frames "$frames" "${pairs[@]}" --out "$out/host3r/$name/infer"
   # A reconstruction that cannot run (too few posed frames) is a result (no mesh), not an error.
   run_stage "$name" recon "$host3r" recon --input "$out/host3r/$name/infer" --method "$method" \
     --out "$out/host3r/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
   fx=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["fx"])' "$s/intrinsics.json")
   run_stage "$name" infer-focal "$host3r" infer --frames "$s/rgb" --masks "$s/mask" --weights "$weights" \
-    --num-frames "$frames" --focal "$fx" --out "$out/host3r-focal/$name/infer"
+    --num-frames "$frames" --focal "$fx" "${pairs[@]}" --out "$out/host3r-focal/$name/infer"
   run_stage "$name" recon-focal "$host3r" recon --input "$out/host3r-focal/$name/infer" --method "$method" \
     --out "$out/host3r-focal/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
   run_stage "$name" infer-gt-pm "$host3r" infer --frames "$s/rgb" --masks "$s/mask" \
