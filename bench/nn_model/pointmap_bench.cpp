@@ -1,8 +1,10 @@
 // Pointmap network benchmark (host3r side; torch_pointmap_bench.py is the PyTorch side).
-//   bench_nn_model --config configs/model/X.yaml --mode forward|train [--width 512] [--height 384]
+//   bench_nn_model --config configs/model/X.yaml --mode forward|decode|train [--width 512] [--height 384]
 //                  [--batch 1] [--iters 3] [--warmup 1] [--threads N] [--table-out table.json]
 //                  [--profile 1]
-// forward: no-grad inference of `batch` pairs (random ViT initialisation); train: forward +
+// forward: no-grad inference of `batch` pairs (random ViT initialisation); decode: the same
+// pairs from encoder outputs computed once before timing (what a pair costs when `host3r infer`
+// reuses each frame's encoding, infer/pointmap_source.h); train: forward +
 // DUSt3R confidence-weighted regression loss + backward + AdamW step. Prints one JSON line:
 // median seconds, peak RSS and peak RSS above the state after setup (weights allocated).
 // --profile 1 (train mode) prints to stderr the time per op kind (forward and backward), the
@@ -61,8 +63,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (config.empty() || (mode != "forward" && mode != "train")) {
-    std::fprintf(stderr, "usage: bench_nn_model --config X.yaml --mode forward|train [...]\n");
+  if (config.empty() || (mode != "forward" && mode != "decode" && mode != "train")) {
+    std::fprintf(stderr, "usage: bench_nn_model --config X.yaml --mode forward|decode|train [...]\n");
     return 2;
   }
   nn::set_num_threads(threads);
@@ -88,6 +90,12 @@ int main(int argc, char** argv) {
     net.set_requires_grad(true);
     opt = std::make_unique<nn::AdamW>(net.parameters(), nn::AdamWOptions{1e-4f, 0.9f, 0.95f, 1e-8f, 0.05f});
   }
+  nn::PointmapNet::Encoded enc1, enc2;
+  if (mode == "decode") {
+    nn::NoGradGuard no_grad;
+    enc1 = net.encode_views(img1);
+    enc2 = net.encode_views(img2);
+  }
   const double setup_rss = static_cast<double>(core::peak_rss_bytes());
   std::vector<double> times, cpu_times;
   double fwd_s = 0.0, bwd_s = 0.0, opt_s = 0.0;
@@ -102,6 +110,10 @@ int main(int argc, char** argv) {
     const double cpu0 = cpu_seconds();
     if (mode == "forward") {
       const nn::PairOutput out = net.infer(img1, img2);
+      (void)out;
+    } else if (mode == "decode") {
+      nn::NoGradGuard no_grad;
+      const nn::PairOutput out = net.decode(enc1, enc2);
       (void)out;
     } else {
       const nn::PairOutput out = net.forward(img1, img2);
