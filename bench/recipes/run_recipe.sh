@@ -14,7 +14,9 @@
 # OUT/NAME/run (resumable: the same command continues a killed variant).
 #   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
-#       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--host3r EXE] [--out DIR]
+#       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--pairs P] [--host3r EXE] [--out DIR]
+# --pairs is the tuning infer's pair selection (default all, the complete graph of the study
+# table's rows; infer's own default is auto = similar:3).
 # --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
 # none) is only a safety bound: a variant stopped by it is marked "(time bound)" in its row.
 # Read every difference against the baseline's seed-to-seed spread: run the baseline with two
@@ -34,6 +36,7 @@ tuning=2
 frames=60
 out=recipes_out
 relative_pose=procrustes
+pairs=all
 sets=()
 command_line="$*"
 while [ $# -gt 0 ]; do
@@ -52,7 +55,8 @@ while [ $# -gt 0 ]; do
     --host3r) host3r=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --relative-pose) relative_pose=$2; shift 2 ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
+    --pairs) pairs=$2; shift 2 ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -98,7 +102,7 @@ for ((i = 0; i < tuning; i++)); do
   fi
   echo "== $name: infer seq_$s"
   "$host3r" infer --frames "$seqdir/rgb" --masks "$seqdir/mask" --weights "$model" --num-frames "$frames" \
-    --relative-pose "$relative_pose" --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
+    --relative-pose "$relative_pose" --pairs "$pairs" --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
   seq_args+=(--sequence "$seqdir" --name "seq_$s" --est "$dir/infer/seq_$s")
 done
 if [ "$tuning" -gt 0 ]; then
