@@ -15,6 +15,15 @@ void MatchOptions::check() const {
   if (max_iterations < 1) core::throw_input_error("matching max_iterations must be >= 1, got {}", max_iterations);
 }
 
+DescriptorMap descriptor_map(int width, int height, int dim, const float* desc, const float* conf, size_t item) {
+  const size_t n = size_t(width) * size_t(height);
+  DescriptorMap m{width, height, dim, {}, {}};
+  const float* pd = desc + item * n * size_t(dim);
+  m.desc.assign(pd, pd + n * size_t(dim));
+  if (conf != nullptr) m.conf.assign(conf + item * n, conf + (item + 1) * n);
+  return m;
+}
+
 namespace {
 
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

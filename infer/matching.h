@@ -23,6 +23,10 @@ struct DescriptorMap {
   int num_pixels() const { return width * height; }
 };
 
+// Item `item` of a batch of dense descriptors stored contiguously: desc [B, H, W, dim] and
+// conf [B, H, W] (or null: no confidence).
+DescriptorMap descriptor_map(int width, int height, int dim, const float* desc, const float* conf, size_t item);
+
 struct PixelMatch {
   int pixel_a = 0;  // v * W + u in view a
   int pixel_b = 0;

@@ -66,7 +66,13 @@ DirectedPnp match_direction(const PairPointmaps& ab, const PairPointmaps& ba, co
                             const std::vector<uint8_t>& mask_b, const MatchOptions& matching,
                             const MatchPoseOptions& pose_options) {
   HOST3R_CHECK(ab.has_descriptors());
-  const std::vector<PixelMatch> m = reciprocal_matches(ab.desc_a, ab.desc_b, mask_a, mask_b, matching);
+  return pose_from_pixel_matches(ab, ba, reciprocal_matches(ab.desc_a, ab.desc_b, mask_a, mask_b, matching), mask_a,
+                                 mask_b, pose_options);
+}
+
+DirectedPnp pose_from_pixel_matches(const PairPointmaps& ab, const PairPointmaps& ba, const std::vector<PixelMatch>& m,
+                                    const std::vector<uint8_t>& mask_a, const std::vector<uint8_t>& mask_b,
+                                    const MatchPoseOptions& pose_options) {
   std::vector<Eigen::Vector3d> pa, pb;
   std::vector<double> w;
   pa.reserve(m.size());

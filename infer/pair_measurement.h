@@ -60,10 +60,15 @@ DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera
 void align_direction(DirectedPnp& d, const PairPointmaps& ab, const PairPointmaps& ba,
                      const std::vector<uint8_t>& mask_b);
 
-// Step 2': direction (a, b) from the matching head; ab and ba must carry descriptors.
+// Step 2': direction (a, b) from the matching head; ab must carry descriptors. It is
+// reciprocal_matches of ab's two descriptor maps inside the masks, then
+// pose_from_pixel_matches on them (which validation also calls with ground-truth matches).
 DirectedPnp match_direction(const PairPointmaps& ab, const PairPointmaps& ba, const std::vector<uint8_t>& mask_a,
                             const std::vector<uint8_t>& mask_b, const MatchOptions& matching,
                             const MatchPoseOptions& pose);
+DirectedPnp pose_from_pixel_matches(const PairPointmaps& ab, const PairPointmaps& ba,
+                                    const std::vector<PixelMatch>& matches, const std::vector<uint8_t>& mask_a,
+                                    const std::vector<uint8_t>& mask_b, const MatchPoseOptions& pose);
 
 // Step 3.
 struct PairMeasurement {

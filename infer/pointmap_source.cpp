@@ -40,7 +40,6 @@ std::vector<std::vector<float>> NetworkPointmaps::frame_features() {
   nn::NoGradGuard no_grad;
   std::vector<std::vector<float>> out;
   const int n = static_cast<int>(tensors_.size());
-  std::vector<nn::Tensor> keep(encoded_.size());
   for (int f0 = 0; f0 < n; f0 += 8) {
     std::vector<int> frames;
     for (int f = f0; f < std::min(n, f0 + 8); ++f) frames.push_back(f);
@@ -99,16 +98,8 @@ std::vector<PairPointmaps> NetworkPointmaps::predict(const std::vector<std::pair
   const bool dconf = desc && res.view1.desc_conf.defined();
   const nn::Tensor q1 = dconf ? res.view1.desc_conf.contiguous() : nn::Tensor();
   const nn::Tensor q2 = dconf ? res.view2.desc_conf.contiguous() : nn::Tensor();
-  const size_t npix = static_cast<size_t>(width_) * height_;
   auto descriptors = [&](const nn::Tensor& d, const nn::Tensor& q, size_t k) {
-    DescriptorMap m;
-    m.width = width_;
-    m.height = height_;
-    m.dim = static_cast<int>(d.size(3));
-    const float* pd = d.data() + k * npix * static_cast<size_t>(m.dim);
-    m.desc.assign(pd, pd + npix * static_cast<size_t>(m.dim));
-    if (q.defined()) m.conf.assign(q.data() + k * npix, q.data() + (k + 1) * npix);
-    return m;
+    return descriptor_map(width_, height_, static_cast<int>(d.size(3)), d.data(), q.defined() ? q.data() : nullptr, k);
   };
   for (size_t k = 0; k < pairs.size(); ++k) {
     const auto kb = static_cast<int64_t>(k);

@@ -14,7 +14,6 @@
 #include "core/util/timer.h"
 #include "core/util/stats.h"
 #include "infer/focal.h"
-#include "infer/match_pose.h"
 #include "infer/matching.h"
 #include "infer/pair_measurement.h"
 #include "train/correspondences.h"
@@ -71,41 +70,24 @@ std::optional<core::Rigid3d> cam_a_from_cam_b(const infer::PairMeasurement& m) {
 
 double angle_of_deg(const Eigen::Matrix3d& r) { return core::rad_to_deg(Eigen::AngleAxisd(r).angle()); }
 
-// Rotation and translation-direction errors (degrees) and the rotation angle of the pose from
-// matches (pixel of A, pixel of B) with X^{A,A} = own_a and X^{B,B} = own_b; 180 on failure.
-struct MatchPoseErrors {
+// Errors of an estimated cam1_from_cam2 against the pair's truth: rotation and
+// translation-direction error and the estimate's rotation angle, degrees; 180 / 180 / -1 (the
+// failure values of the metrics) when there is no estimate.
+struct PoseErrors {
   double rotation = 180, translation = 180, angle = -1;
 };
-MatchPoseErrors pose_from_matches(const PairSample& p, const float* own_a, const float* own_b,
-                                  const std::vector<std::pair<int, int>>& matches, const std::vector<double>& weights) {
-  std::vector<Eigen::Vector3d> a, b;
-  a.reserve(matches.size());
-  b.reserve(matches.size());
-  for (const auto& [i, j] : matches) {
-    a.emplace_back(own_a[3 * i], own_a[3 * i + 1], own_a[3 * i + 2]);
-    b.emplace_back(own_b[3 * j], own_b[3 * j + 1], own_b[3 * j + 2]);
-  }
-  MatchPoseErrors e;
-  const infer::MatchPose pose = infer::relative_pose_from_matches(a, b, weights);
-  if (!pose.ok) return e;
-  const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
-  e.rotation = core::rad_to_deg(core::so3::geodesic_distance(pose.cam_a_from_cam_b.rotation, r_gt));
-  e.translation = angle_deg(pose.cam_a_from_cam_b.translation, p.cam1_from_cam2.topRightCorner<3, 1>());
-  e.angle = angle_of_deg(pose.cam_a_from_cam_b.rotation);
+PoseErrors pose_errors(const PairSample& p, const std::optional<core::Rigid3d>& cam1_from_cam2) {
+  PoseErrors e;
+  if (!cam1_from_cam2) return e;
+  e.rotation = core::rad_to_deg(core::so3::geodesic_distance(cam1_from_cam2->rotation, p.cam1_from_cam2.topLeftCorner<3, 3>()));
+  e.translation = angle_deg(cam1_from_cam2->translation, p.cam1_from_cam2.topRightCorner<3, 1>());
+  e.angle = angle_of_deg(cam1_from_cam2->rotation);
   return e;
 }
 
 infer::DescriptorMap descriptor_map(const nn::Tensor& desc, const nn::Tensor& conf, int item) {
-  const int h = int(desc.size(1)), w = int(desc.size(2)), d = int(desc.size(3));
-  const size_t n = size_t(w) * size_t(h);
-  infer::DescriptorMap m{w, h, d, {}, {}};
-  const float* pd = desc.data() + size_t(item) * n * size_t(d);
-  m.desc.assign(pd, pd + n * size_t(d));
-  if (conf.defined()) {
-    const float* pc = conf.data() + size_t(item) * n;
-    m.conf.assign(pc, pc + n);
-  }
-  return m;
+  return infer::descriptor_map(int(desc.size(2)), int(desc.size(1)), int(desc.size(3)), desc.data(),
+                               conf.defined() ? conf.data() : nullptr, size_t(item));
 }
 
 }  // namespace
@@ -115,17 +97,16 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
   const int w = p.width, h = p.height;
   const infer::PairPointmaps ab = directed(own_a, b_in_a, conf_b, w, h), ba = directed(own_b, a_in_b, conf_a, w, h);
   infer::DirectedPnp forward = measure(ab, ba, p.valid1, p.valid2), backward = measure(ba, ab, p.valid2, p.valid1);
-  const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
-  const Eigen::Vector3d t_gt = p.cam1_from_cam2.topRightCorner<3, 1>();
   PairPoseErrors e;
   e.forward_ok = forward.ok;
-  e.gt_rotation_deg = angle_of_deg(r_gt);
+  e.gt_rotation_deg = angle_of_deg(p.cam1_from_cam2.topLeftCorner<3, 3>());
   // Errors of a measurement: rotation, translation direction and its rotation angle.
   auto score = [&](const std::optional<core::Rigid3d>& pose, double& rot, double& trans, double* angle) {
     if (!pose) return;
-    rot = core::rad_to_deg(core::so3::geodesic_distance(pose->rotation, r_gt));
-    trans = angle_deg(pose->translation, t_gt);
-    if (angle) *angle = angle_of_deg(pose->rotation);
+    const PoseErrors pe = pose_errors(p, pose);
+    rot = pe.rotation;
+    trans = pe.translation;
+    if (angle) *angle = pe.angle;
   };
   if (forward.ok) score(forward.pnp_cam_b_from_cam_a.inverse(), e.rotation_deg, e.translation_deg, nullptr);
   score(cam_a_from_cam_b(infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kPnp)),
@@ -197,40 +178,37 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     for (auto [angle, scales] : {std::pair{e.rotation_both_angle_deg, &scale_both},
                                  std::pair{e.rotation_procrustes_angle_deg, &scale_proc}})
       if (e.gt_rotation_deg >= 5.0 && angle >= 0.0) scales->push_back(angle / e.gt_rotation_deg);
-    // Ground-truth matches with the own-view pointmaps: X^{A,A} = item 0 view 1, X^{B,B} = item 1 view 1.
+    // Pose from matches with the own-view pointmaps, as infer::match_direction measures a
+    // direction: X^{A,A} = item 0 view 1, X^{B,B} = item 1 view 1. Ground-truth matches first
+    // (every model), then the matching head's (both orders, their mean, as infer does).
+    infer::PairPointmaps ab = directed(pr1, pr2, c2, w, h), ba = directed(pr1 + 3 * n, pr2 + 3 * n, c2 + n, w, h);
+    const infer::MatchPoseOptions pose_options;
     const std::vector<Correspondence> gt = ground_truth_correspondences(p);
-    std::vector<std::pair<int, int>> gt_pairs;
-    for (const Correspondence& c : gt) gt_pairs.emplace_back(c.pixel1, c.pixel2);
-    rot_gtm.push_back(pose_from_matches(p, pr1, pr1 + 3 * n, gt_pairs, {}).rotation);
+    std::vector<infer::PixelMatch> gt_matches;
+    for (const Correspondence& c : gt) gt_matches.push_back({c.pixel1, c.pixel2, 1.0f});
+    const infer::DirectedPnp oracle = infer::pose_from_pixel_matches(ab, ba, gt_matches, p.valid1, p.valid2, pose_options);
+    rot_gtm.push_back(
+        pose_errors(p, oracle.ok ? std::optional(oracle.cam_b_from_cam_a.inverse()) : std::nullopt).rotation);
     if (out.view1.desc.defined()) {
-      // Both orders' descriptors, as `host3r infer --relative-pose matches` measures a pair.
       const nn::Tensor d1 = out.view1.desc.contiguous(), d2 = out.view2.desc.contiguous();
       const nn::Tensor q1 = out.view1.desc_conf.defined() ? out.view1.desc_conf.contiguous() : nn::Tensor();
       const nn::Tensor q2 = out.view2.desc_conf.defined() ? out.view2.desc_conf.contiguous() : nn::Tensor();
-      infer::PairPointmaps ab = directed(pr1, pr2, c2, w, h), ba = directed(pr1 + 3 * n, pr2 + 3 * n, c2 + n, w, h);
       ab.desc_a = descriptor_map(d1, q1, 0);
       ab.desc_b = descriptor_map(d2, q2, 0);
       ba.desc_a = descriptor_map(d1, q1, 1);
       ba.desc_b = descriptor_map(d2, q2, 1);
       const infer::MatchOptions match_options;
-      const infer::MatchPoseOptions pose_options;
-      const infer::DirectedPnp forward = infer::match_direction(ab, ba, p.valid1, p.valid2, match_options, pose_options);
+      const std::vector<infer::PixelMatch> m =
+          infer::reciprocal_matches(ab.desc_a, ab.desc_b, p.valid1, p.valid2, match_options);
+      const infer::DirectedPnp forward = infer::pose_from_pixel_matches(ab, ba, m, p.valid1, p.valid2, pose_options);
       const infer::DirectedPnp backward = infer::match_direction(ba, ab, p.valid2, p.valid1, match_options, pose_options);
-      const infer::PairMeasurement pm = infer::measure_pair(forward, backward, infer::EdgeDirection::kMean);
-      MatchPoseErrors e;
-      if (pm.ok) {
-        const Eigen::Matrix3d r_gt = p.cam1_from_cam2.topLeftCorner<3, 3>();
-        e.rotation = core::rad_to_deg(core::so3::geodesic_distance(pm.cam_i_from_cam_j.rotation, r_gt));
-        e.translation = angle_deg(pm.cam_i_from_cam_j.translation, p.cam1_from_cam2.topRightCorner<3, 1>());
-        e.angle = angle_of_deg(pm.cam_i_from_cam_j.rotation);
-      }
+      const PoseErrors e =
+          pose_errors(p, cam_a_from_cam_b(infer::measure_pair(forward, backward, infer::EdgeDirection::kMean)));
       rot_m.push_back(e.rotation);
       trans_m.push_back(e.translation);
       const double gt_angle = angle_of_deg(p.cam1_from_cam2.topLeftCorner<3, 3>());
       if (gt_angle >= 5.0 && e.angle >= 0.0) scale_m.push_back(e.angle / gt_angle);
       // Precision of order (A, B)'s matches against the ground truth.
-      const std::vector<infer::PixelMatch> m =
-          infer::reciprocal_matches(ab.desc_a, ab.desc_b, p.valid1, p.valid2, match_options);
       std::vector<int> gt_of(size_t(n), -1);
       for (const Correspondence& c : gt) gt_of[size_t(c.pixel1)] = c.pixel2;
       int correct = 0;
@@ -304,16 +282,7 @@ nlohmann::json validation_json(const ValidationResult& v) {
 }
 
 std::string validation_summary(const ValidationResult& r) {
-  std::string matching = fmt::format("; from ground-truth matches with the own-view pointmaps: rotation median {:.2f} deg, under 15 deg {:.1f}%",
-                                     r.rotation_gt_matches_median_deg, 100.0 * r.rotation_gt_matches_under_15);
-  if (r.matching_pairs > 0)
-    matching += fmt::format("; from the matching head (infer --relative-pose matches): rotation median {:.2f} deg, under 15 "
-                            "deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale {:.2f}, {:.0f} matches "
-                            "per pair, precision {:.1f}%",
-                            r.rotation_matches_median_deg, 100.0 * r.rotation_matches_under_15,
-                            r.translation_matches_median_deg, r.rotation_matches_scale, r.matches_per_pair,
-                            100.0 * r.match_precision);
-  return matching.insert(0, fmt::format(
+  std::string text = fmt::format(
       "{} pairs: loss {:.4f}, pointmap error {:.4f} (rel) {:.1f} mm, rotation median {:.2f} deg, under 15 deg "
       "{:.1f}%, translation-direction median {:.2f} deg, PnP failures {}; both directions (as infer): rotation "
       "median {:.2f} deg, under 15 deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale "
@@ -322,7 +291,17 @@ std::string validation_summary(const ValidationResult& r) {
       r.pairs, r.loss, r.pointmap_rel_error, r.pointmap_error_mm, r.rotation_median_deg, 100.0 * r.rotation_under_15,
       r.translation_median_deg, r.pnp_failures, r.rotation_both_median_deg, 100.0 * r.rotation_both_under_15,
       r.translation_both_median_deg, r.rotation_both_scale, r.rotation_procrustes_median_deg,
-      100.0 * r.rotation_procrustes_under_15, r.translation_procrustes_median_deg, r.rotation_procrustes_scale));
+      100.0 * r.rotation_procrustes_under_15, r.translation_procrustes_median_deg, r.rotation_procrustes_scale);
+  text += fmt::format("; from ground-truth matches with the own-view pointmaps: rotation median {:.2f} deg, under 15 deg {:.1f}%",
+                      r.rotation_gt_matches_median_deg, 100.0 * r.rotation_gt_matches_under_15);
+  if (r.matching_pairs > 0)
+    text += fmt::format("; from the matching head (infer --relative-pose matches): rotation median {:.2f} deg, under 15 "
+                        "deg {:.1f}%, translation-direction median {:.2f} deg, rotation scale {:.2f}, {:.0f} matches "
+                        "per pair, precision {:.1f}%",
+                        r.rotation_matches_median_deg, 100.0 * r.rotation_matches_under_15,
+                        r.translation_matches_median_deg, r.rotation_matches_scale, r.matches_per_pair,
+                        100.0 * r.match_precision);
+  return text;
 }
 
 }  // namespace host3r::train
