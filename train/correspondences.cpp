@@ -12,6 +12,13 @@
 
 namespace host3r::train {
 
+namespace {
+// The order every function here returns (pixel1 is unique within a match set).
+void sort_by_pixel1(std::vector<Correspondence>& m) {
+  std::sort(m.begin(), m.end(), [](const Correspondence& a, const Correspondence& b) { return a.pixel1 < b.pixel1; });
+}
+}  // namespace
+
 std::vector<Correspondence> ground_truth_correspondences(const PairSample& p, double relative_depth_tolerance) {
   const int w = p.width, h = p.height, n = w * h;
   HOST3R_CHECK(p.pts1.size() == size_t(3 * n) && p.pts2.size() == size_t(3 * n));
@@ -46,7 +53,7 @@ std::vector<Correspondence> ground_truth_correspondences(const PairSample& p, do
   std::vector<Correspondence> out;
   for (int j = 0; j < n; ++j)
     if (best[size_t(j)] >= 0) out.push_back({best[size_t(j)], int32_t(j)});
-  std::sort(out.begin(), out.end(), [](const Correspondence& a, const Correspondence& b) { return a.pixel1 < b.pixel1; });
+  sort_by_pixel1(out);
   return out;
 }
 
@@ -60,7 +67,7 @@ std::vector<Correspondence> sample_correspondences(std::vector<Correspondence> a
     }
     all.resize(size_t(n));
   }
-  std::sort(all.begin(), all.end(), [](const Correspondence& a, const Correspondence& b) { return a.pixel1 < b.pixel1; });
+  sort_by_pixel1(all);
   return all;
 }
 
@@ -81,7 +88,7 @@ std::vector<Correspondence> sample_correspondences_per_cell(std::vector<Correspo
     used2.push_back(b);
     out.push_back(c);
   }
-  std::sort(out.begin(), out.end(), [](const Correspondence& a, const Correspondence& b) { return a.pixel1 < b.pixel1; });
+  sort_by_pixel1(out);
   return out;
 }
 
@@ -89,7 +96,7 @@ std::vector<Correspondence> swapped(const std::vector<Correspondence>& matches) 
   std::vector<Correspondence> out;
   out.reserve(matches.size());
   for (const Correspondence& c : matches) out.push_back({c.pixel2, c.pixel1});
-  std::sort(out.begin(), out.end(), [](const Correspondence& a, const Correspondence& b) { return a.pixel1 < b.pixel1; });
+  sort_by_pixel1(out);
   return out;
 }
 

@@ -516,9 +516,10 @@ std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, in
     PairSample p = sampler.draw(rng, res, true);
     if (with_matches) {
       const DataOptions& o = sampler.options();
-      p.matches = o.match_cell > 0 ? sample_correspondences_per_cell(ground_truth_correspondences(p), p.width,
-                                                                      o.match_cell, o.matches_per_pair, rng)
-                                   : sample_correspondences(ground_truth_correspondences(p), o.matches_per_pair, rng);
+      std::vector<Correspondence> all = ground_truth_correspondences(p);
+      p.matches = o.match_cell > 0
+                      ? sample_correspondences_per_cell(std::move(all), p.width, o.match_cell, o.matches_per_pair, rng)
+                      : sample_correspondences(std::move(all), o.matches_per_pair, rng);
     }
     if (symmetrize) {
       PairSample q = p.swapped();
