@@ -45,6 +45,20 @@ void RunOptions::check() const {
 
 namespace {
 
+// run.threads and run.gemm for the scope of a run (the backend is restored when the returned
+// guard goes).
+std::optional<nn::ScopedGemmBackend> apply_compute_options(const RunOptions& run) {
+  if (run.threads > 0) nn::set_num_threads(run.threads);
+  if (run.gemm == "auto") return std::nullopt;
+  return std::optional<nn::ScopedGemmBackend>(std::in_place, nn::parse_gemm_backend(run.gemm, "run.gemm"));
+}
+
+// The matching loss runs (and the loader samples correspondences) for a model with a matching
+// head and a positive weight.
+bool trains_matching(const nn::PointmapNetConfig& model, const OptimOptions& optim) {
+  return model.has_matching_head() && optim.matching_weight > 0;
+}
+
 std::atomic<bool> g_stop_requested{false};
 extern "C" void on_stop_signal(int) { g_stop_requested.store(true); }
 
@@ -244,7 +258,7 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
   opt.zero_grad();
   bool finite = true;
   double step_loss = 0, step_reg = 0, step_match = 0, step_acc = 0;
-  const bool matching = net.config().has_matching_head() && oo.matching_weight > 0;
+  const bool matching = trains_matching(net.config(), oo);
   const MatchingLossOptions match_options{float(oo.matching_temperature), float(oo.matching_alpha)};
   for (int m = 0; m < oo.accumulation; ++m) {
     Batch b = loader.next();
@@ -297,9 +311,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   config.run.check();
   if (config.data.symmetrize && config.optim.batch_size % 2 != 0)
     core::throw_input_error("optim.batch_size must be even with data.symmetrize (got {})", config.optim.batch_size);
-  if (config.run.threads > 0) nn::set_num_threads(config.run.threads);
-  std::optional<nn::ScopedGemmBackend> gemm;
-  if (config.run.gemm != "auto") gemm.emplace(nn::parse_gemm_backend(config.run.gemm, "run.gemm"));
+  const std::optional<nn::ScopedGemmBackend> gemm = apply_compute_options(config.run);
   HOST3R_LOG_INFO("train: GEMM backend {}", nn::gemm_backend_name(nn::gemm_backend()));
   const Communicator& comm = inputs.comm ? *inputs.comm : Communicator::world();
   const bool root = comm.is_root();
@@ -374,7 +386,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   SignalGuard signals;
   core::Timer wall;
   const double elapsed_before = state.elapsed_s;
-  const bool matching = model_config.has_matching_head() && oo.matching_weight > 0;
+  const bool matching = trains_matching(model_config, oo);
   BatchLoader loader(sampler, config.seed, state.step, oo.accumulation, comm.rank(), comm.size(), items,
                      config.data.symmetrize, config.data.prefetch_batches, matching);
   const std::vector<nn::Tensor> trainable = opt.params();
@@ -472,9 +484,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
 
 ValidationResult evaluate_model(const fs::path& weights, const fs::path& val_dir, const TrainConfig& config,
                                 const fs::path& model_config) {
-  if (config.run.threads > 0) nn::set_num_threads(config.run.threads);
-  std::optional<nn::ScopedGemmBackend> gemm;
-  if (config.run.gemm != "auto") gemm.emplace(nn::parse_gemm_backend(config.run.gemm, "run.gemm"));
+  const std::optional<nn::ScopedGemmBackend> gemm = apply_compute_options(config.run);
   nn::PointmapNet net(model_config.empty() ? model_config_from_file(weights)
                                            : core::load_config<nn::PointmapNetConfig>(model_config));
   nn::load_weights(net, weights);
