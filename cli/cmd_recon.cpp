@@ -28,6 +28,19 @@ int cmd_recon(int argc, char** argv) {
   app.add_option("--min-component", o.vh.min_component_fraction,
                  "Drop surface components smaller than this fraction of the largest")
       ->capture_default_str();
+  app.add_option("--refine-poses", o.refine_poses,
+                 "Refine the poses from depth before reconstructing (recon/pose_refine.h): none | depth")
+      ->check(CLI::IsMember({"none", "depth"}))
+      ->capture_default_str();
+  app.add_option("--refine-rounds", o.refine.rounds, "depth refinement: joint Gauss-Newton rounds")->capture_default_str();
+  app.add_option("--refine-neighbours", o.refine.neighbours, "depth refinement: frames each frame is aligned to")
+      ->capture_default_str();
+  app.add_option("--refine-start-gate", o.refine.start_gate,
+                 "depth refinement: first correspondence distance, x scene radius")
+      ->capture_default_str();
+  app.add_option("--pose-prior-weight", o.pose_prior_weight,
+                 "depth refinement: weight of INPUT/edges.json's relative rotations (0 = off)")
+      ->capture_default_str();
   auto& n = o.neural;
   app.add_option("--neural-init", o.neural_init, "neural: field to pretrain to: auto (tsdf with depth, else vh) | tsdf | vh")
       ->check(CLI::IsMember({"auto", "tsdf", "vh"}))

@@ -22,11 +22,13 @@ host3r_add_test(core_util
 host3r_add_library(core_geometry
   SOURCES
     geometry/camera.cpp
+    geometry/nearest_neighbors.cpp
     geometry/pointmap.cpp
     geometry/rigid3.cpp
     geometry/so3.cpp
     geometry/umeyama.cpp
-  DEPS host3r::core_util Eigen3::Eigen)
+  DEPS host3r::core_util Eigen3::Eigen
+  PRIVATE_DEPS nanoflann::nanoflann OpenMP::OpenMP_CXX)
 
 host3r_add_test(core_geometry
   SOURCES

@@ -6,7 +6,6 @@ host3r_add_library(eval
     ho3d.cpp
     icp.cpp
     mesh_sampling.cpp
-    nearest_neighbors.cpp
     oriented_box.cpp
     pose_eval_run.cpp
     pose_metrics.cpp
@@ -16,7 +15,7 @@ host3r_add_library(eval
     showme.cpp
     synthetic.cpp
   DEPS host3r::core_util host3r::core_geometry host3r::core_io Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE_DEPS nanoflann::nanoflann OpenMP::OpenMP_CXX)
+  PRIVATE_DEPS OpenMP::OpenMP_CXX)
 
 host3r_add_test(eval
   SOURCES

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "core/geometry/umeyama.h"
-#include "eval/nearest_neighbors.h"
+#include "core/geometry/nearest_neighbors.h"
 
 namespace host3r::eval {
 
@@ -14,7 +14,7 @@ struct Matches {
   double fitness = 0, rmse = 0;
 };
 
-Matches match(const std::vector<Eigen::Vector3d>& moved, const PointKdTree& tree, double max_dist) {
+Matches match(const std::vector<Eigen::Vector3d>& moved, const core::PointKdTree& tree, double max_dist) {
   Matches m;
   const auto hits = tree.nearest_all(moved);
   double sum2 = 0;
@@ -37,7 +37,7 @@ IcpResult icp_point_to_point(const std::vector<Eigen::Vector3d>& source, const s
                              const IcpOptions& options) {
   IcpResult result;
   if (source.empty() || target.empty()) return result;
-  const PointKdTree tree(target);
+  const core::PointKdTree tree(target);
   std::vector<Eigen::Vector3d> moved = source;
   Matches m = match(moved, tree, options.max_correspondence_distance);
   result.fitness = m.fitness;

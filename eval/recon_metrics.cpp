@@ -8,7 +8,7 @@
 
 #include "core/util/check.h"
 #include "eval/mesh_sampling.h"
-#include "eval/nearest_neighbors.h"
+#include "core/geometry/nearest_neighbors.h"
 
 namespace host3r::eval {
 
@@ -23,7 +23,7 @@ double mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-std::vector<double> nn_distances(const PointKdTree& tree, const std::vector<Eigen::Vector3d>& queries) {
+std::vector<double> nn_distances(const core::PointKdTree& tree, const std::vector<Eigen::Vector3d>& queries) {
   const auto hits = tree.nearest_all(queries);
   std::vector<double> d(hits.size());
   for (size_t i = 0; i < hits.size(); ++i) d[i] = hits[i].distance;
@@ -40,7 +40,7 @@ double fraction_below(const std::vector<double>& d, double threshold) {
 // Mean |n_a . n_b(nearest b point)| over the a samples.
 double normal_agreement(const SurfaceSamples& a, const SurfaceSamples& b) {
   if (a.points.empty() || b.points.empty()) return kNaN;
-  const PointKdTree tree(b.points);
+  const core::PointKdTree tree(b.points);
   const auto hits = tree.nearest_all(a.points);
   double s = 0;
   for (size_t i = 0; i < hits.size(); ++i) {
@@ -60,7 +60,7 @@ void keep_plot_subset(const std::vector<Eigen::Vector3d>& pts, const std::vector
 }
 
 ErrorMesh error_mesh(const std::vector<Eigen::Vector3d>& vertices, const std::vector<Eigen::Vector3i>& faces,
-                     const PointKdTree& other, int64_t max_faces) {
+                     const core::PointKdTree& other, int64_t max_faces) {
   ErrorMesh e;
   e.vertices = vertices;
   e.faces_total = static_cast<int64_t>(faces.size());
@@ -174,8 +174,8 @@ ReconResult evaluate_reconstruction(const core::TriangleMesh& pred_mesh, const c
   if (pred_s.points.empty()) {
     out.notes.push_back("the prediction has no surface left after the crop: distances undefined, ratios 0");
   }
-  const PointKdTree gt_tree(gt_s.points);
-  const PointKdTree pred_tree(pred_s.points);
+  const core::PointKdTree gt_tree(gt_s.points);
+  const core::PointKdTree pred_tree(pred_s.points);
   const std::vector<double> d_pred_to_gt = nn_distances(gt_tree, pred_s.points);
   const std::vector<double> d_gt_to_pred =
       pred_s.points.empty() ? std::vector<double>() : nn_distances(pred_tree, gt_s.points);

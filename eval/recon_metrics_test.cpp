@@ -11,7 +11,7 @@
 #include "core/util/rng.h"
 #include "eval/convex_hull.h"
 #include "eval/mesh_sampling.h"
-#include "eval/nearest_neighbors.h"
+#include "core/geometry/nearest_neighbors.h"
 #include "eval/oriented_box.h"
 
 namespace host3r::eval {
@@ -136,7 +136,7 @@ TEST(NearestNeighbors, MatchesBruteForce) {
   std::vector<Eigen::Vector3d> pts, queries;
   for (int i = 0; i < 500; ++i) pts.emplace_back(rng.normal(), rng.normal(), rng.normal());
   for (int i = 0; i < 200; ++i) queries.emplace_back(rng.normal(), rng.normal(), rng.normal());
-  const PointKdTree tree(pts);
+  const core::PointKdTree tree(pts);
   const auto hits = tree.nearest_all(queries);
   for (size_t q = 0; q < queries.size(); ++q) {
     double best = 1e300;

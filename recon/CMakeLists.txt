@@ -4,6 +4,7 @@ host3r_add_library(recon
     marching_cubes.cpp
     mesh_export.cpp
     neural_sdf.cpp
+    pose_refine.cpp
     recon_input.cpp
     recon_run.cpp
     tsdf.cpp
@@ -22,6 +23,14 @@ host3r_add_test(recon
   SOURCES recon_test.cpp
   DEPS host3r_recon_testing host3r::eval
   TIMEOUT 900)  # ~3 s optimised; the sanitizer build needs minutes
+
+# Depth-based multi-view pose refinement: the perturbation ladder on an analytic scene (~40 s
+# optimised: label "slow", so the sanitizer pass skips it).
+host3r_add_test(recon_pose_refine
+  SOURCES pose_refine_test.cpp
+  DEPS host3r_recon_testing
+  LABELS slow
+  TIMEOUT 900)
 
 # A rendered Multi-View ObMan sequence (needs EGL, like render's own tests).
 host3r_add_test(recon_sequence

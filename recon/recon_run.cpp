@@ -46,11 +46,77 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
   ReadInputOptions read;
   read.max_frames = options.max_frames;
   read.read_depth = true;
-  const ReconInput input = read_recon_input(options.input, read);
+  ReconInput input = read_recon_input(options.input, read);
   timings["read"] = t.seconds();
   HOST3R_LOG_INFO("recon: {} frames from {} ({}{})", input.frames.size(), options.input.string(),
                   input.has_masks() ? "masks" : "no masks", input.has_depth() ? ", depth" : ", no depth");
   t.reset();
+  json refinement;
+  if (options.refine_poses != "none" && options.refine_poses != "depth")
+    core::throw_input_error("--refine-poses must be none or depth, got '{}'", options.refine_poses);
+  const bool refine = options.refine_poses == "depth";
+  if (refine) {
+    if (!input.has_depth())
+      core::throw_input_error("--refine-poses depth needs depth/ in {}", options.input.string());
+    std::vector<RelativePosePrior> priors;
+    if (options.pose_prior_weight > 0) {
+      const auto edges = options.input / "edges.json";
+      if (!std::filesystem::exists(edges))
+        core::throw_input_error("--pose-prior-weight {} needs {} (a `host3r infer` output)", options.pose_prior_weight,
+                                edges.string());
+      priors = read_edge_priors(edges, input, options.pose_prior_weight);
+    }
+    PoseRefineReport rep;
+    const std::vector<core::Rigid3d> refined = refine_poses_from_depth(input, options.refine, priors, &rep);
+    for (size_t i = 0; i < refined.size(); ++i) input.frames[i].world_from_cam = refined[i];
+    json frames_out = json::array();
+    std::vector<int64_t> diverged;
+    double max_deg = 0;
+    for (size_t i = 0; i < rep.frames.size(); ++i) {
+      const auto& f = rep.frames[i];
+      frames_out.push_back({{"id", input.frames[i].id}, {"correction_deg", f.correction_deg},
+                            {"correction", f.correction_m}, {"inlier_fraction", f.inlier_fraction},
+                            {"rmse", f.rmse}, {"points", f.points}, {"diverged", f.diverged}});
+      if (f.diverged) diverged.push_back(input.frames[i].id);
+      else max_deg = std::max(max_deg, f.correction_deg);
+    }
+    const PoseRefineOptions& ro = options.refine;
+    refinement = {{"method", "depth"},
+                  {"options", {{"rounds", ro.rounds}, {"points_per_frame", ro.points_per_frame},
+                               {"neighbours", ro.neighbours}, {"start_gate", ro.start_gate},
+                               {"end_gate", ro.end_gate}, {"point_weight", ro.point_weight},
+                               {"symmetric", ro.symmetric}, {"normal_gate_deg", ro.normal_gate_deg},
+                               {"damping", ro.damping}, {"max_step_deg", ro.max_step_deg},
+                               {"recentre", ro.recentre}, {"min_inlier_fraction", ro.min_inlier_fraction},
+                               {"min_inlier_absolute", ro.min_inlier_absolute},
+                               {"max_correction_deg", ro.max_correction_deg},
+                               {"max_diverged_fraction", ro.max_diverged_fraction}, {"seed", ro.seed},
+                               {"pose_prior_weight", options.pose_prior_weight}, {"prior_edges", priors.size()}}},
+                  {"scene_radius", rep.scene_radius},
+                  {"round_gate", rep.round_gate},
+                  {"round_mean_step_deg", rep.round_mean_step_deg},
+                  {"round_rmse", rep.round_rmse},
+                  {"frames", frames_out},
+                  {"diverged", diverged},
+                  {"rejected", rep.rejected},
+                  {"seconds", rep.seconds}};
+    if (rep.rejected)
+      HOST3R_LOG_WARN("recon: pose refinement rejected: {} of {} frames diverged (the depth does not support a "
+                      "joint alignment); every frame keeps its input pose (recon.json: pose_refinement)",
+                      diverged.size(), input.frames.size());
+    else
+      HOST3R_LOG_INFO("recon: poses refined from depth in {:.1f} s: largest correction {:.2f} deg, {} of {} frames "
+                      "diverged (kept as given){}",
+                      rep.seconds, max_deg, diverged.size(), input.frames.size(), diverged.empty() ? "" : ": see recon.json");
+    timings["refine_poses"] = t.seconds();
+    t.reset();
+  }
+  auto write_refined_poses = [&](const std::vector<core::Rigid3d>& poses) {
+    std::vector<core::FramePose> out;
+    for (size_t i = 0; i < input.frames.size(); ++i) out.push_back({input.frames[i].id, poses[i].matrix()});
+    core::ensure_directory(options.out);
+    core::write_poses_json(options.out / "poses.json", out);
+  };
   core::TriangleMesh mesh;
   switch (options.method) {
     case ReconMethod::kVisualHull: {
@@ -104,15 +170,12 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
       });
       if (bar) bar->finish();
       mesh = r.mesh;
-      std::vector<core::FramePose> poses;
       double max_rot = 0, max_trans = 0;
       for (size_t i = 0; i < input.frames.size(); ++i) {
-        poses.push_back({input.frames[i].id, r.world_from_cam[i].matrix()});
         max_rot = std::max(max_rot, core::rotation_distance(r.world_from_cam[i], input.frames[i].world_from_cam));
         max_trans = std::max(max_trans, (r.world_from_cam[i].translation - input.frames[i].world_from_cam.translation).norm());
       }
-      core::ensure_directory(options.out);
-      core::write_poses_json(options.out / "poses.json", poses);
+      write_refined_poses(r.world_from_cam);
       opts = {{"init", init}, {"init_resolution", options.init_resolution}, {"iterations", n.iterations},
               {"rays", n.rays}, {"coarse_samples", n.coarse_samples}, {"fine_samples", n.fine_samples},
               {"frequencies", n.frequencies}, {"hidden", n.hidden}, {"sdf_layers", n.sdf_layers},
@@ -135,6 +198,11 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
       break;
     }
   }
+  if (refine && options.method != ReconMethod::kNeural) {
+    std::vector<core::Rigid3d> poses;
+    for (const auto& f : input.frames) poses.push_back(f.world_from_cam);
+    write_refined_poses(poses);
+  }
   timings["reconstruct"] = t.seconds();
   t.reset();
   // The neural mesh is already coloured in its refined poses.
@@ -147,6 +215,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
   json frames = json::array();
   for (const auto& f : input.frames) frames.push_back(f.id);
   opts["max_frames"] = options.max_frames;
+  opts["refine_poses"] = options.refine_poses;
   const json root = {{"format", "host3r.recon"},
                      {"input", std::filesystem::absolute(options.input).string()},
                      {"method", recon_method_name(options.method)},
@@ -155,6 +224,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
                      {"failed", input.failed},
                      {"mesh", {{"vertices", mesh.vertices.size()}, {"faces", mesh.faces.size()}}},
                      {"stats", stats},
+                     {"pose_refinement", refinement.is_null() ? json(nullptr) : refinement},
                      {"timings_s", timings},
                      {"peak_rss_bytes", core::peak_rss_bytes()}};
   core::write_file_atomic(options.out / "recon.json", root.dump(2));

@@ -2,16 +2,21 @@
 // One reconstruction run, as `host3r recon` does it: read the input folder (recon_input.h),
 // reconstruct with the chosen method, write the meshes and recon.json:
 //   OUT/mesh.ply, OUT/mesh.obj, OUT/mesh.glb   (mesh_export.h)
-//   OUT/poses.json   neural only: the refined world_from_cam per frame (eval/pose_file.h)
+//   OUT/poses.json   the refined world_from_cam per frame (eval/pose_file.h), when the poses
+//                    were refined (--refine-poses depth and/or the neural method)
 //   OUT/recon.json   {"format": "host3r.recon", "input", "method", "options" (resolved),
 //                     "frames": [ids], "failed": [ids from poses.json], "mesh": {vertices, faces},
-//                     "stats" (per method), "timings_s": {read, reconstruct, colorize, write,
-//                     total}, "peak_rss_bytes"}
+//                     "stats" (per method), "pose_refinement" (with --refine-poses depth:
+//                     options, scene radius, per-round gate / mean step / RMS, per frame the
+//                     correction in degrees and input units, inlier fraction, diverged),
+//                     "timings_s": {read, refine_poses, reconstruct, colorize, write, total},
+//                     "peak_rss_bytes"}
 #include <filesystem>
 #include <string>
 
 #include "core/geometry/triangle_mesh.h"
 #include "recon/neural_sdf.h"
+#include "recon/pose_refine.h"
 #include "recon/tsdf.h"
 #include "recon/visual_hull.h"
 
@@ -35,6 +40,11 @@ struct ReconRunOptions {
   NeuralOptions neural;
   std::string neural_init = "auto";  // auto | tsdf | vh
   int init_resolution = 64;
+  // Depth-based pose refinement before reconstructing (pose_refine.h): "none" | "depth".
+  std::string refine_poses = "none";
+  PoseRefineOptions refine;
+  // > 0: INPUT/edges.json (a `host3r infer` output) as rotation priors with this weight.
+  double pose_prior_weight = 0;
   bool progress = true;
 };
 

@@ -6,11 +6,18 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <optional>
+
 #include "core/io/config.h"
 #include "core/io/mesh_io.h"
 #include "datagen/mv_obman.h"
 #include "datagen/mv_sequence.h"
 #include "eval/recon_metrics.h"
+#include "core/geometry/so3.h"
+#include "core/geometry/umeyama.h"
+#include "core/util/rng.h"
+#include "recon/frame_ops.h"
+#include "recon/pose_refine.h"
 #include "recon/recon_input.h"
 #include "recon/tsdf.h"
 #include "recon/visual_hull.h"
@@ -39,8 +46,9 @@ class RenderedSequence : public ::testing::Test {
   }
   static void TearDownTestSuite() { std::filesystem::remove_all(dir_); }
 
-  static eval::ReconResult score(const core::TriangleMesh& mesh) {
+  static eval::ReconResult score(const core::TriangleMesh& mesh, std::optional<core::Sim3d> to_gt = {}) {
     eval::ReconEvalOptions opt;
+    opt.pred_to_gt = to_gt;
     opt.num_samples = 50000;
     opt.normal_consistency = false;
     return eval::evaluate_reconstruction(mesh, core::load_mesh(dir_ / "gt_mesh/ho/homesh.obj"), opt, "sequence");
@@ -69,6 +77,55 @@ TEST_F(RenderedSequence, TsdfWithGtPoses) {
   const auto r = score(tsdf_fusion(input, opt));
   std::printf("tsdf: F %.1f%%  acc %.3f cm  comp %.3f cm\n", r.fscore_percent, r.accuracy_cm, r.completion_cm);
   EXPECT_GT(r.fscore_percent, kTsdfMinFscore);
+}
+
+// The refinement ladder on the rendered hand-object (GT depth): every frame orbited by a
+// fixed angle about a random axis through the scene centre, plus 3 mm; refined poses scored by
+// the mean pair rotation error and the TSDF F-score in the refined poses (the set keeps the
+// input's mean place: the mesh is placed by the rigid fit of the refined camera centres to the
+// GT's, as the evaluation's pose alignment places a reconstruction).
+// Measured here: 10 / 15 / 20 deg -> 0.021 deg, F-score 97.0 % each (GT poses: 97.1 %).
+TEST_F(RenderedSequence, PoseRefinementLadder) {
+  const ReconInput gt = read_recon_input(dir_);
+  const Eigen::Vector3d centre = depth_bounds(gt, 0.0).center();
+  for (const double deg : {10.0, 15.0, 20.0}) {
+    ReconInput input = gt;
+    core::Rng rng(3);
+    auto axis = [&] { return Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized(); };
+    for (auto& f : input.frames) {
+      const Eigen::Matrix3d r = core::so3::exp(deg * M_PI / 180 * axis());
+      f.world_from_cam = core::Rigid3d(r, centre - r * centre + 0.003 * axis()) * f.world_from_cam;
+    }
+    PoseRefineReport report;
+    const auto refined = refine_poses_from_depth(input, {}, {}, &report);
+    double before = 0, after = 0;
+    int pairs = 0;
+    for (size_t i = 0; i < gt.frames.size(); ++i)
+      for (size_t j = i + 1; j < gt.frames.size(); ++j, ++pairs) {
+        const Eigen::Matrix3d g = gt.frames[i].world_from_cam.rotation.transpose() * gt.frames[j].world_from_cam.rotation;
+        before += core::so3::geodesic_distance(
+            input.frames[i].world_from_cam.rotation.transpose() * input.frames[j].world_from_cam.rotation, g);
+        after += core::so3::geodesic_distance(refined[i].rotation.transpose() * refined[j].rotation, g);
+      }
+    before *= 180 / M_PI / pairs;
+    after *= 180 / M_PI / pairs;
+    Eigen::Matrix3Xd est_c(3, long(refined.size())), gt_c(3, long(refined.size()));
+    for (size_t i = 0; i < refined.size(); ++i) {
+      input.frames[i].world_from_cam = refined[i];
+      est_c.col(long(i)) = refined[i].translation;
+      gt_c.col(long(i)) = gt.frames[i].world_from_cam.translation;
+    }
+    const core::AlignmentResult fit = core::umeyama(est_c, gt_c, {.with_scale = false});
+    ASSERT_TRUE(fit.ok());
+    TsdfOptions opt;
+    opt.resolution = 128;
+    const auto r = score(tsdf_fusion(input, opt), fit.dst_from_src);
+    std::printf("refine %.0f deg: RRE %.2f -> %.3f deg, F %.1f%%, %d diverged, %.1f s\n", deg, before, after,
+                r.fscore_percent, report.diverged, report.seconds);
+    EXPECT_LT(after, 0.5) << deg << " deg";
+    EXPECT_EQ(report.diverged, 0) << deg << " deg";
+    EXPECT_GT(r.fscore_percent, kTsdfMinFscore - 5) << deg << " deg";
+  }
 }
 
 }  // namespace

@@ -25,6 +25,15 @@ ReconInput make_sphere_input(const SphereScene& scene);
 // The sphere as an icosphere (render::make_icosphere, 4 subdivisions, 5120 faces).
 core::TriangleMesh sphere_mesh(const SphereScene& scene);
 
+// A hand-object-like shape without symmetry for pose tests: the scene's sphere (the object)
+// grasped by five capsules (four fingers and a thumb) with a box (the palm) below it, closed
+// meshes in one (they interpenetrate; the z-buffer sees the union).
+core::TriangleMesh lumpy_mesh(const SphereScene& scene);
+
+// The ring of cameras of `scene` looking at `mesh`: depth from recon::render_depth (z-buffer),
+// mask = covered pixels, rgb = 0.5 + 0.5 n of the depth image's normals.
+ReconInput make_mesh_input(const core::TriangleMesh& mesh, const SphereScene& scene);
+
 // Writes the input in the folder layout of recon_input.h (rgb/, mask/, depth/, poses.json,
 // intrinsics.json).
 void write_input_folder(const ReconInput& input, const std::filesystem::path& dir);

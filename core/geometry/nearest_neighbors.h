@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-namespace host3r::eval {
+namespace host3r::core {
 
 class PointKdTree {
  public:
@@ -32,4 +32,4 @@ class PointKdTree {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace host3r::eval
+}  // namespace host3r::core

@@ -1,10 +1,10 @@
-#include "eval/nearest_neighbors.h"
+#include "core/geometry/nearest_neighbors.h"
 
 #include <nanoflann.hpp>
 
 #include <cmath>
 
-namespace host3r::eval {
+namespace host3r::core {
 
 namespace {
 
@@ -62,4 +62,4 @@ std::vector<PointKdTree::Hit> PointKdTree::nearest_all(const std::vector<Eigen::
   return hits;
 }
 
-}  // namespace host3r::eval
+}  // namespace host3r::core

@@ -1,0 +1,106 @@
+#pragma once
+// Geometric pose refinement from depth: simultaneous multi-view registration of the frames'
+// hand-object points, run before fusion (TSDF / visual hull) or before the neural stage.
+//
+// Each frame contributes up to `points_per_frame` back-projected depth pixels inside its mask,
+// with normals from the depth image (cross product of the neighbours' back-projections). Every
+// round, every frame is aligned to the other frames' points in the current poses (its
+// `neighbours` nearest frames by viewing direction, one KD-tree per frame) by one damped
+// Gauss-Newton step of robust point-to-plane ICP (Chen & Medioni 1992; the simultaneous
+// multi-view form of Bergevin et al. 1996 / Pulli 1999), with a small point-to-point term so
+// that sliding along planes and cylinders stays determined. All frames move at once (Jacobi),
+// then the mean update is removed so the set as a whole keeps its place. The correspondence
+// gate shrinks geometrically from `start_gate` to `end_gate` (fractions of the scene radius:
+// the median over frames of the RMS distance of a frame's points to their centroid), which is
+// what widens the basin: early rounds see coarse overlap, late rounds the fine surface.
+//
+// Before the rounds, with `recentre`, each frame is translated along with a rotation about its
+// own camera so that its points' centroid lies on the consensus centre's line of sight (a camera
+// rotated about its own centre moves the whole scene off the others; rotations about the scene
+// are left to ICP).
+//
+// Optional pose-graph prior: relative poses measured between frames (infer's edges.json) pull
+// each frame towards the pose its neighbours' measurements predict, with weight
+// `prior_weight` (per edge, relative to the point terms of a frame).
+//
+// After the rounds a frame whose final inlier fraction (points within 3 x the final gate of the
+// others) is below `min_inlier_fraction` x the median frame's or below `min_inlier_absolute`,
+// or whose correction exceeds
+// `max_correction_deg`, is reported as diverged and keeps its input pose (halfway through, such
+// frames stop serving as targets of the others). When at least `max_diverged_fraction` of the
+// frames diverge the whole refinement is rejected and every frame keeps its input pose.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "core/geometry/rigid3.h"
+#include "recon/recon_input.h"
+
+namespace host3r::recon {
+
+struct PoseRefineOptions {
+  int rounds = 60;
+  int points_per_frame = 1500;
+  int neighbours = 8;           // frames each frame is aligned to (nearest viewing directions)
+  double start_gate = 0.6;      // correspondence distance at the first round, x scene radius
+  double end_gate = 0.03;       // at the last round
+  double point_weight = 0.1;
+  bool symmetric = true;        // plane of n_p + n_q (Rusinkiewicz 2019) instead of n_q
+  double normal_gate_deg = 60;  // correspondences whose normals differ more are dropped    // point-to-point term relative to point-to-plane
+  double damping = 1e-3;        // Levenberg-Marquardt: diagonal entries scaled by 1 + damping
+  double max_step_deg = 5.0;    // per round and frame
+  bool recentre = true;
+  double min_inlier_fraction = 0.6;  // of the median frame's
+  double min_inlier_absolute = 0.3;
+  double max_correction_deg = 60.0;
+  double max_diverged_fraction = 1.0 / 3;
+  uint64_t seed = 0;
+  void check() const;
+};
+
+// A measured relative pose between two frames (indices into ReconInput::frames):
+// a_from_b = cam_a_from_cam_b, with a weight (1 = a frame's worth of point terms).
+// rotation_only: only the relative rotation is trusted (infer's edges: their translations have
+// a per-pair scale); the prior then keeps the current relative translation.
+struct RelativePosePrior {
+  int a = 0, b = 0;
+  core::Rigid3d a_from_b;
+  double weight = 1.0;
+  bool rotation_only = false;
+};
+
+// The kept edges of a `host3r infer` edges.json ({"format": "host3r.edges", "edges": [{"i",
+// "j" (frame ids), "kept", "weight", "cam_i_from_cam_j": {"qw","qx","qy","qz","t"}}]}) as
+// rotation-only priors between frames of `input` (edges naming frames it lacks are skipped),
+// each with weight `weight` x the edge's weight / the mean edge weight. Throws InputError
+// naming the file and key when it is malformed.
+std::vector<RelativePosePrior> read_edge_priors(const std::filesystem::path& edges_json, const ReconInput& input,
+                                                double weight);
+
+struct PoseRefineFrame {
+  double correction_deg = 0;   // rotation between input and refined world_from_cam
+  double correction_m = 0;     // camera-centre displacement (units of the input)
+  double inlier_fraction = 0;  // final, at 3 x end gate
+  double rmse = 0;             // final point-to-plane RMS of the inliers
+  int points = 0;
+  bool diverged = false;
+};
+
+struct PoseRefineReport {
+  double scene_radius = 0;
+  std::vector<double> round_gate;        // correspondence gate per round (input units)
+  std::vector<double> round_mean_step_deg;  // mean rotation update per round
+  std::vector<double> round_rmse;        // mean inlier point-to-plane RMS per round
+  std::vector<PoseRefineFrame> frames;
+  int diverged = 0;
+  bool rejected = false;  // too many frames diverged: all input poses kept
+  double seconds = 0;
+};
+
+// Refined world_from_cam per frame of `input` (every frame needs depth; frames without a mask
+// use every valid depth pixel). Throws InputError when fewer than two frames have points.
+std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, const PoseRefineOptions& options,
+                                                    const std::vector<RelativePosePrior>& priors = {},
+                                                    PoseRefineReport* report = nullptr);
+
+}  // namespace host3r::recon
