@@ -424,6 +424,29 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
     rep.round_rmse.push_back(moved_frames ? sum_rmse / moved_frames : 0.0);
   }
 
+  // The set back into the input's frame: the rigid fit of the refined anchor points to the input
+  // poses' (recentring and the rounds may have turned the whole set; the pair poses do not care,
+  // the output should not move without reason).
+  {
+    std::vector<Eigen::Vector3d> refined_pts, input_pts;
+    for (size_t i = 0; i < n; ++i) {
+      if (!usable[i]) continue;
+      for (const auto& x : anchor_points(pts[i])) {
+        refined_pts.push_back(pose[i] * x);
+        input_pts.push_back(input.frames[i].world_from_cam * x);
+      }
+    }
+    const auto m = long(refined_pts.size());
+    const core::AlignmentResult back =
+        core::umeyama(Eigen::Map<const Eigen::Matrix3Xd>(refined_pts[0].data(), 3, m),
+                      Eigen::Map<const Eigen::Matrix3Xd>(input_pts[0].data(), 3, m), {.with_scale = false});
+    if (back.ok()) {
+      const core::Rigid3d g(back.dst_from_src.rotation, back.dst_from_src.translation);
+      for (size_t i = 0; i < n; ++i)
+        if (usable[i]) pose[i] = g * pose[i];
+    }
+  }
+
   // Final overlap at 3 x the last gate, against the median frame's (depth noise lowers every
   // frame's); diverged frames keep their input pose.
   build_trees(trees, world_n, view_dir);

@@ -4,30 +4,34 @@
 //
 // Each frame contributes up to `points_per_frame` back-projected depth pixels inside its mask,
 // with normals from the depth image (cross product of the neighbours' back-projections). Every
-// round, every frame is aligned to the other frames' points in the current poses (its
-// `neighbours` nearest frames by viewing direction, one KD-tree per frame) by one damped
-// Gauss-Newton step of robust point-to-plane ICP (Chen & Medioni 1992; the simultaneous
-// multi-view form of Bergevin et al. 1996 / Pulli 1999), with a small point-to-point term so
-// that sliding along planes and cylinders stays determined. All frames move at once (Jacobi),
-// then the mean update is removed so the set as a whole keeps its place. The correspondence
-// gate shrinks geometrically from `start_gate` to `end_gate` (fractions of the scene radius:
-// the median over frames of the RMS distance of a frame's points to their centroid), which is
-// what widens the basin: early rounds see coarse overlap, late rounds the fine surface.
+// round, each frame's points are matched to the nearest points of its `neighbours` nearest
+// frames by viewing direction (one KD-tree per frame; normals within `normal_gate_deg`), and one
+// damped Gauss-Newton step of the joint problem moves all frames at once: robust (Cauchy)
+// point-to-plane residuals (Chen & Medioni 1992; the plane of n_p + n_q, Rusinkiewicz 2019) plus
+// a small point-to-point term so that sliding along planes and cylinders stays determined, each
+// correspondence coupling the 6-DoF updates of its two frames (sparse normal equations: the
+// simultaneous multi-view registration of Bergevin et al. 1996 / Pulli 1999, solved jointly
+// rather than frame by frame, which is what lets consensus form in tens of rounds). The mean
+// update is removed each round so the set as a whole keeps its place; at the end the set is
+// brought back into the input's frame by the rigid fit of its anchor points to the input poses'.
+// The correspondence gate shrinks geometrically from `start_gate` to `end_gate` (fractions of
+// the scene radius: the median over frames of the RMS distance of a frame's points to their
+// centroid), which is what widens the basin: early rounds see coarse overlap, late rounds the
+// fine surface.
 //
-// Before the rounds, with `recentre`, each frame is translated along with a rotation about its
-// own camera so that its points' centroid lies on the consensus centre's line of sight (a camera
-// rotated about its own centre moves the whole scene off the others; rotations about the scene
-// are left to ICP).
+// Before the rounds, with `recentre`, each camera is turned about its own centre so that its
+// points' centroid lies on its line of sight to the consensus centre (the per-axis median of the
+// frames' centroids): a camera rotated about its own centre moves the whole scene off the
+// others; rotations about the scene are left to the rounds.
 //
 // Optional pose-graph prior: relative poses measured between frames (infer's edges.json) pull
-// each frame towards the pose its neighbours' measurements predict, with weight
-// `prior_weight` (per edge, relative to the point terms of a frame).
+// frame b's anchor points towards where frame a's pose and the edge put them, with the edge's
+// weight (1 = as much as the frame's point terms), both frames moving.
 //
 // After the rounds a frame whose final inlier fraction (points within 3 x the final gate of the
 // others) is below `min_inlier_fraction` x the median frame's or below `min_inlier_absolute`,
-// or whose correction exceeds
-// `max_correction_deg`, is reported as diverged and keeps its input pose (halfway through, such
-// frames stop serving as targets of the others). When at least `max_diverged_fraction` of the
+// or whose correction exceeds `max_correction_deg`, is reported as diverged and keeps its input
+// pose (halfway through, frames below the relative bound stop serving as targets of the others). When at least `max_diverged_fraction` of the
 // frames diverge the whole refinement is rejected and every frame keeps its input pose.
 #include <cstdint>
 #include <filesystem>
