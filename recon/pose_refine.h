@@ -43,7 +43,7 @@
 namespace host3r::recon {
 
 struct PoseRefineOptions {
-  int rounds = 60;
+  int rounds = 150;
   int points_per_frame = 1500;
   int neighbours = 8;           // frames each frame is aligned to (nearest viewing directions)
   double start_gate = 0.6;      // correspondence distance at the first round, x scene radius

@@ -58,6 +58,13 @@ double mean_rre(const std::vector<core::Rigid3d>& est, const ReconInput& gt) {
   return sum / count;
 }
 
+// The tests run 60 rounds (the default is 150): enough on this scene, and 2.5x faster.
+PoseRefineOptions test_options() {
+  PoseRefineOptions o;
+  o.rounds = 60;
+  return o;
+}
+
 std::vector<core::Rigid3d> poses_of(const ReconInput& input) {
   std::vector<core::Rigid3d> p;
   for (const auto& f : input.frames) p.push_back(f.world_from_cam);
@@ -69,7 +76,7 @@ struct Rung {
   double bound;  // refined mean RRE must be below
 };
 
-// Measured (24 frames, defaults): 2 / 5 / 10 deg -> 0.04 deg each; 15 deg -> 9.4 and
+// Measured (24 frames, 60 rounds): 2 / 5 / 10 deg -> 0.04 deg each; 15 deg -> 9.4 and
 // 20 deg -> 15.3: on this scene, mostly a sphere (a rotation about its centre moves nothing), the
 // basin ends between 10 and 15 deg, while on a rendered hand-object it reaches ~25 deg
 // (recon_sequence_test.cpp). The 15 / 20 deg rungs must still not get worse.
@@ -81,7 +88,7 @@ TEST(PoseRefine, PerturbationLadderConverges) {
     ReconInput input = gt;
     perturb(input, s.centre, rung.deg, 0.003, 7);
     PoseRefineReport report;
-    const auto refined = refine_poses_from_depth(input, {}, {}, &report);
+    const auto refined = refine_poses_from_depth(input, test_options(), {}, &report);
     const double before = mean_rre(poses_of(input), gt), after = mean_rre(refined, gt);
     std::printf("ladder %4.1f deg: RRE %.3f -> %.3f deg, %d diverged, %.1f s\n", rung.deg, before, after,
                 report.diverged, report.seconds);
@@ -102,7 +109,7 @@ TEST(PoseRefine, CoarseToFineGateWidensTheBasin) {
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   ReconInput input = gt;
   perturb(input, s.centre, 10, 0.003, 11);
-  PoseRefineOptions fixed;
+  PoseRefineOptions fixed = test_options();
   fixed.start_gate = fixed.end_gate;
   fixed.min_inlier_fraction = 0;  // keep every frame: compare the poses the two schedules reach
   PoseRefineOptions annealed = fixed;
@@ -123,7 +130,7 @@ TEST(PoseRefine, CameraCentredPerturbationRecentred) {
   ReconInput input = gt;
   perturb(input, s.centre, 10, 0.003, 5, /*object_centred=*/false);
   PoseRefineReport report;
-  const double after = mean_rre(refine_poses_from_depth(input, {}, {}, &report), gt);
+  const double after = mean_rre(refine_poses_from_depth(input, test_options(), {}, &report), gt);
   std::printf("camera-centred 10 deg: RRE %.3f -> %.3f deg\n", mean_rre(poses_of(input), gt), after);
   EXPECT_LT(after, 0.5);
   EXPECT_EQ(report.diverged, 0);
@@ -140,7 +147,7 @@ TEST(PoseRefine, GrossOutlierReportedAsDiverged) {
   const Eigen::Matrix3d r90 = core::so3::exp(core::deg_to_rad(90) * Eigen::Vector3d(0.3, 1, 0.2).normalized());
   input.frames[bad].world_from_cam = core::Rigid3d(r90, s.centre - r90 * s.centre) * gt.frames[bad].world_from_cam;
   PoseRefineReport report;
-  const auto refined = refine_poses_from_depth(input, {}, {}, &report);
+  const auto refined = refine_poses_from_depth(input, test_options(), {}, &report);
   std::printf("90 deg frame: correction %.1f deg, inliers %.2f, error after %.2f deg, diverged %d\n",
               report.frames[bad].correction_deg, report.frames[bad].inlier_fraction,
               core::rad_to_deg(core::rotation_distance(refined[bad], gt.frames[bad].world_from_cam)),
@@ -172,7 +179,7 @@ TEST(PoseRefine, ManyDivergedFramesRejectTheRefinement) {
     for (size_t p = 0; p < input.frames[i].depth.size(); ++p)
       if (input.frames[i].mask[p]) input.frames[i].depth[p] = float(s.distance + 0.15);
   PoseRefineReport report;
-  const auto refined = refine_poses_from_depth(input, {}, {}, &report);
+  const auto refined = refine_poses_from_depth(input, test_options(), {}, &report);
   std::printf("12 frames with plate depth: %d diverged, rejected %d\n", report.diverged, int(report.rejected));
   EXPECT_GE(report.diverged, 8);
   EXPECT_TRUE(report.rejected);
@@ -193,7 +200,7 @@ TEST(PoseRefine, RelativePosePriorPullsTowardsEdges) {
   for (size_t i = 0; i + 1 < gt.frames.size(); ++i)
     edges.push_back({int(i), int(i + 1),
                      gt.frames[i].world_from_cam.inverse() * gt.frames[i + 1].world_from_cam, 1.0});
-  PoseRefineOptions o;
+  PoseRefineOptions o = test_options();
   o.rounds = 40;
   const double without = mean_rre(refine_poses_from_depth(input, o), gt);
   const double with = mean_rre(refine_poses_from_depth(input, o, edges), gt);

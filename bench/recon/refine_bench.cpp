@@ -56,7 +56,11 @@ Scores score(const recon::ReconInput& gt, const recon::ReconInput& est, const co
   for (const auto& t : r.thresholds)
     if (t.threshold.deg == 5 && std::abs(t.threshold.m - 0.05) < 1e-9) s.at5 = t.score_percent;
   if (gt_mesh) {
-    const core::TriangleMesh mesh = recon::tsdf_fusion(est, recon::TsdfOptions{});
+    core::TriangleMesh mesh;
+    try {
+      mesh = recon::tsdf_fusion(est, recon::TsdfOptions{});
+    } catch (const core::InputError&) {  // poses so far off that the fused volume has no surface: F-score 0
+    }
     eval::ReconEvalOptions o;
     o.num_samples = samples;
     o.pred_to_gt = r.est_to_gt;  // as `host3r eval recon --pose-results` places the mesh
@@ -80,7 +84,10 @@ int main(int argc, char** argv) {
   app.add_option("--translation-mm", translation_mm)->capture_default_str();
   app.add_option("--seed", seed)->capture_default_str();
   app.add_option("--gt-mesh", gt_mesh_path, "GT mesh (default INPUT/gt_mesh/ho/homesh.obj; 'none' skips F-score)");
-  app.add_option("--depth-from", depth_from, "take depth from this folder (rescaled to GT per frame)");
+  app.add_option("--depth-from", depth_from, "take frames and depth from this folder (one scale to the GT)");
+  std::filesystem::path poses_from;
+  app.add_option("--poses-from", poses_from,
+                 "one extra row: start from this poses.json (e.g. infer's), similarity-aligned to the GT");
   app.add_option("--samples", samples, "surface samples of the F-score")->capture_default_str();
   app.add_option("--rounds", o.rounds)->capture_default_str();
   app.add_option("--neighbours", o.neighbours)->capture_default_str();
@@ -154,6 +161,34 @@ int main(int argc, char** argv) {
                  after.fscore, rep.diverged, rep.rejected ? " (rejected: input kept)" : "", rep.seconds);
       std::fflush(stdout);
       rows.push_back({{"degrees", deg}, {"rre_before_deg", before.rre}, {"rre_after_deg", after.rre},
+                      {"rte_before_m", before.rte}, {"rte_after_m", after.rte}, {"at5_before", before.at5},
+                      {"at5_after", after.at5}, {"fscore_before", before.fscore}, {"fscore_after", after.fscore},
+                      {"diverged", rep.diverged}, {"rejected", rep.rejected}, {"seconds", rep.seconds}});
+    }
+    if (!poses_from.empty()) {
+      // Start from estimated poses (their own frame and scale): the similarity est->GT of the
+      // evaluation (7 numbers for the whole sequence) puts them into the GT's frame and units.
+      const auto est_poses = core::read_poses_json(poses_from);
+      const eval::SequencePoseResult r = eval::evaluate_poses(frame_poses(gt, nullptr), est_poses);
+      recon::ReconInput est = gt;
+      for (auto& f : est.frames) {
+        auto it = std::find_if(est_poses.begin(), est_poses.end(), [&](const auto& p) { return p.id == f.id; });
+        if (it == est_poses.end()) core::throw_input_error("{}: no pose for frame {}", poses_from.string(), f.id);
+        const core::Sim3d& s = r.est_to_gt;
+        const Eigen::Matrix4d m = it->world_from_cam;
+        f.world_from_cam = core::Rigid3d(s.rotation * m.topLeftCorner<3, 3>(),
+                                         s.scale * (s.rotation * m.topRightCorner<3, 1>()) + s.translation);
+      }
+      const Scores before = score(gt, est, gt_mesh ? &*gt_mesh : nullptr, samples);
+      recon::PoseRefineReport rep;
+      const auto refined = recon::refine_poses_from_depth(est, o, {}, &rep);
+      recon::ReconInput after_in = est;
+      for (size_t i = 0; i < refined.size(); ++i) after_in.frames[i].world_from_cam = refined[i];
+      const Scores after = score(gt, after_in, gt_mesh ? &*gt_mesh : nullptr, samples);
+      fmt::print("| from {} | {:.2f} -> {:.2f} | {:.2f} -> {:.2f} | {:.1f} -> {:.1f} | {:.1f} -> {:.1f} | {}{} | {:.1f} |\n",
+                 poses_from.string(), before.rre, after.rre, 100 * before.rte, 100 * after.rte, before.at5, after.at5,
+                 before.fscore, after.fscore, rep.diverged, rep.rejected ? " (rejected: input kept)" : "", rep.seconds);
+      rows.push_back({{"poses_from", poses_from.string()}, {"rre_before_deg", before.rre}, {"rre_after_deg", after.rre},
                       {"rte_before_m", before.rte}, {"rte_after_m", after.rte}, {"at5_before", before.at5},
                       {"at5_after", after.at5}, {"fscore_before", before.fscore}, {"fscore_after", after.fscore},
                       {"diverged", rep.diverged}, {"rejected", rep.rejected}, {"seconds", rep.seconds}});
