@@ -139,6 +139,25 @@ int main(int argc, char** argv) {
     if (gt_mesh_path != "none") gt_mesh = core::load_mesh(gt_mesh_path);
     const Eigen::Vector3d centre = recon::depth_bounds(gt, 0.0).center();
     nlohmann::json rows = nlohmann::json::array();
+    // Scores `est`, refines it, scores again; one table row and one JSON row (`key`: `label`).
+    auto run_row = [&](const std::string& label, const nlohmann::json& key, const recon::ReconInput& est) {
+      const Scores before = score(gt, est, gt_mesh ? &*gt_mesh : nullptr, samples);
+      recon::PoseRefineReport rep;
+      const auto refined = recon::refine_poses_from_depth(est, o, {}, &rep);
+      recon::ReconInput after_in = est;
+      for (size_t i = 0; i < refined.size(); ++i) after_in.frames[i].world_from_cam = refined[i];
+      const Scores after = score(gt, after_in, gt_mesh ? &*gt_mesh : nullptr, samples);
+      fmt::print("| {} | {:.2f} -> {:.2f} | {:.2f} -> {:.2f} | {:.1f} -> {:.1f} | {:.1f} -> {:.1f} | {}{} | {:.1f} |\n", label,
+                 before.rre, after.rre, 100 * before.rte, 100 * after.rte, before.at5, after.at5, before.fscore,
+                 after.fscore, rep.diverged, rep.rejected ? " (rejected: input kept)" : "", rep.seconds);
+      std::fflush(stdout);
+      nlohmann::json row = key;
+      row.update({{"rre_before_deg", before.rre}, {"rre_after_deg", after.rre}, {"rte_before_m", before.rte},
+                  {"rte_after_m", after.rte}, {"at5_before", before.at5}, {"at5_after", after.at5},
+                  {"fscore_before", before.fscore}, {"fscore_after", after.fscore}, {"diverged", rep.diverged},
+                  {"rejected", rep.rejected}, {"seconds", rep.seconds}});
+      rows.push_back(row);
+    };
     fmt::print("| perturbation deg | RRE before -> after deg | RTE before -> after cm | @5deg5cm before -> after % | "
                "F-score@5mm before -> after % | diverged | refine s |\n|---|---|---|---|---|---|---|\n");
     for (double deg : degrees) {
@@ -150,20 +169,7 @@ int main(int argc, char** argv) {
         const Eigen::Vector3d t = translation_mm * 1e-3 * axis();
         f.world_from_cam = core::Rigid3d(r, centre - r * centre + t) * f.world_from_cam;
       }
-      const Scores before = score(gt, est, gt_mesh ? &*gt_mesh : nullptr, samples);
-      recon::PoseRefineReport rep;
-      const auto refined = recon::refine_poses_from_depth(est, o, {}, &rep);
-      recon::ReconInput after_in = est;
-      for (size_t i = 0; i < refined.size(); ++i) after_in.frames[i].world_from_cam = refined[i];
-      const Scores after = score(gt, after_in, gt_mesh ? &*gt_mesh : nullptr, samples);
-      fmt::print("| {:.0f} | {:.2f} -> {:.2f} | {:.2f} -> {:.2f} | {:.1f} -> {:.1f} | {:.1f} -> {:.1f} | {}{} | {:.1f} |\n", deg,
-                 before.rre, after.rre, 100 * before.rte, 100 * after.rte, before.at5, after.at5, before.fscore,
-                 after.fscore, rep.diverged, rep.rejected ? " (rejected: input kept)" : "", rep.seconds);
-      std::fflush(stdout);
-      rows.push_back({{"degrees", deg}, {"rre_before_deg", before.rre}, {"rre_after_deg", after.rre},
-                      {"rte_before_m", before.rte}, {"rte_after_m", after.rte}, {"at5_before", before.at5},
-                      {"at5_after", after.at5}, {"fscore_before", before.fscore}, {"fscore_after", after.fscore},
-                      {"diverged", rep.diverged}, {"rejected", rep.rejected}, {"seconds", rep.seconds}});
+      run_row(fmt::format("{:.0f}", deg), {{"degrees", deg}}, est);
     }
     if (!poses_from.empty()) {
       // Start from estimated poses (their own frame and scale): the similarity est->GT of the
@@ -179,19 +185,7 @@ int main(int argc, char** argv) {
         f.world_from_cam = core::Rigid3d(s.rotation * m.topLeftCorner<3, 3>(),
                                          s.scale * (s.rotation * m.topRightCorner<3, 1>()) + s.translation);
       }
-      const Scores before = score(gt, est, gt_mesh ? &*gt_mesh : nullptr, samples);
-      recon::PoseRefineReport rep;
-      const auto refined = recon::refine_poses_from_depth(est, o, {}, &rep);
-      recon::ReconInput after_in = est;
-      for (size_t i = 0; i < refined.size(); ++i) after_in.frames[i].world_from_cam = refined[i];
-      const Scores after = score(gt, after_in, gt_mesh ? &*gt_mesh : nullptr, samples);
-      fmt::print("| from {} | {:.2f} -> {:.2f} | {:.2f} -> {:.2f} | {:.1f} -> {:.1f} | {:.1f} -> {:.1f} | {}{} | {:.1f} |\n",
-                 poses_from.string(), before.rre, after.rre, 100 * before.rte, 100 * after.rte, before.at5, after.at5,
-                 before.fscore, after.fscore, rep.diverged, rep.rejected ? " (rejected: input kept)" : "", rep.seconds);
-      rows.push_back({{"poses_from", poses_from.string()}, {"rre_before_deg", before.rre}, {"rre_after_deg", after.rre},
-                      {"rte_before_m", before.rte}, {"rte_after_m", after.rte}, {"at5_before", before.at5},
-                      {"at5_after", after.at5}, {"fscore_before", before.fscore}, {"fscore_after", after.fscore},
-                      {"diverged", rep.diverged}, {"rejected", rep.rejected}, {"seconds", rep.seconds}});
+      run_row("from " + poses_from.string(), {{"poses_from", poses_from.string()}}, est);
     }
     if (!out.empty())
       core::write_file_atomic(out, nlohmann::json{{"input", input_dir.string()}, {"depth_from", depth_from.string()},
