@@ -298,6 +298,9 @@ InferResult run_infer_command(const InferCommand& command) {
   core::Timer t;
   std::vector<InputFrame> frames = load_frames(command.frames, command.masks, command.num_frames);
   if (frames.empty()) core::throw_input_error("{}: no frames", command.frames.string());
+  if (frames.size() < 2)
+    core::throw_input_error("{}: 1 frame; relative poses need at least 2 (--num-frames {})", command.frames.string(),
+                            command.num_frames);
   timings.emplace_back("load_frames", t.seconds());
   HOST3R_LOG_INFO("infer: {} frames from {}", frames.size(), command.frames.string());
 

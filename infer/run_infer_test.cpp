@@ -195,6 +195,26 @@ TEST(NetworkPointmaps, EncoderReuseIsBitIdenticalToThePerPairForward) {
   }
 }
 
+// One frame has no pair: an error naming the folder, nothing written as if it had been posed.
+TEST(InferCommand, OneFrameIsAnError) {
+  core::testing::TempDir tmp("infer");
+  write_sequence(tmp / "seq", 1, 96, 72, 60.0);
+  InferCommand c;
+  c.frames = tmp / "seq" / "rgb";
+  c.masks = tmp / "seq" / "mask";
+  c.depth_dir = tmp / "seq";
+  c.out = tmp / "out";
+  c.options.progress = false;
+  try {
+    run_infer_command(c);
+    ADD_FAILURE() << "one frame accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((tmp / "seq" / "rgb").string()), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(tmp / "out" / "poses.json"));
+}
+
 TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   core::testing::TempDir tmp("infer");
   write_sequence(tmp / "seq", 4, 96, 72, 60.0);
