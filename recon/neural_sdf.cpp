@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/geometry/angles.h"
 #include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "core/util/log.h"
@@ -533,7 +534,14 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
         grad[i].head<3>() = core::so3::left_jacobian(pose[i].head<3>()).transpose() * grad[i].head<3>().eval();
       // Cosine decay of the pose steps to 10 %: late steps only polish.
       const double progress_frac = double(it - o.pose_warmup) / std::max(1, o.iterations - o.pose_warmup);
+      const std::vector<Eigen::Matrix<double, 6, 1>> before = pose;
       pose_adam.step(pose, grad, pose_lr * (0.55 + 0.45 * std::cos(M_PI * progress_frac)));
+      double step = 0;
+      for (int i = 0; i < nf; ++i)
+        step += core::so3::geodesic_distance(core::so3::exp(before[i].head<3>()), core::so3::exp(pose[i].head<3>()));
+      st.pose_step_deg.push_back(core::rad_to_deg(step / nf));
+    } else {
+      st.pose_step_deg.push_back(0.0);
     }
     st.loss.push_back(loss.item());
     st.color_loss.push_back(color_loss.item());

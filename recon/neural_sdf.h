@@ -69,6 +69,7 @@ struct NeuralOptions {
 struct NeuralStats {
   std::vector<double> loss;        // total loss per iteration
   std::vector<double> color_loss;  // per iteration
+  std::vector<double> pose_step_deg;  // per iteration: mean over frames of the rotation change (0 before pose_warmup)
   double sharpness = 0;            // final s
   double pretrain_loss = 0;
   double seconds_pretrain = 0, seconds_train = 0, seconds_mesh = 0;

@@ -68,6 +68,12 @@ TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
   EXPECT_LT(after.rte_mean_m, before.rte_mean_m);
   EXPECT_GT(f_refined.fscore_percent, f_fixed.fscore_percent);
   EXPECT_LT(refined.stats.color_loss.back(), refined.stats.color_loss.front());
+  // The per-iteration pose step: zero during the warm-up, positive after it.
+  ASSERT_EQ(refined.stats.pose_step_deg.size(), size_t(opt.iterations));
+  for (int it = 0; it < opt.iterations; ++it) {
+    if (it < opt.pose_warmup) EXPECT_EQ(refined.stats.pose_step_deg[size_t(it)], 0.0) << it;
+    else EXPECT_GT(refined.stats.pose_step_deg[size_t(it)], 0.0) << it;
+  }
 }
 
 }  // namespace

@@ -171,9 +171,13 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
       if (bar) bar->finish();
       mesh = r.mesh;
       double max_rot = 0, max_trans = 0;
+      json corrections = json::array();
       for (size_t i = 0; i < input.frames.size(); ++i) {
-        max_rot = std::max(max_rot, core::rotation_distance(r.world_from_cam[i], input.frames[i].world_from_cam));
-        max_trans = std::max(max_trans, (r.world_from_cam[i].translation - input.frames[i].world_from_cam.translation).norm());
+        const double rot = core::rotation_distance(r.world_from_cam[i], input.frames[i].world_from_cam);
+        const double trans = (r.world_from_cam[i].translation - input.frames[i].world_from_cam.translation).norm();
+        max_rot = std::max(max_rot, rot);
+        max_trans = std::max(max_trans, trans);
+        corrections.push_back({{"id", input.frames[i].id}, {"correction_deg", core::rad_to_deg(rot)}, {"correction", trans}});
       }
       write_refined_poses(r.world_from_cam);
       opts = {{"init", init}, {"init_resolution", options.init_resolution}, {"iterations", n.iterations},
@@ -191,7 +195,8 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
                {"first_loss", r.stats.loss.empty() ? 0.0 : r.stats.loss.front()},
                {"final_color_loss", r.stats.color_loss.empty() ? 0.0 : r.stats.color_loss.back()},
                {"pretrain_fit", r.stats.pretrain_loss}, {"sharpness", r.stats.sharpness},
-               {"max_pose_change_deg", core::rad_to_deg(max_rot)}, {"max_pose_change_m", max_trans}};
+               {"max_pose_change_deg", core::rad_to_deg(max_rot)}, {"max_pose_change_m", max_trans},
+               {"frame_pose_change", corrections}, {"pose_step_deg", r.stats.pose_step_deg}};
       timings["pretrain"] = r.stats.seconds_pretrain;
       timings["train"] = r.stats.seconds_train;
       timings["mesh"] = r.stats.seconds_mesh;

@@ -6,7 +6,8 @@
 //                    were refined (--refine-poses depth and/or the neural method)
 //   OUT/recon.json   {"format": "host3r.recon", "input", "method", "options" (resolved),
 //                     "frames": [ids], "failed": [ids from poses.json], "mesh": {vertices, faces},
-//                     "stats" (per method), "pose_refinement" (with --refine-poses depth:
+//                     "stats" (per method; neural: per-frame "frame_pose_change" in degrees
+//                     and input units, per-iteration mean "pose_step_deg"), "pose_refinement" (with --refine-poses depth:
 //                     options, scene radius, per-round gate / mean step / RMS, per frame the
 //                     correction in degrees and input units, inlier fraction, diverged),
 //                     "timings_s": {read, refine_poses, reconstruct, colorize, write, total},
