@@ -29,7 +29,7 @@ host3r_add_test(core_io
     npy_test.cpp
     pickle_test.cpp
     safetensors_test.cpp
-  DEPS host3r::core_io OpenEXR::OpenEXR
+  DEPS host3r::core_io OpenEXR::OpenEXR ZLIB::ZLIB
   TIMEOUT 120)
 
 host3r_add_test(core_io_torch

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <exception>
 
+#include "core/io/image.h"
 #include "core/util/check.h"
 
 namespace host3r::core {
@@ -93,8 +94,9 @@ ExrImage read_exr(const fs::path& path, const std::vector<std::string>& channels
     const Imath::Box2i dw = h.dataWindow();
     const int64_t w = int64_t(dw.max.x) - dw.min.x + 1;
     const int64_t ht = int64_t(dw.max.y) - dw.min.y + 1;
-    if (w <= 0 || ht <= 0 || w * ht > (int64_t(1) << 31)) {
-      throw_input_error("{}: EXR data window {}x{} is empty or too large", file_name, w, ht);
+    if (w <= 0 || ht <= 0 || w * ht > kMaxImagePixels) {
+      throw_input_error("{}: EXR data window {}x{} is empty or larger than this reader accepts ({} pixels)", file_name,
+                        w, ht, kMaxImagePixels);
     }
     std::vector<std::string> names = channels;
     if (names.empty()) {

@@ -38,6 +38,9 @@ Image<T> read_as(const fs::path& path, OIIO::TypeDesc type, int want_channels, T
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
     throw_input_error("{}: image has size {}x{}x{}", path.string(), spec.width, spec.height, spec.nchannels);
   }
+  if (int64_t(spec.width) * spec.height > kMaxImagePixels || spec.nchannels > 64)
+    throw_input_error("{}: header declares {}x{} pixels x {} channels, more than this reader accepts ({} pixels, 64 "
+                      "channels)", path.string(), spec.width, spec.height, spec.nchannels, kMaxImagePixels);
   Image<T> image(spec.width, spec.height, spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, type, image.data.data())) {
     throw_input_error("{}: cannot decode image ({})", path.string(), trimmed(in->geterror()));

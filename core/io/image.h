@@ -8,6 +8,8 @@
 //  - Writes pick the format from the extension of `path`, write to a temp file beside it and
 //    rename it into place (core::write_atomic_via). JPEG quality is 95.
 // Errors (missing file, unreadable, unknown format) throw core::InputError naming the file.
+//  - A header declaring more than kMaxImagePixels pixels is refused before any pixel memory is
+//    allocated (a few-byte PNG or EXR header can claim 30000 x 30000: gigabytes).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -17,6 +19,9 @@
 #include "core/util/fs.h"
 
 namespace host3r::core {
+
+// 10^8 pixels: 3x an 8K frame; larger images are refused by the readers (image.h, exr.h).
+inline constexpr int64_t kMaxImagePixels = 100'000'000;
 
 template <typename T>
 struct Image {

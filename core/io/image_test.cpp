@@ -5,6 +5,7 @@
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include "core/io/exr.h"
 #include "core/io/io_test_util.h"
@@ -111,6 +112,52 @@ TEST(Image, ErrorsNameTheFile) {
   EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "t.png"); }, {"t.png"}));
   EXPECT_TRUE(throws_input_error([&] { write_image(dir / "x.unknownext", gradient(2, 2, 3)); }, {"x.unknownext"}));
   EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "missing.png", 2); }, {"missing.png", "2 channels"}));
+}
+
+// CRC-32 (IEEE) of a PNG chunk's type and data.
+uint32_t png_crc(const std::vector<uint8_t>& bytes) {
+  uint32_t c = 0xffffffffu;
+  for (uint8_t b : bytes) {
+    c ^= b;
+    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+  }
+  return c ^ 0xffffffffu;
+}
+
+// A ~150-byte PNG (one compressed row) whose header claims 30000 x 30000 RGB (2.7 GB of
+// pixels): refused from the header, before any pixel memory.
+TEST(Image, HugeDeclaredSizeRefusedBeforeAllocation) {
+  TempDir dir("image");
+  std::vector<uint8_t> png{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13};
+  std::vector<uint8_t> ihdr{'I', 'H', 'D', 'R', 0, 0, 0x75, 0x30, 0, 0, 0x75, 0x30, 8, 2, 0, 0, 0};
+  auto put32 = [](std::vector<uint8_t>& v, uint32_t x) {
+    for (int s = 24; s >= 0; s -= 8) v.push_back(uint8_t(x >> s));
+  };
+  png.insert(png.end(), ihdr.begin(), ihdr.end());
+  put32(png, png_crc(ihdr));
+  std::vector<uint8_t> row(1 + 3 * 30000, 0);
+  uLongf packed_size = compressBound(uLong(row.size()));
+  std::vector<uint8_t> idat{'I', 'D', 'A', 'T'};
+  idat.resize(4 + packed_size);
+  ASSERT_EQ(compress2(idat.data() + 4, &packed_size, row.data(), uLong(row.size()), 9), Z_OK);
+  idat.resize(4 + packed_size);
+  put32(png, uint32_t(packed_size));
+  png.insert(png.end(), idat.begin(), idat.end());
+  put32(png, png_crc(idat));
+  put32(png, 0);
+  const std::vector<uint8_t> iend{'I', 'E', 'N', 'D'};
+  png.insert(png.end(), iend.begin(), iend.end());
+  put32(png, png_crc(iend));
+  testing::write_bytes(dir / "huge.png", png);
+  EXPECT_TRUE(throws_input_error([&] { read_image_u8(dir / "huge.png"); },
+                                 {"huge.png", "30000x30000", "more than this reader accepts"}));
+  {  // An EXR whose data window is 32768 x 32768 (no pixels written).
+    Imf::Header header(32768, 32768);
+    header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile out((dir / "huge.exr").c_str(), header);
+  }
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "huge.exr", {"Z"}); },
+                                 {"huge.exr", "32768x32768", "larger than this reader accepts"}));
 }
 
 TEST(Exr, NamedChannelsRoundTrip) {
