@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "core/util/check.h"
 
@@ -94,7 +95,54 @@ class Unpickler {
     p_ += s.size() + 1;
     return s;
   }
-  void push(PickleRef r) { stack_.push_back(std::move(r)); }
+  // Every node reaching the stack has its depth from its children (O(children)); in-place
+  // additions go through adopt().
+  void push(PickleRef r) {
+    settle(*r);
+    stack_.push_back(std::move(r));
+  }
+  template <typename F>
+  static void for_children(const PickleNode& n, F&& f) {
+    for (const auto& c : n.items)
+      if (c) f(*c);
+    for (const auto& [k, v] : n.entries) {
+      if (k) f(*k);
+      if (v) f(*v);
+    }
+    if (n.state) f(*n.state);
+  }
+  void check_depth(const PickleNode& n) const {
+    if (n.depth > kMaxPickleDepth) fail(fmt::format("containers nested deeper than {} levels", kMaxPickleDepth));
+  }
+  void settle(PickleNode& n) const {
+    int d = 0;
+    for_children(n, [&](const PickleNode& c) {
+      if (&c == &n) fail(fmt::format("a {} that contains itself", n.kind_name()));
+      d = std::max(d, c.depth + 1);
+    });
+    n.depth = d;
+    check_depth(n);
+  }
+  // `child` added to the existing container `parent`: no cycle (parent must not be reachable
+  // from child; the walk visits the child's subtree once), depth updated.
+  void adopt(PickleNode& parent, const PickleRef& child) const {
+    if (!child) return;
+    if (child.get() == &parent) fail(fmt::format("a {} that contains itself", parent.kind_name()));
+    if (child->depth > 0) {
+      std::vector<const PickleNode*> todo{child.get()};
+      std::unordered_set<const PickleNode*> seen{child.get()};
+      while (!todo.empty()) {
+        const PickleNode* n = todo.back();
+        todo.pop_back();
+        for_children(*n, [&](const PickleNode& c) {
+          if (&c == &parent) fail(fmt::format("a {} that contains itself (through its children)", parent.kind_name()));
+          if (c.depth > 0 && seen.insert(&c).second) todo.push_back(&c);
+        });
+      }
+    }
+    parent.depth = std::max(parent.depth, child->depth + 1);
+    check_depth(parent);
+  }
   PickleRef pop() {
     if (stack_.size() <= (marks_.empty() ? 0 : marks_.back())) fail("stack underflow");
     PickleRef r = std::move(stack_.back());
@@ -279,6 +327,7 @@ class Unpickler {
         auto v = pop();
         auto& list = top();
         if (!list->is(Kind::kList)) fail(fmt::format("APPEND to a {}", list->kind_name()));
+        adopt(*list, v);
         list->items.push_back(std::move(v));
         break;
       }
@@ -286,6 +335,7 @@ class Unpickler {
         auto items = pop_mark();
         auto& list = top();
         if (!list->is(Kind::kList)) fail(fmt::format("APPENDS to a {}", list->kind_name()));
+        for (const auto& v : items) adopt(*list, v);
         list->items.insert(list->items.end(), items.begin(), items.end());
         break;
       }
@@ -293,6 +343,7 @@ class Unpickler {
         auto items = pop_mark();
         auto& set = top();
         if (!set->is(Kind::kSet)) fail(fmt::format("ADDITEMS to a {}", set->kind_name()));
+        for (const auto& v : items) adopt(*set, v);
         set->items.insert(set->items.end(), items.begin(), items.end());
         break;
       }
@@ -301,6 +352,8 @@ class Unpickler {
         auto k = pop();
         auto& d = top();
         if (!d->is(Kind::kDict)) fail(fmt::format("SETITEM on a {}", d->kind_name()));
+        adopt(*d, k);
+        adopt(*d, v);
         d->entries.emplace_back(std::move(k), std::move(v));
         break;
       }
@@ -309,6 +362,7 @@ class Unpickler {
         if (items.size() % 2) fail("SETITEMS with an odd number of items");
         auto& d = top();
         if (!d->is(Kind::kDict)) fail(fmt::format("SETITEMS on a {}", d->kind_name()));
+        for (const auto& v : items) adopt(*d, v);
         for (size_t i = 0; i < items.size(); i += 2) d->entries.emplace_back(items[i], items[i + 1]);
         break;
       }
@@ -381,8 +435,13 @@ class Unpickler {
         auto state = pop();
         auto& obj = top();
         if (obj->is(Kind::kObject)) {
+          adopt(*obj, state);
           obj->state = std::move(state);
         } else if (obj->is(Kind::kDict) && state->is(Kind::kDict)) {
+          for (const auto& [k, v] : state->entries) {
+            adopt(*obj, k);
+            adopt(*obj, v);
+          }
           obj->entries.insert(obj->entries.end(), state->entries.begin(), state->entries.end());
         } else {
           fail(fmt::format("BUILD on a {}", obj->kind_name()));

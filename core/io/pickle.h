@@ -10,8 +10,10 @@
 // kPersistent nodes holding the id; the torch reader resolves them to storages.
 // Supported opcodes: everything protocols 2-5 emit except out-of-band buffers
 // (NEXT_BUFFER / READONLY_BUFFER) and the text-mode protocol-0 forms of strings.
-// Values are shared nodes (memo references alias, as in Python). Self-referencing
-// containers leak (shared_ptr cycles); checkpoints do not contain any.
+// Values are shared nodes (memo references alias, as in Python). A container that would
+// contain itself (directly or through others) and nesting deeper than kMaxPickleDepth are
+// InputErrors raised while parsing (checkpoints contain neither; both would otherwise crash
+// the recursive readers and destructors).
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -30,6 +32,8 @@ namespace host3r::core {
 struct PickleNode;
 using PickleRef = std::shared_ptr<PickleNode>;
 
+inline constexpr int kMaxPickleDepth = 1000;
+
 struct PickleNode {
   enum class Kind { kNone, kBool, kInt, kFloat, kString, kBytes, kList, kTuple, kDict, kSet, kGlobal, kObject, kPersistent };
   Kind kind = Kind::kNone;
@@ -40,6 +44,7 @@ struct PickleNode {
   std::vector<PickleRef> items;                         // kList, kTuple, kSet; kObject: args
   std::vector<std::pair<PickleRef, PickleRef>> entries;  // kDict, in insertion order
   PickleRef state;                                      // kObject: BUILD state (or null); kPersistent: the id
+  int depth = 0;  // longest chain of nodes below this one (0: no children)
 
   bool is(Kind k) const { return kind == k; }
   // Dict lookup by string key; nullptr when absent (or not a dict).

@@ -40,6 +40,28 @@ TEST(Pickle, ParsesBasicValues) {
   EXPECT_EQ(root->get("c")->integer, int64_t(1) << 40);
 }
 
+// Nesting a million lists deep, a dict that contains itself and a two-list cycle: errors
+// while parsing (they crashed the recursive readers and destructors: issue of hostile inputs).
+TEST(Pickle, DeepNestingAndCyclesRejected) {
+  std::string deep = "\x80\x02";
+  deep += std::string(1000000, ']');
+  deep += std::string(999999, 'a');
+  deep += ".";
+  EXPECT_TRUE(throws_input_error([&] { unpickle(bytes_of(deep), "deep.pkl"); }, {"deep.pkl", "deeper than 1000"}));
+  // Exactly kMaxPickleDepth levels parse.
+  std::string ok = "\x80\x02";
+  ok += std::string(kMaxPickleDepth + 1, ']');
+  ok += std::string(kMaxPickleDepth, 'a');
+  ok += ".";
+  EXPECT_EQ(unpickle(bytes_of(ok), "ok.pkl")->depth, kMaxPickleDepth);
+  // d = {}; d['k'] = d
+  EXPECT_TRUE(throws_input_error([] { unpickle(bytes_of(std::string("\x80\x02}q\x00U\x01kh\x00s.", 12)), "self.pkl"); },
+                                 {"self.pkl", "dict that contains itself"}));
+  // a = []; b = []; b.append(a); a.append(b)
+  EXPECT_TRUE(throws_input_error([] { unpickle(bytes_of(std::string("\x80\x02]q\x00]q\x01h\x00" "aa.", 13)), "cycle.pkl"); },
+                                 {"cycle.pkl", "contains itself (through its children)"}));
+}
+
 TEST(Pickle, RejectsUnsafeAndBrokenPickles) {
   // pickle.dumps(os.system) style: GLOBAL 'posix system'.
   EXPECT_TRUE(throws_input_error([] { unpickle(bytes_of("\x80\x02" "cposix\nsystem\nq\x00."), "evil.pkl"); },
