@@ -723,12 +723,24 @@ TorchTensor TorchCheckpoint::tensor_from(const PickleNode& n, const std::string&
   }
   if (!shape_numel(t.shape)) throw_input_error("{}: bad size {}", where, shape_string(t.shape));
   const int64_t storage_numel = int64_t(bytes.size() / dtype_size(dtype));
+  // Its contiguous copy must be allocatable: size (2^31, 2^31) with stride (0, 0) is 2^62
+  // elements from a one-element storage.
+  if (uint64_t(t.numel()) > kMaxTorchTensorBytes / dtype_size(dtype))
+    throw_input_error("{}: size {} is {} elements, more than this reader accepts ({} bytes per tensor)", where,
+                      shape_string(t.shape), t.numel(), kMaxTorchTensorBytes);
   if (t.numel() > 0) {
+    // The last element reached, in overflow-checked arithmetic (a stride of 2^62 + 2^40 wrapped).
     int64_t last = t.storage_offset;
+    bool overflow = false;
     for (size_t j = 0; j < t.shape.size(); ++j) {
       if (t.strides[j] < 0) throw_input_error("{}: negative stride {}", where, shape_string(t.strides));
-      last += (t.shape[j] - 1) * t.strides[j];
+      int64_t reach = 0;
+      overflow = overflow || __builtin_mul_overflow(t.shape[j] - 1, t.strides[j], &reach) ||
+                 __builtin_add_overflow(last, reach, &last);
     }
+    if (overflow)
+      throw_input_error("{}: size {} stride {} offset {} reach beyond 2^63 elements", where, shape_string(t.shape),
+                        shape_string(t.strides), t.storage_offset);
     if (t.storage_offset < 0 || last >= storage_numel) {
       throw_input_error("{}: size {} stride {} offset {} reach element {}, but storage '{}' has {}", where,
                         shape_string(t.shape), shape_string(t.strides), t.storage_offset, last, t.storage_key, storage_numel);

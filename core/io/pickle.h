@@ -33,6 +33,9 @@ struct PickleNode;
 using PickleRef = std::shared_ptr<PickleNode>;
 
 inline constexpr int kMaxPickleDepth = 1000;
+// A torch tensor record whose contiguous copy would exceed this is refused (8 GiB; ViT-L's
+// largest tensor is ~4 MB).
+inline constexpr uint64_t kMaxTorchTensorBytes = uint64_t(1) << 33;
 
 struct PickleNode {
   enum class Kind { kNone, kBool, kInt, kFloat, kString, kBytes, kList, kTuple, kDict, kSet, kGlobal, kObject, kPersistent };

@@ -76,6 +76,23 @@ rewrite('nostorage.pth', drop='data/0')
 rewrite('short.pth', replace=('data/0', lambda d: d[:32]))
 rewrite('evil.pth', replace=('data.pkl', lambda d: d.replace(b'ctorch._utils\n_rebuild_tensor_v2', b'cos\nsystem\n'.ljust(32, b' '))))
 open('trunc.pth', 'wb').write(open('ok.pth', 'rb').read()[:300])
+# Hostile tensor records over ok.pth's 16-float storage: a stride whose reach overflows int64,
+# and a size of 2^62 elements with zero strides (its contiguous copy cannot be allocated).
+import collections, io, pickle
+class _Storage: pass
+class _Tensor:
+    def __init__(self, size, stride): self.size, self.stride = size, stride
+    def __reduce__(self):
+        return (torch._utils._rebuild_tensor_v2, (_Storage(), 0, self.size, self.stride, False, collections.OrderedDict()))
+class _Pickler(pickle.Pickler):
+    def persistent_id(self, obj):
+        return ('storage', torch.FloatStorage, '0', 'cpu', 16) if isinstance(obj, _Storage) else None
+def hostile(name, size, stride):
+    buf = io.BytesIO()
+    _Pickler(buf, protocol=2).dump({'w': _Tensor(size, stride)})
+    rewrite(name, replace=('data.pkl', lambda d: buf.getvalue()))
+hostile('bigstride.pth', (4, 2), (2**62 + 2**40, 1))
+hostile('broadcast.pth', (2**31, 2**31), (0, 0))
 )PY";
 
 // Runs the torch script once for the whole suite (importing torch takes seconds).
@@ -151,6 +168,10 @@ TEST_F(TorchInterop, CorruptCheckpointsAreInputErrors) {
   EXPECT_TRUE(throws_input_error([&] { TorchCheckpoint::open(dir / "short.pth"); }, {"short.pth", "storage '0' has 32 bytes"}));
   EXPECT_TRUE(throws_input_error([&] { TorchCheckpoint::open(dir / "evil.pth"); }, {"evil.pth", "not an allowed global"}));
   EXPECT_TRUE(throws_input_error([&] { TorchCheckpoint::open(dir / "trunc.pth"); }, {"trunc.pth"}));
+  EXPECT_TRUE(throws_input_error([&] { TorchCheckpoint::open(dir / "bigstride.pth").state_dict(""); },
+                                 {"bigstride.pth", "reach beyond 2^63 elements"}));
+  EXPECT_TRUE(throws_input_error([&] { TorchCheckpoint::open(dir / "broadcast.pth").state_dict(""); },
+                                 {"broadcast.pth", "more than this reader accepts"}));
 }
 
 TEST_F(TorchInterop, NumpyFilesAndPicklesBothWays) {
