@@ -360,7 +360,10 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
         Eigen::Matrix<double, Eigen::Dynamic, 6> jb(3, 6), ja(3, 6);
         jb << -core::so3::hat(pb - centre[b]), Eigen::Matrix3d::Identity();
         ja << core::so3::hat(pa - centre[a]), -Eigen::Matrix3d::Identity();
-        add_term(b, a, jb, ja, pb - pa, w);
+        // Robust like the point terms: an edge that disagrees with the depth by more than the
+        // gate fades out instead of holding the frames apart.
+        const double robust = 1.0 / (1.0 + (pb - pa).squaredNorm() / (scale * scale));
+        add_term(b, a, jb, ja, pb - pa, w * robust);
       }
     }
     // Levenberg-Marquardt damping (also fixes the 6 gauge directions), solve.

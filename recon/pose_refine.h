@@ -26,7 +26,8 @@
 //
 // Optional pose-graph prior: relative poses measured between frames (infer's edges.json) pull
 // frame b's anchor points towards where frame a's pose and the edge put them, with the edge's
-// weight (1 = as much as the frame's point terms), both frames moving.
+// weight (1 = as much as the frame's point terms), both frames moving, with the point terms'
+// Cauchy weight (an edge that disagrees by more than the gate fades out).
 //
 // After the rounds a frame whose final inlier fraction (points within 3 x the final gate of the
 // others) is below `min_inlier_fraction` x the median frame's or below `min_inlier_absolute`,

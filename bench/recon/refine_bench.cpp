@@ -88,6 +88,10 @@ int main(int argc, char** argv) {
   std::filesystem::path poses_from;
   app.add_option("--poses-from", poses_from,
                  "one extra row: start from this poses.json (e.g. infer's), similarity-aligned to the GT");
+  double prior_weight = 0;
+  app.add_option("--prior-weight", prior_weight,
+                 "--poses-from row: the edges.json beside that poses.json as rotation priors with this weight")
+      ->capture_default_str();
   app.add_option("--samples", samples, "surface samples of the F-score")->capture_default_str();
   app.add_option("--rounds", o.rounds)->capture_default_str();
   app.add_option("--neighbours", o.neighbours)->capture_default_str();
@@ -140,10 +144,11 @@ int main(int argc, char** argv) {
     const Eigen::Vector3d centre = recon::depth_bounds(gt, 0.0).center();
     nlohmann::json rows = nlohmann::json::array();
     // Scores `est`, refines it, scores again; one table row and one JSON row (`key`: `label`).
-    auto run_row = [&](const std::string& label, const nlohmann::json& key, const recon::ReconInput& est) {
+    auto run_row = [&](const std::string& label, const nlohmann::json& key, const recon::ReconInput& est,
+                       const std::vector<recon::RelativePosePrior>& priors) {
       const Scores before = score(gt, est, gt_mesh ? &*gt_mesh : nullptr, samples);
       recon::PoseRefineReport rep;
-      const auto refined = recon::refine_poses_from_depth(est, o, {}, &rep);
+      const auto refined = recon::refine_poses_from_depth(est, o, priors, &rep);
       recon::ReconInput after_in = est;
       for (size_t i = 0; i < refined.size(); ++i) after_in.frames[i].world_from_cam = refined[i];
       const Scores after = score(gt, after_in, gt_mesh ? &*gt_mesh : nullptr, samples);
@@ -169,7 +174,7 @@ int main(int argc, char** argv) {
         const Eigen::Vector3d t = translation_mm * 1e-3 * axis();
         f.world_from_cam = core::Rigid3d(r, centre - r * centre + t) * f.world_from_cam;
       }
-      run_row(fmt::format("{:.0f}", deg), {{"degrees", deg}}, est);
+      run_row(fmt::format("{:.0f}", deg), {{"degrees", deg}}, est, {});
     }
     if (!poses_from.empty()) {
       // Start from estimated poses (their own frame and scale): the similarity est->GT of the
@@ -185,7 +190,10 @@ int main(int argc, char** argv) {
         f.world_from_cam = core::Rigid3d(s.rotation * m.topLeftCorner<3, 3>(),
                                          s.scale * (s.rotation * m.topRightCorner<3, 1>()) + s.translation);
       }
-      run_row("from " + poses_from.string(), {{"poses_from", poses_from.string()}}, est);
+      std::vector<recon::RelativePosePrior> priors;
+      if (prior_weight > 0) priors = recon::read_edge_priors(poses_from.parent_path() / "edges.json", est, prior_weight);
+      run_row(fmt::format("from {}{}", poses_from.string(), prior_weight > 0 ? fmt::format(" + edges x {}", prior_weight) : ""),
+              {{"poses_from", poses_from.string()}, {"prior_weight", prior_weight}}, est, priors);
     }
     if (!out.empty())
       core::write_file_atomic(out, nlohmann::json{{"input", input_dir.string()}, {"depth_from", depth_from.string()},
