@@ -15,8 +15,9 @@
 #include "core/geometry/so3.h"
 #include "core/geometry/umeyama.h"
 #include "core/util/check.h"
-#include "core/util/fs.h"
+#include "core/io/json.h"
 #include "core/util/rng.h"
+#include "core/util/stats.h"
 #include "core/util/timer.h"
 
 namespace host3r::recon {
@@ -129,14 +130,27 @@ Eigen::Matrix3d rotation_between(const Eigen::Vector3d& u, const Eigen::Vector3d
   return core::so3::exp(axis / s * std::atan2(s, c));
 }
 
-// Median of v over the entries with keep[i].
-double median_of(const std::vector<double>& v, const std::vector<char>& keep) {
+// The entries of v with keep[i].
+std::vector<double> kept(const std::vector<double>& v, const std::vector<char>& keep) {
   std::vector<double> x;
   for (size_t i = 0; i < v.size(); ++i)
     if (keep[i]) x.push_back(v[i]);
-  if (x.empty()) return 0;
-  std::nth_element(x.begin(), x.begin() + long(x.size() / 2), x.end());
-  return x[x.size() / 2];
+  return x;
+}
+
+// Cauchy weight of a squared residual at scale `scale`.
+double cauchy(double squared, double scale) { return 1.0 / (1.0 + squared / (scale * scale)); }
+
+// The rigid transform that best maps `from` onto `to` (corresponding points), identity when
+// they do not determine one.
+core::Rigid3d rigid_fit(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to) {
+  const auto m = long(from.size());
+  if (m == 0) return {};
+  const core::AlignmentResult fit = core::umeyama(Eigen::Map<const Eigen::Matrix3Xd>(from[0].data(), 3, m),
+                                                  Eigen::Map<const Eigen::Matrix3Xd>(to[0].data(), 3, m),
+                                                  {.with_scale = false});
+  if (!fit.ok()) return {};
+  return {fit.dst_from_src.rotation, fit.dst_from_src.translation};
 }
 
 struct Correspondences {
@@ -160,6 +174,7 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
   rep.frames.resize(n);
   std::vector<FramePoints> pts(n);
   std::vector<double> radii;
+  std::vector<char> usable(n);
   const core::Rng rng(options.seed, 0x9e3779b9u);
   for (size_t i = 0; i < n; ++i) {
     if (!input.frames[i].has_depth())
@@ -167,16 +182,14 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
                               input.dir.string());
     pts[i] = frame_points(input.frames[i], options.points_per_frame, rng.substream(i));
     rep.frames[i].points = int(pts[i].p.size());
-    if (pts[i].p.size() >= 10) radii.push_back(pts[i].radius);
+    usable[i] = pts[i].p.size() >= 10;
+    if (usable[i]) radii.push_back(pts[i].radius);
   }
   if (radii.size() < 2)
     core::throw_input_error("pose refinement: {} has fewer than two frames with valid depth (>= 10 points)",
                             input.dir.string());
-  std::nth_element(radii.begin(), radii.begin() + long(radii.size() / 2), radii.end());
-  const double radius = radii[radii.size() / 2];
+  const double radius = core::upper_median(radii);
   rep.scene_radius = radius;
-  std::vector<char> usable(n);
-  for (size_t i = 0; i < n; ++i) usable[i] = pts[i].p.size() >= 10;
   for (const auto& e : priors)
     if (e.a < 0 || e.b < 0 || size_t(e.a) >= n || size_t(e.b) >= n || e.a == e.b || !(e.weight >= 0))
       core::throw_input_error("pose refinement: prior edge ({}, {}) weight {} is not an edge of {} frames", e.a, e.b,
@@ -190,8 +203,7 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
       std::vector<double> v;
       for (size_t i = 0; i < n; ++i)
         if (usable[i]) v.push_back(world_centroid(i)[a]);
-      std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-      centre[a] = v[v.size() / 2];
+      centre[a] = core::upper_median(std::move(v));
     }
     for (size_t i = 0; i < n; ++i) {
       if (!usable[i]) continue;
@@ -208,7 +220,7 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
   };
 
   std::vector<char> target_ok = usable;  // frames others align to
-  std::vector<double> inlier_fraction(n, 0.0), frame_rmse(n, 0.0);
+  std::vector<double> inlier_fraction(n, 0.0);
   const double ln_ratio = std::log(options.end_gate / options.start_gate);
   const double w_point = options.point_weight;
 
@@ -299,7 +311,6 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
     // Point-to-plane r = n.(p - q): J_i = [(p - c_i) x n, n], J_j = -[(q - c_j) x n, n];
     // point-to-point r = p - q: J_i = [-[p - c_i]x, I], J_j = -[-[q - c_j]x, I].
     using Mat6 = Eigen::Matrix<double, 6, 6>;
-    using Row6 = Eigen::Matrix<double, 1, 6>;
     std::map<std::pair<size_t, size_t>, Mat6> H;  // (i, j) blocks, i <= j
     Eigen::VectorXd g = Eigen::VectorXd::Zero(long(6 * n));
     auto add_block = [&](size_t a, size_t b, const Mat6& m) {
@@ -327,16 +338,15 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
       if (!usable[i]) continue;
       const Correspondences c = correspond(i, trees, world_n, neighbours_of(i, view_dir), gate);
       inlier_fraction[i] = double(c.inliers) / double(pts[i].p.size());
-      frame_rmse[i] = c.rmse;
       sum_rmse += c.rmse;
       ++moved_frames;
       for (size_t k = 0; k < c.p.size(); ++k) {
         const size_t j = c.frame[k];
         const Eigen::Vector3d d = c.p[k] - c.q[k], ai = c.p[k] - centre[i], aj = c.q[k] - centre[j];
-        const double w = 1.0 / (1.0 + (d.squaredNorm() / (scale * scale)));
+        const double w = cauchy(d.squaredNorm(), scale);
         Eigen::Matrix<double, Eigen::Dynamic, 6> ja(1, 6), jb(1, 6);
-        ja << Row6((Eigen::Matrix<double, 6, 1>() << ai.cross(c.nq[k]), c.nq[k]).finished().transpose());
-        jb << -Row6((Eigen::Matrix<double, 6, 1>() << aj.cross(c.nq[k]), c.nq[k]).finished().transpose());
+        ja << ai.cross(c.nq[k]).transpose(), c.nq[k].transpose();
+        jb << -aj.cross(c.nq[k]).transpose(), -c.nq[k].transpose();
         add_term(i, j, ja, jb, Eigen::VectorXd::Constant(1, c.nq[k].dot(d)), w);
         if (w_point > 0) {
           Eigen::Matrix<double, Eigen::Dynamic, 6> pa(3, 6), pb(3, 6);
@@ -362,8 +372,7 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
         ja << core::so3::hat(pa - centre[a]), -Eigen::Matrix3d::Identity();
         // Robust like the point terms: an edge that disagrees with the depth by more than the
         // gate fades out instead of holding the frames apart.
-        const double robust = 1.0 / (1.0 + (pb - pa).squaredNorm() / (scale * scale));
-        add_term(b, a, jb, ja, pb - pa, w * robust);
+        add_term(b, a, jb, ja, pb - pa, w * cauchy((pb - pa).squaredNorm(), scale));
       }
     }
     // Levenberg-Marquardt damping (also fixes the 6 gauge directions), solve.
@@ -409,19 +418,15 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
       apply(i, step_r[i], step_t[i]);
       for (const auto& x : anchor_points(pts[i])) after.push_back(pose[i] * x);
     }
-    const auto m = long(before.size());
-    const core::AlignmentResult gauge =
-        core::umeyama(Eigen::Map<const Eigen::Matrix3Xd>(after[0].data(), 3, m),
-                      Eigen::Map<const Eigen::Matrix3Xd>(before[0].data(), 3, m), {.with_scale = false});
-    if (gauge.ok()) {
-      const core::Rigid3d g(gauge.dst_from_src.rotation, gauge.dst_from_src.translation);
-      for (size_t i = 0; i < n; ++i)
-        if (usable[i]) pose[i] = g * pose[i];
-    }
+    const core::Rigid3d gauge = rigid_fit(after, before);
+    for (size_t i = 0; i < n; ++i)
+      if (usable[i]) pose[i] = gauge * pose[i];
     // Frames that still do not overlap the others halfway through stop serving as targets.
-    if (round == options.rounds / 2)
+    if (round == options.rounds / 2) {
+      const double bound = options.min_inlier_fraction * core::upper_median(kept(inlier_fraction, usable));
       for (size_t i = 0; i < n; ++i)
-        if (usable[i] && inlier_fraction[i] < options.min_inlier_fraction * median_of(inlier_fraction, usable)) target_ok[i] = 0;
+        if (usable[i] && inlier_fraction[i] < bound) target_ok[i] = 0;
+    }
     rep.round_gate.push_back(gate);
     rep.round_mean_step_deg.push_back(moved_frames ? sum_step / moved_frames : 0.0);
     rep.round_rmse.push_back(moved_frames ? sum_rmse / moved_frames : 0.0);
@@ -439,22 +444,15 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
         input_pts.push_back(input.frames[i].world_from_cam * x);
       }
     }
-    const auto m = long(refined_pts.size());
-    const core::AlignmentResult back =
-        core::umeyama(Eigen::Map<const Eigen::Matrix3Xd>(refined_pts[0].data(), 3, m),
-                      Eigen::Map<const Eigen::Matrix3Xd>(input_pts[0].data(), 3, m), {.with_scale = false});
-    if (back.ok()) {
-      const core::Rigid3d g(back.dst_from_src.rotation, back.dst_from_src.translation);
-      for (size_t i = 0; i < n; ++i)
-        if (usable[i]) pose[i] = g * pose[i];
-    }
+    const core::Rigid3d back = rigid_fit(refined_pts, input_pts);
+    for (size_t i = 0; i < n; ++i)
+      if (usable[i]) pose[i] = back * pose[i];
   }
 
   // Final overlap at 3 x the last gate, against the median frame's (depth noise lowers every
   // frame's); diverged frames keep their input pose.
   build_trees(trees, world_n, view_dir);
   const double final_gate = 3 * radius * options.end_gate;
-  std::vector<double> fractions;
   for (size_t i = 0; i < n; ++i) {
     PoseRefineFrame& f = rep.frames[i];
     if (!usable[i]) continue;
@@ -463,10 +461,9 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
     f.rmse = c.rmse;
     f.correction_deg = core::rad_to_deg(core::rotation_distance(pose[i], input.frames[i].world_from_cam));
     f.correction_m = (pose[i].translation - input.frames[i].world_from_cam.translation).norm();
-    fractions.push_back(f.inlier_fraction);
+    inlier_fraction[i] = f.inlier_fraction;
   }
-  std::nth_element(fractions.begin(), fractions.begin() + long(fractions.size() / 2), fractions.end());
-  const double median_fraction = fractions[fractions.size() / 2];
+  const double median_fraction = core::upper_median(kept(inlier_fraction, usable));
   for (size_t i = 0; i < n; ++i) {
     PoseRefineFrame& f = rep.frames[i];
     if (!usable[i] || f.inlier_fraction < options.min_inlier_fraction * median_fraction ||
@@ -491,12 +488,7 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
 std::vector<RelativePosePrior> read_edge_priors(const std::filesystem::path& edges_json, const ReconInput& input,
                                                 double weight) {
   const std::string file = edges_json.string();
-  nlohmann::json root;
-  try {
-    root = nlohmann::json::parse(core::read_file_text(edges_json));
-  } catch (const nlohmann::json::exception& e) {
-    core::throw_input_error("{}: not valid JSON ({})", file, e.what());
-  }
+  const nlohmann::json root = core::read_json_file(edges_json);
   if (!root.is_object() || root.value("format", std::string()) != "host3r.edges" || !root.contains("edges") ||
       !root["edges"].is_array())
     core::throw_input_error("{}: expected {{\"format\": \"host3r.edges\", \"edges\": [...]}}", file);

@@ -25,6 +25,7 @@
 #include "core/util/check.h"
 #include "core/util/fs.h"
 #include "core/util/rng.h"
+#include "core/util/stats.h"
 #include "eval/pose_metrics.h"
 #include "eval/recon_metrics.h"
 #include "recon/frame_ops.h"
@@ -131,8 +132,7 @@ int main(int argc, char** argv) {
       if (mixed.frames.size() < 2 || ratio.empty())
         core::throw_input_error("{}: fewer than two frames share ids and valid depth with {}", depth_from.string(),
                                 input_dir.string());
-      std::nth_element(ratio.begin(), ratio.begin() + long(ratio.size() / 2), ratio.end());
-      const double k = ratio[ratio.size() / 2];
+      const double k = core::upper_median(std::move(ratio));
       for (auto& f : mixed.frames)
         for (auto& z : f.depth) z *= float(k);
       fmt::print("depth from {}: {} frames, scale {:.4f} to the GT\n", depth_from.string(), mixed.frames.size(), k);
