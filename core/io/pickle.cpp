@@ -95,12 +95,14 @@ class Unpickler {
     p_ += s.size() + 1;
     return s;
   }
-  // Every node reaching the stack has its depth from its children (O(children)); in-place
-  // additions go through adopt().
+  // A node built by the opcode gets its depth from its children (O(children)); in-place
+  // additions go through adopt(). Nodes already parsed (memo gets, DUP) are pushed as they are:
+  // settling them again would cost O(children) per reference.
   void push(PickleRef r) {
     settle(*r);
     stack_.push_back(std::move(r));
   }
+  void push_existing(PickleRef r) { stack_.push_back(std::move(r)); }
   template <typename F>
   static void for_children(const PickleNode& n, F&& f) {
     for (const auto& c : n.items)
@@ -191,7 +193,7 @@ class Unpickler {
   void memo_get(uint64_t key) {
     const auto it = memo_.find(key);
     if (it == memo_.end()) fail(fmt::format("memo key {} was never stored", key));
-    push(it->second);
+    push_existing(it->second);
   }
   PickleRef call(const PickleRef& callable, const PickleRef& args) {
     if (!callable->is(Kind::kGlobal)) fail(fmt::format("REDUCE on a {}, expected a global", callable->kind_name()));
@@ -371,7 +373,7 @@ class Unpickler {
         else pop();
         break;
       case '1': pop_mark(); break;
-      case '2': push(top()); break;
+      case '2': push_existing(top()); break;
       case 'q': memo_put(le(1)); break;
       case 'r': memo_put(le(4)); break;
       case 0x94: memo_put(memo_.size()); break;
