@@ -162,6 +162,10 @@ struct Correspondences {
 
 }  // namespace
 
+PoseChange pose_change(const core::Rigid3d& from, const core::Rigid3d& to) {
+  return {core::rad_to_deg(core::rotation_distance(from, to)), core::translation_distance(from, to)};
+}
+
 std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, const PoseRefineOptions& options,
                                                     const std::vector<RelativePosePrior>& priors,
                                                     PoseRefineReport* report) {
@@ -459,8 +463,9 @@ std::vector<core::Rigid3d> refine_poses_from_depth(const ReconInput& input, cons
     const Correspondences c = correspond(i, trees, world_n, neighbours_of(i, view_dir), final_gate);
     f.inlier_fraction = double(c.inliers) / double(pts[i].p.size());
     f.rmse = c.rmse;
-    f.correction_deg = core::rad_to_deg(core::rotation_distance(pose[i], input.frames[i].world_from_cam));
-    f.correction_m = (pose[i].translation - input.frames[i].world_from_cam.translation).norm();
+    const PoseChange moved = pose_change(input.frames[i].world_from_cam, pose[i]);
+    f.correction_deg = moved.deg;
+    f.correction_m = moved.distance;
     inlier_fraction[i] = f.inlier_fraction;
   }
   const double median_fraction = core::upper_median(kept(inlier_fraction, usable));

@@ -82,6 +82,13 @@ struct RelativePosePrior {
 std::vector<RelativePosePrior> read_edge_priors(const std::filesystem::path& edges_json, const ReconInput& input,
                                                 double weight);
 
+// How far a camera moved between two world_from_cam poses: rotation (degrees) and
+// camera-centre displacement (units of the poses).
+struct PoseChange {
+  double deg = 0, distance = 0;
+};
+PoseChange pose_change(const core::Rigid3d& from, const core::Rigid3d& to);
+
 struct PoseRefineFrame {
   double correction_deg = 0;   // rotation between input and refined world_from_cam
   double correction_m = 0;     // camera-centre displacement (units of the input)

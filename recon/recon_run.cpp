@@ -51,6 +51,12 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
   HOST3R_LOG_INFO("recon: {} frames from {} ({}{})", input.frames.size(), options.input.string(),
                   input.has_masks() ? "masks" : "no masks", input.has_depth() ? ", depth" : ", no depth");
   t.reset();
+  auto write_refined_poses = [&](const std::vector<core::Rigid3d>& poses) {
+    std::vector<core::FramePose> out;
+    for (size_t i = 0; i < input.frames.size(); ++i) out.push_back({input.frames[i].id, poses[i].matrix()});
+    core::ensure_directory(options.out);
+    core::write_poses_json(options.out / "poses.json", out);
+  };
   json refinement;
   if (options.refine_poses != "none" && options.refine_poses != "depth")
     core::throw_input_error("--refine-poses must be none or depth, got '{}'", options.refine_poses);
@@ -69,6 +75,8 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
     PoseRefineReport rep;
     const std::vector<core::Rigid3d> refined = refine_poses_from_depth(input, options.refine, priors, &rep);
     for (size_t i = 0; i < refined.size(); ++i) input.frames[i].world_from_cam = refined[i];
+    // The neural method refines further and writes its own.
+    if (options.method != ReconMethod::kNeural) write_refined_poses(refined);
     json frames_out = json::array();
     std::vector<int64_t> diverged;
     double max_deg = 0;
@@ -111,12 +119,6 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
     timings["refine_poses"] = t.seconds();
     t.reset();
   }
-  auto write_refined_poses = [&](const std::vector<core::Rigid3d>& poses) {
-    std::vector<core::FramePose> out;
-    for (size_t i = 0; i < input.frames.size(); ++i) out.push_back({input.frames[i].id, poses[i].matrix()});
-    core::ensure_directory(options.out);
-    core::write_poses_json(options.out / "poses.json", out);
-  };
   core::TriangleMesh mesh;
   switch (options.method) {
     case ReconMethod::kVisualHull: {
@@ -173,11 +175,10 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
       double max_rot = 0, max_trans = 0;
       json corrections = json::array();
       for (size_t i = 0; i < input.frames.size(); ++i) {
-        const double rot = core::rotation_distance(r.world_from_cam[i], input.frames[i].world_from_cam);
-        const double trans = (r.world_from_cam[i].translation - input.frames[i].world_from_cam.translation).norm();
-        max_rot = std::max(max_rot, rot);
-        max_trans = std::max(max_trans, trans);
-        corrections.push_back({{"id", input.frames[i].id}, {"correction_deg", core::rad_to_deg(rot)}, {"correction", trans}});
+        const PoseChange c = pose_change(input.frames[i].world_from_cam, r.world_from_cam[i]);
+        max_rot = std::max(max_rot, c.deg);
+        max_trans = std::max(max_trans, c.distance);
+        corrections.push_back({{"id", input.frames[i].id}, {"correction_deg", c.deg}, {"correction", c.distance}});
       }
       write_refined_poses(r.world_from_cam);
       opts = {{"init", init}, {"init_resolution", options.init_resolution}, {"iterations", n.iterations},
@@ -195,18 +196,13 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
                {"first_loss", r.stats.loss.empty() ? 0.0 : r.stats.loss.front()},
                {"final_color_loss", r.stats.color_loss.empty() ? 0.0 : r.stats.color_loss.back()},
                {"pretrain_fit", r.stats.pretrain_loss}, {"sharpness", r.stats.sharpness},
-               {"max_pose_change_deg", core::rad_to_deg(max_rot)}, {"max_pose_change_m", max_trans},
+               {"max_pose_change_deg", max_rot}, {"max_pose_change_m", max_trans},
                {"frame_pose_change", corrections}, {"pose_step_deg", r.stats.pose_step_deg}};
       timings["pretrain"] = r.stats.seconds_pretrain;
       timings["train"] = r.stats.seconds_train;
       timings["mesh"] = r.stats.seconds_mesh;
       break;
     }
-  }
-  if (refine && options.method != ReconMethod::kNeural) {
-    std::vector<core::Rigid3d> poses;
-    for (const auto& f : input.frames) poses.push_back(f.world_from_cam);
-    write_refined_poses(poses);
   }
   timings["reconstruct"] = t.seconds();
   t.reset();
@@ -229,7 +225,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
                      {"failed", input.failed},
                      {"mesh", {{"vertices", mesh.vertices.size()}, {"faces", mesh.faces.size()}}},
                      {"stats", stats},
-                     {"pose_refinement", refinement.is_null() ? json(nullptr) : refinement},
+                     {"pose_refinement", refinement},
                      {"timings_s", timings},
                      {"peak_rss_bytes", core::peak_rss_bytes()}};
   core::write_file_atomic(options.out / "recon.json", root.dump(2));
