@@ -74,16 +74,22 @@ std::vector<core::Rigid3d> write_sequence(const fs::path& dir, int frames, int w
   return cam_from_world;
 }
 
+// infer on a write_sequence folder with its GT depth as the pointmaps, without progress bars.
+InferCommand gt_depth_command(const fs::path& seq, const fs::path& out) {
+  InferCommand c;
+  c.frames = seq / "rgb";
+  c.masks = seq / "mask";
+  c.depth_dir = seq;
+  c.out = out;
+  c.options.progress = false;
+  return c;
+}
+
 TEST(InferCommand, GroundTruthPointmapsRecoverPoses) {
   core::testing::TempDir tmp("infer");
   const int frames = 8, width = 96, height = 72;
   write_sequence(tmp / "seq", frames, width, height, 60.0);
-  InferCommand c;
-  c.frames = tmp / "seq" / "rgb";
-  c.masks = tmp / "seq" / "mask";
-  c.depth_dir = tmp / "seq";
-  c.out = tmp / "out";
-  c.options.progress = false;
+  InferCommand c = gt_depth_command(tmp / "seq", tmp / "out");
   const InferResult r = run_infer_command(c);
   EXPECT_TRUE(r.failed.empty());
   EXPECT_TRUE(r.global.rotation.shonan.certified);
@@ -199,12 +205,7 @@ TEST(NetworkPointmaps, EncoderReuseIsBitIdenticalToThePerPairForward) {
 TEST(InferCommand, OneFrameIsAnError) {
   core::testing::TempDir tmp("infer");
   write_sequence(tmp / "seq", 1, 96, 72, 60.0);
-  InferCommand c;
-  c.frames = tmp / "seq" / "rgb";
-  c.masks = tmp / "seq" / "mask";
-  c.depth_dir = tmp / "seq";
-  c.out = tmp / "out";
-  c.options.progress = false;
+  InferCommand c = gt_depth_command(tmp / "seq", tmp / "out");
   try {
     run_infer_command(c);
     ADD_FAILURE() << "one frame accepted";
