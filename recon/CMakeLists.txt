@@ -35,7 +35,7 @@ host3r_add_test(recon_pose_refine
 # A rendered Multi-View ObMan sequence (needs EGL, like render's own tests).
 host3r_add_test(recon_sequence
   SOURCES recon_sequence_test.cpp
-  DEPS host3r::recon host3r::datagen_mv host3r::eval
+  DEPS host3r_recon_testing host3r::datagen_mv host3r::eval
   LABELS render
   TIMEOUT 300)
 if(TARGET test_recon_sequence)

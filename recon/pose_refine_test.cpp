@@ -32,43 +32,15 @@ Eigen::Vector3d random_axis(core::Rng& rng) {
   return a.normalized();
 }
 
-// Perturbs every frame: about the scene centre (object_centred) or the camera's own centre.
-void perturb(ReconInput& input, const Eigen::Vector3d& centre, double deg, double trans_m, uint64_t seed,
-             bool object_centred = true) {
-  core::Rng rng(seed);
-  for (auto& f : input.frames) {
-    const Eigen::Matrix3d r = core::so3::exp(core::deg_to_rad(deg) * random_axis(rng));
-    const Eigen::Vector3d t = trans_m * random_axis(rng);
-    if (object_centred) f.world_from_cam = core::Rigid3d(r, centre - r * centre + t) * f.world_from_cam;
-    else f.world_from_cam = f.world_from_cam * core::Rigid3d(r, t);
-  }
-}
-
-// Mean over frame pairs of the relative-rotation error (gauge-free), degrees.
-double mean_rre(const std::vector<core::Rigid3d>& est, const ReconInput& gt) {
-  double sum = 0;
-  int count = 0;
-  for (size_t i = 0; i < est.size(); ++i)
-    for (size_t j = i + 1; j < est.size(); ++j) {
-      const Eigen::Matrix3d e = est[i].rotation.transpose() * est[j].rotation;
-      const Eigen::Matrix3d g = gt.frames[i].world_from_cam.rotation.transpose() * gt.frames[j].world_from_cam.rotation;
-      sum += core::rad_to_deg(core::so3::geodesic_distance(e, g));
-      ++count;
-    }
-  return sum / count;
-}
+using testing::mean_pair_rotation_error_deg;
+using testing::perturb_poses;
+using testing::poses_of;
 
 // The tests run 60 rounds (the default is 150): enough on this scene, and 2.5x faster.
 PoseRefineOptions test_options() {
   PoseRefineOptions o;
   o.rounds = 60;
   return o;
-}
-
-std::vector<core::Rigid3d> poses_of(const ReconInput& input) {
-  std::vector<core::Rigid3d> p;
-  for (const auto& f : input.frames) p.push_back(f.world_from_cam);
-  return p;
 }
 
 struct Rung {
@@ -86,10 +58,10 @@ TEST(PoseRefine, PerturbationLadderConverges) {
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   for (const Rung rung : {Rung{2, 0.3}, Rung{5, 0.3}, Rung{10, 0.3}, Rung{15, 0}, Rung{20, 0}}) {
     ReconInput input = gt;
-    perturb(input, s.centre, rung.deg, 0.003, 7);
+    perturb_poses(input, s.centre, rung.deg, 0.003, 7);
     PoseRefineReport report;
     const auto refined = refine_poses_from_depth(input, test_options(), {}, &report);
-    const double before = mean_rre(poses_of(input), gt), after = mean_rre(refined, gt);
+    const double before = mean_pair_rotation_error_deg(poses_of(input), gt), after = mean_pair_rotation_error_deg(refined, gt);
     std::printf("ladder %4.1f deg: RRE %.3f -> %.3f deg, %d diverged, %.1f s\n", rung.deg, before, after,
                 report.diverged, report.seconds);
     ASSERT_EQ(report.frames.size(), gt.frames.size());
@@ -108,15 +80,15 @@ TEST(PoseRefine, CoarseToFineGateWidensTheBasin) {
   const testing::SphereScene s = ladder_scene();
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   ReconInput input = gt;
-  perturb(input, s.centre, 10, 0.003, 11);
+  perturb_poses(input, s.centre, 10, 0.003, 11);
   PoseRefineOptions fixed = test_options();
   fixed.start_gate = fixed.end_gate;
   fixed.min_inlier_fraction = 0;  // keep every frame: compare the poses the two schedules reach
   PoseRefineOptions annealed = fixed;
   annealed.start_gate = PoseRefineOptions{}.start_gate;
-  const double before = mean_rre(poses_of(input), gt);
-  const double rre_fixed = mean_rre(refine_poses_from_depth(input, fixed), gt);
-  const double rre_annealed = mean_rre(refine_poses_from_depth(input, annealed), gt);
+  const double before = mean_pair_rotation_error_deg(poses_of(input), gt);
+  const double rre_fixed = mean_pair_rotation_error_deg(refine_poses_from_depth(input, fixed), gt);
+  const double rre_annealed = mean_pair_rotation_error_deg(refine_poses_from_depth(input, annealed), gt);
   std::printf("10 deg: RRE %.3f -> fixed gate %.3f, coarse-to-fine %.3f deg\n", before, rre_fixed, rre_annealed);
   EXPECT_LT(rre_annealed, 0.3);
   EXPECT_GT(rre_fixed, 3 * rre_annealed);
@@ -128,10 +100,10 @@ TEST(PoseRefine, CameraCentredPerturbationRecentred) {
   const testing::SphereScene s = ladder_scene();
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   ReconInput input = gt;
-  perturb(input, s.centre, 10, 0.003, 5, /*object_centred=*/false);
+  perturb_poses(input, s.centre, 10, 0.003, 5, /*object_centred=*/false);
   PoseRefineReport report;
-  const double after = mean_rre(refine_poses_from_depth(input, test_options(), {}, &report), gt);
-  std::printf("camera-centred 10 deg: RRE %.3f -> %.3f deg\n", mean_rre(poses_of(input), gt), after);
+  const double after = mean_pair_rotation_error_deg(refine_poses_from_depth(input, test_options(), {}, &report), gt);
+  std::printf("camera-centred 10 deg: RRE %.3f -> %.3f deg\n", mean_pair_rotation_error_deg(poses_of(input), gt), after);
   EXPECT_LT(after, 0.5);
   EXPECT_EQ(report.diverged, 0);
 }
@@ -142,7 +114,7 @@ TEST(PoseRefine, GrossOutlierReportedAsDiverged) {
   const testing::SphereScene s = ladder_scene();
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   ReconInput input = gt;
-  perturb(input, s.centre, 5, 0.003, 3);
+  perturb_poses(input, s.centre, 5, 0.003, 3);
   const int bad = 7;
   const Eigen::Matrix3d r90 = core::so3::exp(core::deg_to_rad(90) * Eigen::Vector3d(0.3, 1, 0.2).normalized());
   input.frames[bad].world_from_cam = core::Rigid3d(r90, s.centre - r90 * s.centre) * gt.frames[bad].world_from_cam;
@@ -164,7 +136,7 @@ TEST(PoseRefine, GrossOutlierReportedAsDiverged) {
       rest.push_back(refined[i]);
       gt_rest.frames.push_back(gt.frames[i]);
     }
-  EXPECT_LT(mean_rre(rest, gt_rest), 0.5);
+  EXPECT_LT(mean_pair_rotation_error_deg(rest, gt_rest), 0.5);
 }
 
 // Half the frames with depth that fits nothing (a flat plate 15 cm behind the object): they
@@ -174,7 +146,7 @@ TEST(PoseRefine, ManyDivergedFramesRejectTheRefinement) {
   const testing::SphereScene s = ladder_scene();
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   ReconInput input = gt;
-  perturb(input, s.centre, 5, 0.003, 3);
+  perturb_poses(input, s.centre, 5, 0.003, 3);
   for (size_t i = 0; i < input.frames.size(); i += 2)
     for (size_t p = 0; p < input.frames[i].depth.size(); ++p)
       if (input.frames[i].mask[p]) input.frames[i].depth[p] = float(s.distance + 0.15);
@@ -195,15 +167,15 @@ TEST(PoseRefine, RelativePosePriorPullsTowardsEdges) {
   const testing::SphereScene s = ladder_scene();
   const ReconInput gt = testing::make_mesh_input(testing::lumpy_mesh(s), s);
   ReconInput input = gt;
-  perturb(input, s.centre, 8, 0.003, 9);
+  perturb_poses(input, s.centre, 8, 0.003, 9);
   std::vector<RelativePosePrior> edges;
   for (size_t i = 0; i + 1 < gt.frames.size(); ++i)
     edges.push_back({int(i), int(i + 1),
                      gt.frames[i].world_from_cam.inverse() * gt.frames[i + 1].world_from_cam, 1.0});
   PoseRefineOptions o = test_options();
   o.rounds = 40;
-  const double without = mean_rre(refine_poses_from_depth(input, o), gt);
-  const double with = mean_rre(refine_poses_from_depth(input, o, edges), gt);
+  const double without = mean_pair_rotation_error_deg(refine_poses_from_depth(input, o), gt);
+  const double with = mean_pair_rotation_error_deg(refine_poses_from_depth(input, o, edges), gt);
   std::printf("8 deg: RRE without prior %.3f, with exact edges %.3f deg\n", without, with);
   EXPECT_LT(with, without);
   EXPECT_LT(with, 0.3);

@@ -13,12 +13,11 @@
 #include "datagen/mv_obman.h"
 #include "datagen/mv_sequence.h"
 #include "eval/recon_metrics.h"
-#include "core/geometry/so3.h"
 #include "core/geometry/umeyama.h"
-#include "core/util/rng.h"
 #include "recon/frame_ops.h"
 #include "recon/pose_refine.h"
 #include "recon/recon_input.h"
+#include "recon/testing/sphere_scene.h"
 #include "recon/tsdf.h"
 #include "recon/visual_hull.h"
 #include "render/renderer.h"
@@ -84,31 +83,17 @@ TEST_F(RenderedSequence, TsdfWithGtPoses) {
 // the mean pair rotation error and the TSDF F-score in the refined poses (the set keeps the
 // input's mean place: the mesh is placed by the rigid fit of the refined camera centres to the
 // GT's, as the evaluation's pose alignment places a reconstruction).
-// Measured here: 10 / 15 / 20 deg -> 0.021 deg, F-score 97.0 % each (GT poses: 97.1 %).
+// Measured here (150 rounds): 10 / 15 / 20 deg -> 0.020 deg, F-score 97.0-97.1 % (GT poses: 97.1 %).
 TEST_F(RenderedSequence, PoseRefinementLadder) {
   const ReconInput gt = read_recon_input(dir_);
   const Eigen::Vector3d centre = depth_bounds(gt, 0.0).center();
   for (const double deg : {10.0, 15.0, 20.0}) {
     ReconInput input = gt;
-    core::Rng rng(3);
-    auto axis = [&] { return Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized(); };
-    for (auto& f : input.frames) {
-      const Eigen::Matrix3d r = core::so3::exp(deg * M_PI / 180 * axis());
-      f.world_from_cam = core::Rigid3d(r, centre - r * centre + 0.003 * axis()) * f.world_from_cam;
-    }
+    testing::perturb_poses(input, centre, deg, 0.003, 3);
     PoseRefineReport report;
     const auto refined = refine_poses_from_depth(input, {}, {}, &report);
-    double before = 0, after = 0;
-    int pairs = 0;
-    for (size_t i = 0; i < gt.frames.size(); ++i)
-      for (size_t j = i + 1; j < gt.frames.size(); ++j, ++pairs) {
-        const Eigen::Matrix3d g = gt.frames[i].world_from_cam.rotation.transpose() * gt.frames[j].world_from_cam.rotation;
-        before += core::so3::geodesic_distance(
-            input.frames[i].world_from_cam.rotation.transpose() * input.frames[j].world_from_cam.rotation, g);
-        after += core::so3::geodesic_distance(refined[i].rotation.transpose() * refined[j].rotation, g);
-      }
-    before *= 180 / M_PI / pairs;
-    after *= 180 / M_PI / pairs;
+    const double before = testing::mean_pair_rotation_error_deg(testing::poses_of(input), gt);
+    const double after = testing::mean_pair_rotation_error_deg(refined, gt);
     Eigen::Matrix3Xd est_c(3, long(refined.size())), gt_c(3, long(refined.size()));
     for (size_t i = 0; i < refined.size(); ++i) {
       input.frames[i].world_from_cam = refined[i];

@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/geometry/angles.h"
+#include "core/geometry/so3.h"
+#include "core/util/rng.h"
 #include "core/io/exr.h"
 #include "core/util/fs.h"
 #include "core/io/pose_file.h"
@@ -131,6 +133,36 @@ ReconInput make_mesh_input(const core::TriangleMesh& mesh, const SphereScene& s)
     input.frames.push_back(std::move(f));
   }
   return input;
+}
+
+void perturb_poses(ReconInput& input, const Eigen::Vector3d& centre, double deg, double trans, uint64_t seed,
+                   bool object_centred) {
+  core::Rng rng(seed);
+  auto axis = [&] { return Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized(); };
+  for (auto& f : input.frames) {
+    const Eigen::Matrix3d r = core::so3::exp(core::deg_to_rad(deg) * axis());
+    const Eigen::Vector3d t = trans * axis();
+    if (object_centred) f.world_from_cam = core::Rigid3d(r, centre - r * centre + t) * f.world_from_cam;
+    else f.world_from_cam = f.world_from_cam * core::Rigid3d(r, t);
+  }
+}
+
+double mean_pair_rotation_error_deg(const std::vector<core::Rigid3d>& est, const ReconInput& gt) {
+  double sum = 0;
+  int count = 0;
+  for (size_t i = 0; i < est.size(); ++i)
+    for (size_t j = i + 1; j < est.size(); ++j, ++count) {
+      const Eigen::Matrix3d e = est[i].rotation.transpose() * est[j].rotation;
+      const Eigen::Matrix3d g = gt.frames[i].world_from_cam.rotation.transpose() * gt.frames[j].world_from_cam.rotation;
+      sum += core::rad_to_deg(core::so3::geodesic_distance(e, g));
+    }
+  return sum / count;
+}
+
+std::vector<core::Rigid3d> poses_of(const ReconInput& input) {
+  std::vector<core::Rigid3d> p;
+  for (const auto& f : input.frames) p.push_back(f.world_from_cam);
+  return p;
 }
 
 void write_input_folder(const ReconInput& input, const std::filesystem::path& dir) {

@@ -34,6 +34,19 @@ core::TriangleMesh lumpy_mesh(const SphereScene& scene);
 // mask = covered pixels, rgb = 0.5 + 0.5 n of the depth image's normals.
 ReconInput make_mesh_input(const core::TriangleMesh& mesh, const SphereScene& scene);
 
+// Every frame's camera orbited about `centre` by `deg` degrees about a random axis (the object
+// appears turned, as with a wrong pose estimate) and shifted by `trans` in a random direction
+// (object_centred); or rotated and shifted about its own centre (camera-centred).
+void perturb_poses(ReconInput& input, const Eigen::Vector3d& centre, double deg, double trans, uint64_t seed,
+                   bool object_centred = true);
+
+// Mean over frame pairs of the relative-rotation error of `est` against `gt`'s poses (gauge
+// free), degrees.
+double mean_pair_rotation_error_deg(const std::vector<core::Rigid3d>& est, const ReconInput& gt);
+
+// The frames' world_from_cam.
+std::vector<core::Rigid3d> poses_of(const ReconInput& input);
+
 // Writes the input in the folder layout of recon_input.h (rgb/, mask/, depth/, poses.json,
 // intrinsics.json).
 void write_input_folder(const ReconInput& input, const std::filesystem::path& dir);
