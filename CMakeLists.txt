@@ -29,7 +29,7 @@ if(HOST3R_BUILD_TESTS)
 endif()
 
 # Modules in dependency order; links point downward only.
-set(HOST3R_MODULES core render datagen nn infer train recon eval cli bench)
+set(HOST3R_MODULES core render datagen nn infer train recon eval cli python bench)
 foreach(module IN LISTS HOST3R_MODULES)
   if(module STREQUAL "bench" AND NOT HOST3R_BUILD_BENCH)
     continue()
