@@ -112,6 +112,21 @@ TEST(Report, HtmlIsSelfContainedWithPlots) {
   EXPECT_NE(html.find("class=\"ref\""), std::string::npos);
 }
 
+// The protocol line cites the SHOWMe paper and the project's own documentation, never a file
+// outside the project (the first line of every output names the protocol).
+TEST(Report, ProtocolCitesThePaperAndTheProjectsDocs) {
+  const EvalReport r = sample_report();
+  const std::string md = report_markdown(r), html = report_html(r), json = report_json(r).dump();
+  for (const std::string* text : {&md, &html, &json}) {
+    EXPECT_NE(text->find("SHOWMe benchmark protocol (Swamy et al., ICCV Workshops 2023)"), std::string::npos);
+    EXPECT_NE(text->find("eval/README.md"), std::string::npos);
+    EXPECT_EQ(text->find("shared/"), std::string::npos);
+    EXPECT_EQ(text->find("spec/evaluation.md"), std::string::npos);
+  }
+  EXPECT_NE(md.find("Protocol: SHOWMe benchmark protocol"), std::string::npos);
+  EXPECT_LT(md.find("Protocol:"), md.find("\n\n## "));  // right below the title
+}
+
 TEST(Report, WritesThreeFiles) {
   const fs::path dir = fs::temp_directory_path() / fmt::format("host3r_eval_report_{}", ::getpid());
   fs::remove_all(dir);
