@@ -343,12 +343,35 @@ DType Dataset::dtype() const {
   return *t;
 }
 
-uint64_t Dataset::numel() const { return *shape_numel(shape()); }
+namespace {
+uint64_t checked_numel(std::span<const int64_t> shape, const std::string& where) {
+  const auto n = shape_numel(shape);
+  if (!n) throw_input_error("{}: shape {} has more elements than 64 bits count", where, shape_string(shape));
+  return *n;
+}
+}  // namespace
+
+uint64_t Dataset::numel() const { return checked_numel(shape(), where()); }
 
 uint64_t Dataset::slab_numel() const {
   const auto s = shape();
   if (s.empty()) throw_input_error("{}: is a scalar, it has no first axis to index", where());
-  return *shape_numel(std::span<const int64_t>(s).subspan(1));
+  return checked_numel(std::span<const int64_t>(s).subspan(1), where());
+}
+
+uint64_t Dataset::storage_bytes() const { return uint64_t(H5Dget_storage_size(id())); }
+
+void Dataset::check_declared(uint64_t elements, DType type) const {
+  const uint64_t size = dtype_size(type);
+  const uint64_t stored = storage_bytes();
+  // Deflate expands at most ~1032x; anything beyond that is space the file never stored
+  // (unallocated chunks, a rewritten header) and is refused before memory is taken for it.
+  const uint64_t bound = stored > (UINT64_MAX - kSlackBytes) / kMaxExpansion ? UINT64_MAX : stored * kMaxExpansion + kSlackBytes;
+  if (elements > bound / size) {
+    throw_input_error("{}: declares {} elements ({} bytes of {}) but the file stores {} bytes for it (unallocated or corrupt)",
+                      where(), elements, elements > UINT64_MAX / size ? std::string("> 2^64") : std::to_string(elements * size),
+                      dtype_name(type), stored);
+  }
 }
 
 void Dataset::check_count(size_t got, uint64_t expected) const {
@@ -375,7 +398,7 @@ std::pair<Handle, Handle> select_spaces(const Dataset& d, const std::string& whe
   count[0] = 1;
   check_status(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr), where,
                "cannot select a hyperslab");
-  const hsize_t n = *shape_numel(std::span<const int64_t>(s).subspan(1));
+  const hsize_t n = checked_numel(std::span<const int64_t>(s).subspan(1), where);
   const hsize_t mdims[1] = {n};
   Handle mspace(H5Screate_simple(1, mdims, nullptr), H5Sclose);
   return {std::move(fspace), std::move(mspace)};

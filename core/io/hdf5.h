@@ -130,6 +130,7 @@ class Dataset : public Node {
 
   template <typename T>
   std::vector<T> read() const {
+    check_declared(numel(), dtype_of<T>());
     std::vector<T> out(numel());
     read_raw(dtype_of<T>(), out.data(), -1);
     return out;
@@ -137,6 +138,7 @@ class Dataset : public Node {
   // Element `index` along the first axis: prod(shape[1:]) values.
   template <typename T>
   std::vector<T> read_slab(int64_t index) const {
+    check_declared(slab_numel(), dtype_of<T>());
     std::vector<T> out(slab_numel());
     read_raw(dtype_of<T>(), out.data(), index);
     return out;
@@ -163,8 +165,17 @@ class Dataset : public Node {
   // InputError "<file>:/x has shape [2,3], expected [3,3]" on mismatch.
   void check_shape(std::span<const int64_t> expected) const;
   std::vector<std::string> read_strings() const;  // any string dataset, fixed or variable length
+  // Element counts; InputError naming the dataset when the shape's product overflows 64 bits.
   uint64_t numel() const;
   uint64_t slab_numel() const;
+  // Bytes the file holds for the dataset (compressed, allocated chunks only).
+  uint64_t storage_bytes() const;
+  // InputError unless `elements` of `type` could come from storage_bytes(): at most
+  // kMaxExpansion times the stored bytes plus kSlackBytes (fill-value datasets of a few KB).
+  // read() and read_slab() check before they allocate.
+  static constexpr uint64_t kMaxExpansion = 1100;
+  static constexpr uint64_t kSlackBytes = uint64_t(1) << 20;
+  void check_declared(uint64_t elements, DType type) const;
   // Raw element access (type checked against the stored type); index -1 = whole dataset.
   void read_raw(DType type, void* out, int64_t index) const;
   void write_raw(DType type, const void* data, int64_t index);

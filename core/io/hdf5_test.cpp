@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <hdf5.h>
+
 #include <numeric>
 
 #include "core/io/io_test_util.h"
@@ -150,6 +152,39 @@ TEST(Hdf5, ExceptionDuringWriteLeavesNoFile) {
   }
   EXPECT_FALSE(fs::exists(path));
   EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
+// Shapes a file declares but never stores: the product overflowing 64 bits, and 2 GB of
+// unallocated chunks. Both are refused by name before anything is allocated for them.
+TEST(Hdf5, DeclaredButUnstoredDataRefusedBeforeAllocation) {
+  TempDir dir("h5");
+  const fs::path path = dir / "huge.h5";
+  {
+    const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    const auto make = [&](const char* name, std::vector<hsize_t> dims, std::vector<hsize_t> chunk, hid_t type) {
+      const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
+      const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_chunk(plist, int(chunk.size()), chunk.data());
+      const hid_t set = H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+      ASSERT_GE(set, 0) << name;
+      H5Dclose(set);
+      H5Pclose(plist);
+      H5Sclose(space);
+    };
+    make("overflow", {hsize_t(1) << 32, hsize_t(1) << 32, 16}, {1, 1, 16}, H5T_NATIVE_FLOAT);
+    make("unallocated", {hsize_t(1) << 28}, {1 << 20}, H5T_NATIVE_DOUBLE);  // 2 GiB, no chunk written
+    H5Fclose(file);
+  }
+  EXPECT_LT(fs::file_size(path), 100000u);
+  File f = File::open(path);
+  EXPECT_TRUE(throws_input_error([&] { f.open_dataset("overflow").numel(); },
+                                 {"huge.h5:/overflow", "[4294967296,4294967296,16]", "64 bits"}));
+  EXPECT_TRUE(throws_input_error([&] { f.read<float>("overflow"); }, {"huge.h5:/overflow"}));
+  EXPECT_TRUE(throws_input_error([&] { f.open_dataset("overflow").read_slab<float>(0); }, {"huge.h5:/overflow"}));
+  EXPECT_EQ(f.open_dataset("unallocated").numel(), uint64_t(1) << 28);
+  EXPECT_TRUE(throws_input_error([&] { f.read<double>("unallocated"); },
+                                 {"huge.h5:/unallocated", "268435456 elements", "stores 0 bytes"}));
 }
 
 }  // namespace

@@ -93,6 +93,7 @@ void inspect_group(Out& out, int indent, const h5::Group& g, const InspectOption
           const DType t = d.dtype();
           std::vector<uint8_t> bytes;
           if (o.stats) {
+            d.check_declared(d.numel(), t);
             bytes.resize(d.numel() * dtype_size(t));
             if (!bytes.empty()) d.read_raw(t, bytes.data(), -1);
           }
