@@ -193,5 +193,41 @@ TEST(Zip, CorruptArchivesAreRejected) {
   EXPECT_TRUE(throws_input_error([&] { NpzFile::open(dir / "o.npz"); }, {"o.npz", "'readme.txt'"}));
 }
 
+// An entry whose stated size lies: more than deflate can expand its bytes to is refused before
+// any buffer is taken; a smaller lie inflates into a buffer sized by the data, then fails.
+TEST(Zip, StatedSizesAreCheckedAgainstTheData) {
+  TempDir dir("zip");
+  ZipWriter w;
+  std::vector<uint8_t> payload(100000);
+  for (size_t i = 0; i < payload.size(); ++i) payload[i] = uint8_t((uint32_t(i) * 2654435761u) >> 30);
+  w.add("z.npy", payload, true);
+  w.write(dir / "ok.zip");
+  const auto bytes = read_file_bytes(dir / "ok.zip");
+  const auto with_stated_size = [&](const std::string& name, uint32_t stated) {
+    auto b = bytes;
+    const auto put32 = [&](size_t at) {
+      for (int k = 0; k < 4; ++k) b[at + size_t(k)] = uint8_t(stated >> (8 * k));
+    };
+    for (size_t i = 0; i + 4 <= b.size(); ++i) {
+      if (b[i] == 'P' && b[i + 1] == 'K' && b[i + 2] == 3 && b[i + 3] == 4) put32(i + 22);  // local header
+      if (b[i] == 'P' && b[i + 1] == 'K' && b[i + 2] == 1 && b[i + 3] == 2) put32(i + 24);  // central directory
+    }
+    testing::write_bytes(dir / name, b);
+    return ZipReader::open(dir / name);
+  };
+  const auto z = ZipReader::open(dir / "ok.zip");
+  ASSERT_EQ(z.entries().size(), 1u);
+  const uint64_t deflated = z.entries()[0].compressed_size;
+  ASSERT_LT(deflated, payload.size() / 2);
+  EXPECT_EQ(z.read("z.npy"), payload);
+  const auto huge = with_stated_size("huge.zip", 0xfffffff0u);
+  EXPECT_TRUE(throws_input_error([&] { huge.read("z.npy"); },
+                                 {"huge.zip", "'z.npy'", "states 4294967280 bytes", "deflated bytes can hold"}));
+  const auto more = with_stated_size("more.zip", 105000);
+  EXPECT_TRUE(throws_input_error([&] { more.read("z.npy"); }, {"more.zip", "'z.npy'", "inflates to 100000 bytes"}));
+  const auto less = with_stated_size("less.zip", 50000);
+  EXPECT_TRUE(throws_input_error([&] { less.read("z.npy"); }, {"less.zip", "'z.npy'", "more than the stated 50000"}));
+}
+
 }  // namespace
 }  // namespace host3r::core

@@ -228,28 +228,38 @@ std::vector<uint8_t> ZipReader::read(const ZipEntry& e) const {
   if (e.method == 0) {
     out.assign(src.begin(), src.end());
   } else {
-    if (e.uncompressed_size > (uint64_t(1) << 40)) throw_input_error("{}: zip entry '{}' claims {} bytes", file, e.name, e.uncompressed_size);
+    // Deflate expands at most 1032:1, so a larger stated size is refused outright; below that
+    // the buffer grows with what actually inflates (from a few times the compressed size) rather
+    // than being taken at the stated size, so a header that lies costs no more than its data.
+    if (e.uncompressed_size > 1032 * uint64_t(src.size()) + 64)
+      throw_input_error("{}: zip entry '{}' states {} bytes, more than its {} deflated bytes can hold", file, e.name,
+                        e.uncompressed_size, src.size());
     // One spare byte: zlib rejects a null output pointer, and it exposes streams longer than stated.
-    out.resize(e.uncompressed_size + 1);
+    const uint64_t capacity = e.uncompressed_size + 1;
+    out.resize(std::min<uint64_t>(capacity, std::max<uint64_t>(uint64_t(1) << 20, 4 * uint64_t(src.size()))));
     z_stream s{};
     HOST3R_CHECK(inflateInit2(&s, -15) == Z_OK);
     s.next_in = const_cast<Bytef*>(src.data());
-    s.next_out = out.data();
-    uint64_t in_left = src.size(), out_left = out.size();
+    uint64_t in_left = src.size();
     int rc = Z_OK;
     do {
       if (s.avail_in == 0 && in_left > 0) {
         s.avail_in = uInt(std::min<uint64_t>(in_left, 1u << 30));
         in_left -= s.avail_in;
       }
-      if (s.avail_out == 0 && out_left > 0) {
-        s.avail_out = uInt(std::min<uint64_t>(out_left, 1u << 30));
-        out_left -= s.avail_out;
+      if (s.avail_out == 0) {
+        const uint64_t done = s.total_out;
+        if (done == out.size() && out.size() < capacity) out.resize(std::min<uint64_t>(capacity, 2 * out.size()));
+        s.next_out = out.data() + done;
+        s.avail_out = uInt(std::min<uint64_t>(out.size() - done, 1u << 30));
+        if (s.avail_out == 0) break;  // the stated size plus the spare byte is full
       }
       rc = inflate(&s, Z_NO_FLUSH);
     } while (rc == Z_OK);
+    const uint64_t out_left = out.size() - s.total_out;
+    if (rc == Z_OK) rc = Z_BUF_ERROR;
     const uint64_t out_done = s.total_out;
-    const bool overflow = rc == Z_BUF_ERROR && s.avail_out == 0 && out_left == 0;
+    const bool overflow = rc == Z_BUF_ERROR && out.size() == capacity && out_left == 0;
     const std::string msg = s.msg ? s.msg
                             : overflow ? fmt::format("inflates to more than the stated {} bytes", e.uncompressed_size)
                             : rc == Z_BUF_ERROR ? "stream ends early" : "inflate error";
