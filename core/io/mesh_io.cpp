@@ -11,7 +11,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cctype>
 #include <cstring>
+#include <fstream>
+#include <optional>
+#include <sstream>
 
 #include "core/io/image.h"
 #include "core/util/check.h"
@@ -79,6 +83,128 @@ TextureImage load_first_texture(const aiScene* scene, const fs::path& path) {
   return {};
 }
 
+std::string lower_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+
+// PLY: every element's declared count times the fewest bytes one element can take (binary: its
+// fixed-size properties plus each list's count; ASCII: two characters per property) must fit in
+// the bytes after the header.
+void check_ply_counts(std::ifstream& in, uint64_t size, const std::string& file) {
+  in.clear();
+  in.seekg(0);
+  std::string line;
+  bool binary = false;
+  struct Element {
+    std::string name;
+    uint64_t count = 0;
+    uint64_t min_bytes = 0;
+    uint64_t properties = 0;
+  };
+  std::vector<Element> elements;
+  const auto scalar_size = [&](const std::string& type) -> uint64_t {
+    if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+    if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+    if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" || type == "float32")
+      return 4;
+    if (type == "double" || type == "float64") return 8;
+    throw_input_error("{}: PLY header names unknown property type '{}'", file, type);
+  };
+  for (int n = 0; std::getline(in, line); ++n) {
+    if (n > 10000) throw_input_error("{}: PLY header has no end_header within 10000 lines", file);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "format") {
+      std::string format;
+      words >> format;
+      binary = format != "ascii";
+    } else if (key == "element") {
+      Element e;
+      std::string count;
+      words >> e.name >> count;
+      if (count.empty() || count.find_first_not_of("0123456789") != std::string::npos || count.size() > 19)
+        throw_input_error("{}: PLY element '{}' has count '{}', expected a non-negative integer", file, e.name, count);
+      e.count = std::stoull(count);
+      elements.push_back(e);
+    } else if (key == "property" && !elements.empty()) {
+      std::string type;
+      words >> type;
+      if (type == "list") {
+        std::string count_type;
+        words >> count_type;
+        elements.back().min_bytes += scalar_size(count_type);
+      } else {
+        elements.back().min_bytes += scalar_size(type);
+      }
+      ++elements.back().properties;
+    } else if (key == "end_header") {
+      const uint64_t header = uint64_t(in.tellg());
+      const uint64_t body = size > header ? size - header : 0;
+      uint64_t need = 0;
+      for (const Element& e : elements) {
+        const uint64_t per = binary ? e.min_bytes : 2 * e.properties;
+        if (per != 0 && e.count > (body - std::min(need, body)) / per + 1)
+          throw_input_error("{}: PLY header declares {} {} elements (at least {} bytes each), the file has {} bytes after "
+                            "its header", file, e.count, e.name, per, body);
+        need += per * e.count;
+      }
+      return;
+    }
+  }
+  throw_input_error("{}: PLY header has no end_header", file);
+}
+
+// Sizes that binary mesh formats declare up front, checked against the file's size before
+// assimp sees the file: assimp allocates (and clears) what a header declares, so a 24-byte GLB
+// declaring a 4 GB chunk, or an STL / PLY declaring 10^9 triangles, would take gigabytes
+// before it found the data missing.
+void check_declared_sizes(const fs::path& path, const std::string& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw_input_error("{}: is not a regular file (expected a mesh file)", file);
+  const uint64_t size = fs::file_size(path, ec);
+  if (ec) throw_input_error("{}: cannot read the file size ({})", file, ec.message());
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw_input_error("{}: cannot open", file);
+  const auto read_u32 = [&](uint64_t offset) -> std::optional<uint32_t> {
+    if (offset + 4 > size) return std::nullopt;
+    uint8_t b[4];
+    in.seekg(std::streamoff(offset));
+    if (!in.read(reinterpret_cast<char*>(b), 4)) return std::nullopt;
+    return uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24;
+  };
+  char magic[5] = {};
+  in.read(magic, 5);
+  const std::string ext = lower_extension(path);
+  if (size >= 12 && std::memcmp(magic, "glTF", 4) == 0) {
+    // Binary glTF: 12-byte header (magic, version, total length), then chunks (length, type, data).
+    const uint32_t version = *read_u32(4), length = *read_u32(8);
+    if (length > size)
+      throw_input_error("{}: binary glTF header declares {} bytes, the file has {}", file, length, size);
+    if (version == 2) {
+      uint64_t at = 12;
+      for (int chunk = 0; at < length; ++chunk) {
+        const auto chunk_length = read_u32(at);
+        if (!chunk_length || at + 8 + uint64_t(*chunk_length) > length)
+          throw_input_error("{}: binary glTF chunk {} at byte {} declares {} bytes, past the file's {} bytes", file, chunk,
+                            at, chunk_length ? std::to_string(*chunk_length) : std::string("(truncated)"), length);
+        at += 8 + uint64_t(*chunk_length);
+      }
+    }
+  } else if (ext == ".stl" && size >= 84 && std::memcmp(magic, "solid", 5) != 0) {
+    // Binary STL: 80-byte header, triangle count, 50 bytes per triangle.
+    const uint64_t triangles = *read_u32(80);
+    if (84 + 50 * triangles > size)
+      throw_input_error("{}: binary STL declares {} triangles ({} bytes), the file has {}", file, triangles,
+                        84 + 50 * triangles, size);
+  } else if (ext == ".ply" && std::memcmp(magic, "ply", 3) == 0) {
+    check_ply_counts(in, size, file);
+  }
+}
+
 }  // namespace
 
 void validate_mesh(const TriangleMesh& mesh, const std::string& what) {
@@ -116,6 +242,7 @@ void validate_mesh(const TriangleMesh& mesh, const std::string& what) {
 TriangleMesh load_mesh(const fs::path& path) {
   const std::string file = path.string();
   if (!fs::exists(path)) throw_input_error("{}: mesh file does not exist", file);
+  check_declared_sizes(path, file);
   Assimp::Importer importer;
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |

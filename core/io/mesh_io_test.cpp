@@ -135,5 +135,58 @@ TEST(MeshIo, DegenerateAndBrokenInputsAreInputErrors) {
   EXPECT_FALSE(fs::exists(dir / "e.ply"));
 }
 
+// Headers that declare far more than the file holds are refused from the file size, before
+// the importer allocates what they declare (a 24-byte GLB declaring a 4 GB chunk made it clear
+// 3.6 GB and keep going).
+TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
+  TempDir dir("mesh");
+  const auto u32 = [](std::vector<uint8_t>& b, uint32_t v) {
+    for (int k = 0; k < 4; ++k) b.push_back(uint8_t(v >> (8 * k)));
+  };
+  std::vector<uint8_t> glb = {'g', 'l', 'T', 'F'};
+  u32(glb, 2);
+  u32(glb, 24);           // total length: the file's
+  u32(glb, 0xfffffff0u);  // chunk 0 length: 4 GB
+  u32(glb, 0x4e4f534a);   // "JSON"
+  u32(glb, 0);
+  testing::write_bytes(dir / "chunk.glb", glb);
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "chunk.glb"); },
+                                 {"chunk.glb", "chunk 0", "declares 4294967280 bytes"}));
+  std::vector<uint8_t> long_glb(glb.begin(), glb.begin() + 8);
+  u32(long_glb, 1u << 30);
+  testing::write_bytes(dir / "length.glb", long_glb);
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "length.glb"); },
+                                 {"length.glb", "declares 1073741824 bytes, the file has 12"}));
+  std::vector<uint8_t> stl(80, 'x');
+  u32(stl, 1000000000u);
+  stl.resize(84 + 50, 0);
+  testing::write_bytes(dir / "many.stl", stl);
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "many.stl"); }, {"many.stl", "declares 1000000000 triangles"}));
+  const std::string ply_header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  write_file_atomic(dir / "many.ply", ply_header + std::string(64, '\0'));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "many.ply"); },
+                                 {"many.ply", "declares 1000000000000 vertex elements"}));
+  fs::create_directories(dir / "folder.obj");
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "folder.obj"); }, {"folder.obj", "not a regular file"}));
+  // The checks pass real files of every format they look at.
+  std::vector<uint8_t> one(80, 'x');
+  u32(one, 1);
+  const float tri[12] = {0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0};  // normal, then three vertices
+  for (const float f : tri) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, 4);
+    u32(one, bits);
+  }
+  one.push_back(0);
+  one.push_back(0);
+  testing::write_bytes(dir / "one.stl", one);
+  EXPECT_EQ(load_mesh(dir / "one.stl").faces.size(), 1u);
+  const TriangleMesh cube = textured_cube();
+  save_mesh(dir / "cube.ply", cube);
+  EXPECT_EQ(load_mesh(dir / "cube.ply").faces.size(), cube.faces.size());
+}
+
 }  // namespace
 }  // namespace host3r::core
