@@ -8,6 +8,8 @@
 
 #include "core/io/config.h"
 #include "core/io/safetensors.h"
+#include "core/util/check.h"
+#include "core/util/fs.h"
 #include "core/util/rng.h"
 #include "nn/autograd/buffer_pool.h"
 #include "nn/autograd/graph.h"
@@ -213,6 +215,44 @@ TEST(PointmapNet, SafetensorsRoundTripAndAliases) {
   load_safetensors(from_alias, apath);
   const std::string l4 = "downstream_head1.dpt.scratch.layer4_rn.weight";
   EXPECT_EQ(from_alias.param(l4).to_vector(), net.param(l4).to_vector());
+}
+
+// The model config a file carries sizes the network built before its weights are read: a
+// few-KB file whose metadata asks for a huge network is refused first (it took 3.2 GB).
+TEST(PointmapNet, ModelConfigMetadataMustMatchTheFilesTensors) {
+  const std::string yaml = core::read_file_text(source_dir() / "configs/model/host3r_tiny.yaml");
+  PointmapNet net(core::parse_config<PointmapNetConfig>(yaml, "tiny"));
+  core::Rng rng(3);
+  net.init_vit(rng);
+  std::vector<std::vector<float>> keep;
+  core::SafetensorsWriter full;
+  for (const auto& w : net.table()) {
+    keep.push_back(net.param(w.name).to_vector());
+    full.add<float>(w.name, w.shape.to_vector(), std::span<const float>(keep.back()));
+  }
+  full.set_metadata(kModelConfigMetadataKey, yaml);
+  full.write(temp_path("with_config.safetensors"));
+  EXPECT_EQ(read_model_config_metadata(temp_path("with_config.safetensors"))->enc_dim, 128);
+
+  const size_t at = yaml.find("enc_dim: 128");
+  ASSERT_NE(at, std::string::npos);
+  std::string big = yaml;
+  big.replace(at, 12, "enc_dim: 4096");
+  core::SafetensorsWriter stripped;
+  const std::vector<float> one = {1.f};
+  stripped.add<float>("mask_token", {1}, std::span<const float>(one));
+  stripped.set_metadata(kModelConfigMetadataKey, big);
+  const core::fs::path path = temp_path("config_only.safetensors");
+  stripped.write(path);
+  try {
+    read_model_config_metadata(path);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const core::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(path.string()), std::string::npos) << m;
+    EXPECT_NE(m.find("enc_dim 4096"), std::string::npos) << m;
+    EXPECT_NE(m.find("holds 1 tensor elements"), std::string::npos) << m;
+  }
 }
 
 TEST(PointmapNet, MismatchedFileReportsEveryProblemAtOnce) {

@@ -151,8 +151,27 @@ std::optional<PointmapNetConfig> read_model_config_metadata(const core::fs::path
   const core::SafetensorsFile file = core::SafetensorsFile::open(path);
   const auto it = file.metadata().find(kModelConfigMetadataKey);
   if (it == file.metadata().end()) return std::nullopt;
-  return core::parse_config<PointmapNetConfig>(it->second,
-                                               path.string() + " metadata '" + kModelConfigMetadataKey + "'");
+  PointmapNetConfig config = core::parse_config<PointmapNetConfig>(
+      it->second, path.string() + " metadata '" + kModelConfigMetadataKey + "'");
+  // The network is built from this config before its weights are read: a file whose tensors
+  // could not fill it (metadata edited, tensors stripped) is refused before the model's memory
+  // is taken, so a few-KB file cannot ask for gigabytes.
+  uint64_t file_elements = 0, model_elements = 0;
+  for (const auto& t : file.tensors()) file_elements += t.numel();
+  for (const WeightSpec& w : weight_table(config)) {
+    uint64_t n = 1;
+    for (const int64_t d : w.shape.to_vector())
+      n = d > 0 && n <= UINT64_MAX / uint64_t(d) ? n * uint64_t(d) : UINT64_MAX;
+    model_elements = n > UINT64_MAX - model_elements ? UINT64_MAX : model_elements + n;
+  }
+  if (model_elements > file_elements) {
+    core::throw_input_error(
+        "{}: metadata '{}' describes a network of {} weights (enc_dim {}, enc_depth {}, dec_dim {}, dec_depth {}), "
+        "the file holds {} tensor elements: the tensors do not match the metadata",
+        path.string(), kModelConfigMetadataKey, model_elements, config.enc_dim, config.enc_depth, config.dec_dim,
+        config.dec_depth, file_elements);
+  }
+  return config;
 }
 
 }  // namespace host3r::nn
