@@ -334,11 +334,18 @@ class Tokens {
     for (int c = 0; c < 3; ++c) p[c] = real();
     return p;
   }
-  long count(const std::string& keyword, long expected = -1) {
+  // A section's item count; each item takes at least `min_chars` characters of the text, so a
+  // count the rest of the file cannot hold is refused before anything is allocated for it.
+  long count(const std::string& keyword, long expected = -1, long min_chars = 2) {
     expect(keyword);
     const long c = integer();
     if (c < 0 || (expected >= 0 && c != expected))
       fail(fmt::format("{} count {}", keyword, expected >= 0 ? std::to_string(expected) : ">= 0"), std::to_string(c));
+    const long left = static_cast<long>(text_.size() - pos_);
+    if (c > left / min_chars)
+      fail(fmt::format("a {} count the rest of the file can hold ({} characters, at least {} per item)", keyword, left,
+                       min_chars),
+           std::to_string(c));
     return c;
   }
   [[noreturn]] void fail(const std::string& expected, const std::string& got) const {
@@ -364,11 +371,11 @@ HandModelData read_open_hand_asset(const fs::path& path) {
   if (t.integer() != 1) t.fail("format version 1", "another version");
   t.expect("name");
   d.name = t.word();
-  const long n = t.count("vertices");
+  const long n = t.count("vertices", -1, 6);  // three numbers, each with a separator
   if (n == 0) t.fail("at least one vertex", "0");
   d.vertices.resize(n);
   for (auto& v : d.vertices) v = t.point();
-  const long m = t.count("faces");
+  const long m = t.count("faces", -1, 6);
   d.faces.resize(m);
   for (auto& f : d.faces) {
     for (int c = 0; c < 3; ++c) {
