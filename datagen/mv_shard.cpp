@@ -9,7 +9,9 @@
 #include <hdf5.h>
 
 #include "core/geometry/rigid3.h"
+#include "core/io/dtype.h"
 #include "core/io/hdf5.h"
+#include "core/io/image.h"
 #include "core/util/check.h"
 
 namespace host3r::datagen {
@@ -278,7 +280,21 @@ MvScene MvShardReader::read_scene(int64_t i, bool with_images) const {
   a.views = g.attr_i64("views");
   a.width = g.attr_i64("width");
   a.height = g.attr_i64("height");
-  a.hand_shape.resize(size_t(g.open_dataset("hand_shape").numel()));
+  {
+    // Attributes that size the reads: checked before anything is allocated from them.
+    const std::string where = fmt::format("{}: {}", impl_->path, groups_[size_t(i)]);
+    if (a.views < 1 || a.views > kMaxSceneViews)
+      core::throw_input_error("{}: attribute views = {}, expected 1..{}", where, a.views, kMaxSceneViews);
+    if (a.width < 1 || a.height < 1 || a.width * a.height > core::kMaxImagePixels)
+      core::throw_input_error("{}: attributes width x height = {} x {}, expected positive with at most {} pixels", where,
+                              a.width, a.height, core::kMaxImagePixels);
+    const h5::Dataset shape_set = g.open_dataset("hand_shape");
+    const uint64_t shape_size = shape_set.numel();
+    if (shape_set.rank() != 1 || shape_size > uint64_t(kMaxHandShapeSize))
+      core::throw_input_error("{}/hand_shape: shape {}, expected a vector of at most {} coefficients", where,
+                              core::shape_string(shape_set.shape()), kMaxHandShapeSize);
+    a.hand_shape.resize(size_t(shape_size));
+  }
   s.spec.resolution = {int(a.width), int(a.height)};
   for_each_dataset(a, [&](const char* name, const std::vector<int64_t>& shape, auto& values) {
     using T = typename std::decay_t<decltype(values)>::value_type;
@@ -335,9 +351,16 @@ MvView MvShardReader::read_view(int64_t i, int view) const {
   HOST3R_CHECK(view >= 0 && view < int(s.views.size()));
   MvView v = s.views[size_t(view)];
   const h5::Group g = impl_->file.open_group(groups_[size_t(i)]);
-  v.rgb = g.open_dataset("rgb").read_slab<uint8_t>(view);
-  v.depth = g.open_dataset("depth").read_slab<float>(view);
-  v.mask = g.open_dataset("mask").read_slab<uint8_t>(view);
+  // The images must have the size the scene's attributes give the camera.
+  const int64_t V = int64_t(s.views.size()), H = v.camera.height, W = v.camera.width;
+  const auto slab = [&](const char* name, std::vector<int64_t> shape) {
+    h5::Dataset d = g.open_dataset(name);
+    d.check_shape(shape);
+    return d;
+  };
+  v.rgb = slab("rgb", {V, H, W, 3}).read_slab<uint8_t>(view);
+  v.depth = slab("depth", {V, H, W}).read_slab<float>(view);
+  v.mask = slab("mask", {V, H, W}).read_slab<uint8_t>(view);
   return v;
 }
 

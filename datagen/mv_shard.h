@@ -38,6 +38,10 @@
 namespace host3r::datagen {
 
 inline constexpr int kMvShardVersion = 1;
+// Bounds the reader checks before it allocates from a scene's attributes (width x height is
+// bounded by core::kMaxImagePixels).
+inline constexpr int64_t kMaxSceneViews = 10'000;
+inline constexpr int64_t kMaxHandShapeSize = 4096;
 
 struct MvShardInfo {
   int64_t shard = 0;

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include <functional>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -306,6 +308,68 @@ TEST_F(PairDataTest, NonFiniteCameraInAShardIsAnErrorNamingTheScene) {
       EXPECT_NE(m.find(std::string(dataset) == "K" ? "intrinsics" : "cam_from_world"), std::string::npos) << m;
     }
   }
+  fs::remove_all(bad);
+}
+
+void poke_attr_i64(const fs::path& shard, const std::string& group, const std::string& attr, int64_t value) {
+  const hid_t file = H5Fopen(shard.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t g = H5Gopen2(file, group.c_str(), H5P_DEFAULT);
+  const hid_t a = g >= 0 ? H5Aopen(g, attr.c_str(), H5P_DEFAULT) : -1;
+  const herr_t wrote = a >= 0 ? H5Awrite(a, H5T_NATIVE_INT64, &value) : -1;
+  if (a >= 0) H5Aclose(a);
+  if (g >= 0) H5Gclose(g);
+  H5Fclose(file);
+  ASSERT_GE(wrote, 0) << group << " " << attr;
+}
+
+// Replaces a scene's hand_shape by a vector of n doubles that the file never stores.
+void replace_by_unallocated(const fs::path& shard, const std::string& dataset, hsize_t n) {
+  const hid_t file = H5Fopen(shard.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  ASSERT_GE(H5Ldelete(file, dataset.c_str(), H5P_DEFAULT), 0);
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+  const hsize_t chunk = 1 << 16;
+  H5Pset_chunk(plist, 1, &chunk);
+  const hid_t d = H5Dcreate2(file, dataset.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+  ASSERT_GE(d, 0);
+  H5Dclose(d);
+  H5Pclose(plist);
+  H5Sclose(space);
+  H5Fclose(file);
+}
+
+TEST_F(PairDataTest, SceneSizesThatTheShardCannotHoldAreErrorsNamingTheScene) {
+  // Before: width/height attributes of 1e5 over-read silently, 1e8 crashed, and a 2 GB
+  // unallocated hand_shape was read whole for every view.
+  const fs::path bad = dir_.string() + "_sizes";
+  const auto expect_error = [&](const std::string& what, const std::function<void(const fs::path&)>& poke,
+                                const std::vector<std::string>& parts) {
+    fs::remove_all(bad);
+    fs::create_directories(bad);
+    for (const char* f : {"shard_00000.h5", "shard_00001.h5"})
+      fs::copy_file(dir_ / f, bad / f, fs::copy_options::overwrite_existing);
+    poke(bad / "shard_00001.h5");
+    try {
+      const SceneIndex index(bad);
+      for (size_t sc = 0; sc < index.scenes().size(); ++sc) (void)index.read_view(int64_t(sc), 0);
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const core::InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("shard_00001.h5"), std::string::npos) << what << ": " << m;
+      EXPECT_NE(m.find("scene_00000003"), std::string::npos) << what << ": " << m;
+      for (const auto& p : parts) EXPECT_NE(m.find(p), std::string::npos) << what << ": " << m;
+    }
+  };
+  expect_error("width 1e8", [](const fs::path& f) { poke_attr_i64(f, "scene_00000003", "width", 100000000); },
+               {"width x height = 100000000 x"});
+  expect_error("width 1e5", [](const fs::path& f) { poke_attr_i64(f, "scene_00000003", "width", 100000); }, {"shape"});
+  expect_error("views 0", [](const fs::path& f) { poke_attr_i64(f, "scene_00000003", "views", 0); },
+               {"views = 0"});
+  expect_error("hand_shape 2^28", [](const fs::path& f) {
+    replace_by_unallocated(f, "scene_00000003/hand_shape", hsize_t(1) << 28);
+  }, {"hand_shape", "[268435456]", "at most 4096"});
   fs::remove_all(bad);
 }
 
