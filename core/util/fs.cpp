@@ -56,6 +56,18 @@ void require_exists(const fs::path& path, std::string_view what) {
 }
 
 namespace {
+// fsync of a file or folder by path; false when it cannot be opened or synced.
+bool fsync_path(const fs::path& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  ::close(fd);
+  return ok;
+}
+
+// Renames over the target, then syncs the folder so the new name survives a power cut (a
+// folder that cannot be synced, e.g. on a file system without directory fsync, is left as is:
+// the rename itself is still atomic).
 void rename_over(const fs::path& from, const fs::path& to) {
   std::error_code ec;
   fs::rename(from, to, ec);
@@ -63,6 +75,8 @@ void rename_over(const fs::path& from, const fs::path& to) {
     fs::remove(from, ec);
     throw_input_error("{}: cannot move the written file into place ({})", to.string(), ec.message());
   }
+  const fs::path dir = to.parent_path().empty() ? fs::path(".") : to.parent_path();
+  fsync_path(dir, O_RDONLY | O_DIRECTORY);
 }
 }  // namespace
 
@@ -106,6 +120,14 @@ void write_atomic_via(const fs::path& path, const std::function<void(const fs::p
     throw;
   }
   if (!fs::exists(tmp)) throw_input_error("{}: the writer produced no file", path.string());
+  // Writers given a path (HDF5, OpenImageIO, ...) close without fsync: the data reaches the disk
+  // before the rename makes it visible.
+  if (fs::is_regular_file(tmp) && !fsync_path(tmp, O_RDONLY)) {
+    const int err = errno;
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw_input_error("{}: flush failed ({})", path.string(), std::strerror(err));
+  }
   rename_over(tmp, path);
 }
 
