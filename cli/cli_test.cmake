@@ -7,7 +7,11 @@ expect_run(ARGS infp RC 2 STDERR "unknown command 'infp' \\(did you mean 'info'\
 expect_run(ARGS --frobnicate RC 2 STDERR "unknown option '--frobnicate'")
 expect_run(ARGS RC 2 STDERR "Usage: host3r")
 expect_run(ARGS info --help RC 0 STDOUT "--json")
-expect_run(ARGS info --bogus RC 109 STDERR "--bogus")
+expect_run(ARGS info --bogus RC 2 STDERR "--bogus")
+# A path option naming a folder where a file is expected is bad input (1), not a usage error.
+expect_run(ARGS train --config ${CMAKE_CURRENT_LIST_DIR} --data ${CMAKE_CURRENT_LIST_DIR} RC 1
+           STDERR "--config: File is actually a directory: .*cli")
+expect_run(ARGS train --config /nonexistent/t.yaml RC 1 STDERR "/nonexistent/t.yaml")
 expect_run(ARGS info --json RC 0 STDOUT "\"version\": ")
 expect_run(ARGS inspect --help RC 0 STDOUT "--stats")
 expect_run(ARGS inspect /nonexistent/a.npy RC 1 STDERR "/nonexistent/a.npy: file does not exist")

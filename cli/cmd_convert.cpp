@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/io/config.h"
 #include "core/util/log.h"
 #include "nn/model/weight_io.h"
@@ -18,7 +19,7 @@ int cmd_convert(int argc, char** argv) {
   app.add_option("--config", config,
                  "model config YAML (configs/model/*.yaml): check every name and shape against it and write the "
                  "canonical tensor set");
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
   if (!config.empty()) {
     nn::PointmapNet net(core::load_config<nn::PointmapNetConfig>(config));
     nn::load_pth(net, in);

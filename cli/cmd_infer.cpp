@@ -1,6 +1,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/util/check.h"
 #include "infer/run_infer.h"
 #include "nn/autograd/threads.h"
@@ -81,7 +82,7 @@ int cmd_infer(int argc, char** argv) {
       ->check(CLI::IsMember({"per-edge", "measured"}))
       ->capture_default_str();
   app.add_option("--threads", threads, "network threads (0 = default)");
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
   if (c.weights.empty() && c.depth_dir.empty())
     core::throw_input_error("host3r infer: give --weights FILE (or --pointmaps-from-depth DIR)");
   auto kernel = [](const std::string& name) {

@@ -46,9 +46,9 @@ expect_run(ARGS infer ${common} --out ${dir}/default RC 0)
 check_run(${dir}/default mean procrustes)
 expect_run(ARGS infer ${common} --direction best --relative-pose pnp --out ${dir}/best_pnp RC 0)
 check_run(${dir}/best_pnp best pnp)
-expect_run(ARGS infer ${common} --relative-pose homography --out ${dir}/bad RC 105
+expect_run(ARGS infer ${common} --relative-pose homography --out ${dir}/bad RC 2
            STDERR "--relative-pose: homography not in \\{pnp,procrustes,matches\\}")
-expect_run(ARGS infer ${common} --direction worst --out ${dir}/bad RC 105
+expect_run(ARGS infer ${common} --direction worst --out ${dir}/bad RC 2
            STDERR "--direction: worst not in \\{mean,best\\}")
 # Ground-truth pointmaps have no descriptors and no per-frame features: the matches route and
 # the similarity pair selection say so.

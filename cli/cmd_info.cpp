@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "cli/version.h"
 
 namespace host3r::cli {
@@ -16,7 +17,7 @@ int cmd_info(int argc, char** argv) {
   CLI::App app{command_description("info"), argv[0]};
   bool json = false;
   app.add_flag("--json", json, "Print as JSON");
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
   const char* env_coretype = std::getenv("OPENBLAS_CORETYPE");
   const char* env_omp = std::getenv("OMP_NUM_THREADS");
   const unsigned hw = std::thread::hardware_concurrency();

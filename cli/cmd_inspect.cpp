@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/io/inspect.h"
 
 namespace host3r::cli {
@@ -13,7 +14,7 @@ int cmd_inspect(int argc, char** argv) {
   app.add_option("files", files, "Files to inspect")->required();
   app.add_flag("--stats", options.stats, "Also print min/max/mean of every numeric array");
   app.add_option("--max-items", options.max_items, "List at most this many entries per group")->check(CLI::PositiveNumber);
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
   for (size_t i = 0; i < files.size(); ++i) {
     if (i > 0) fmt::print("\n");
     fmt::print("{}", core::inspect_file(files[i], options));

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/util/log.h"
 #include "recon/recon_run.h"
 
@@ -66,7 +67,7 @@ int cmd_recon(int argc, char** argv) {
   bool no_progress = false;
   app.add_flag("--no-progress", no_progress, "no progress line");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
   core::set_log_level(core::parse_log_level(log_level));
   o.input = input;
   o.out = out;

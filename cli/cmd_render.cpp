@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/io/mesh_io.h"
 #include "core/util/check.h"
 #include "render/preview.h"
@@ -49,7 +50,7 @@ int cmd_render(int argc, char** argv) {
   app.add_option("--background", background, "Background colour r,g,b in [0,1] (default black)");
   app.add_flag("--points", options.points, "Also write camera-frame XYZ pointmaps (EXR)");
   app.add_option("--egl-platform", platforms, "EGL platforms to try: auto, surfaceless, device (comma list)")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
 
   if (!size.empty()) {
     int w = 0, h = 0;

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli/commands.h"
+#include "cli/subcommands.h"
 #include "core/io/config.h"
 #include "train/trainer.h"
 
@@ -28,7 +29,7 @@ int cmd_train(int argc, char** argv) {
   app.add_option("--weights", weights, "model file for --eval-only")->check(CLI::ExistingFile);
   app.add_option("--model-config", model_config, "model config YAML (default: the weights' host3r.model_config)")
       ->check(CLI::ExistingFile);
-  CLI11_PARSE(app, argc, argv);
+  HOST3R_PARSE(app, argc, argv);
 
   train::TrainConfig config;
   if (!config_path.empty()) config = core::load_config<train::TrainConfig>(config_path);

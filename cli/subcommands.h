@@ -11,6 +11,19 @@
 
 namespace host3r::cli {
 
+// The exit code of a CLI11 parse error, after printing it as CLI11 does: 0 for --help, 1 when
+// a path option names a file or folder that is missing or of the wrong kind (bad input, like
+// every core::InputError), 2 for any other command-line mistake (unknown option, bad value).
+int parse_error_exit(CLI::App& app, const CLI::ParseError& e);
+
+// Parses the command line; returns from the calling function with parse_error_exit's code.
+#define HOST3R_PARSE(app, argc, argv)                  \
+  try {                                                \
+    (app).parse((argc), (argv));                       \
+  } catch (const CLI::ParseError& parse_error) {       \
+    return ::host3r::cli::parse_error_exit((app), parse_error); \
+  }
+
 using SubcommandBody = std::function<int()>;
 
 struct Subcommand {
