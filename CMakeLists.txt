@@ -11,6 +11,7 @@ option(HOST3R_BUILD_TESTS "Build the test suite" ON)
 option(HOST3R_BUILD_BENCH "Build the benchmarks" ON)
 option(HOST3R_UNIT_TESTS_ONLY "Build only the libraries and unit tests (sanitizer preset)" OFF)
 option(HOST3R_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+option(HOST3R_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; preset fuzz)" OFF)
 
 # ccache (in scripts/deps) makes rebuilds of unchanged sources cheap, also across clean clones.
 find_program(HOST3R_CCACHE ccache)
@@ -38,6 +39,10 @@ foreach(module IN LISTS HOST3R_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+if(HOST3R_BUILD_TESTS)
+  add_subdirectory(tests/fuzz)
+endif()
 
 # Fails the configure step when a library links or includes upward (cmake/host3r_layers.cmake).
 host3r_check_layers()

@@ -1,0 +1,25 @@
+# Fuzz targets of the readers (README.md here). Two builds of the same sources:
+#  - HOST3R_FUZZ=ON (preset `fuzz`, clang): fuzz_<target> linked with libFuzzer, ASan and UBSan,
+#    run by tests/fuzz/run.sh for a bounded time each on the corpus;
+#  - otherwise (default and sanitizer presets): fuzz_<target>_replay runs every file of
+#    corpus/<target> through the target once, as ctest fuzz_replay_<target> (label unit, so the
+#    sanitizer pass replays them under ASan + UBSan too).
+set(HOST3R_FUZZ_TARGETS safetensors pickle torch npy npz poses_json config hdf5 image exr mesh)
+if(HOST3R_FUZZ)
+  add_custom_target(fuzz_targets)
+endif()
+foreach(t IN LISTS HOST3R_FUZZ_TARGETS)
+  if(HOST3R_FUZZ)
+    set(exe fuzz_${t})
+    add_executable(${exe} ${t}.cpp)
+    target_link_options(${exe} PRIVATE -fsanitize=fuzzer)
+    add_dependencies(fuzz_targets ${exe})
+  else()
+    set(exe fuzz_${t}_replay)
+    add_executable(${exe} ${t}.cpp replay_main.cpp)
+    add_test(NAME fuzz_replay_${t} COMMAND ${exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
+    set_tests_properties(fuzz_replay_${t} PROPERTIES LABELS "unit;fuzz" TIMEOUT 120)
+  endif()
+  target_compile_options(${exe} PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
+  target_link_libraries(${exe} PRIVATE host3r::core_io)
+endforeach()
