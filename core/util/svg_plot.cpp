@@ -68,8 +68,10 @@ std::string fmt_tick(double v, double step) {
 std::string svg_plot(const PlotSpec& spec) {
   const double ml = 58, mr = 12, mt = 28, mb = 42;
   const double pw = spec.width - ml - mr, ph = spec.height - mt - mb;
-  auto [x0, x1] = spec.x_range ? *spec.x_range : data_range(spec, true);
-  auto [y0, y1] = spec.y_range ? *spec.y_range : data_range(spec, false);
+  // Plain variables, not structured bindings: the lambdas below capture them (clang 14 cannot).
+  const auto x_range = spec.x_range ? *spec.x_range : data_range(spec, true);
+  const auto y_range = spec.y_range ? *spec.y_range : data_range(spec, false);
+  double x0 = x_range.first, x1 = x_range.second, y0 = y_range.first, y1 = y_range.second;
   if (spec.equal_aspect) {
     const double per_px = std::max((x1 - x0) / pw, (y1 - y0) / ph);
     const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
