@@ -64,3 +64,12 @@ if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY AND MPI_C_FOUND AND MPIEXEC
   set_tests_properties(train_mpi PROPERTIES LABELS "mpi" TIMEOUT 120
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 endif()
+
+# SIGKILL at arbitrary instants + resume until done == an uninterrupted run, byte for byte
+# (kill_loop_test.sh; label "slow", ~30 s). host3r_data_dump (python/) writes its shards.
+if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
+  add_test(NAME train_kill_loop
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_loop_test.sh $<TARGET_FILE:host3r> $<TARGET_FILE:host3r_data_dump>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/kill_loop)
+  set_tests_properties(train_kill_loop PROPERTIES LABELS "slow" TIMEOUT 300)
+endif()

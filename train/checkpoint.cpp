@@ -192,6 +192,23 @@ fs::path latest_checkpoint(const fs::path& run_dir) {
   return dir;
 }
 
+int remove_stale_temp_files(const fs::path& run_dir) {
+  const std::string mine = ".tmp." + std::to_string(::getpid()) + ".";
+  int removed = 0;
+  for (const fs::path& dir : {run_dir, run_dir / "checkpoints"}) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) continue;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string n = e.path().filename().string();
+      if (e.is_regular_file() && n.find(".tmp.") != std::string::npos && n.find(mine) == std::string::npos) {
+        fs::remove(e.path(), ec);
+        if (!ec) ++removed;
+      }
+    }
+  }
+  return removed;
+}
+
 TrainerState read_trainer_state(const fs::path& dir) {
   const fs::path file = dir / "trainer_state.json";
   return trainer_state_from_json(core::read_file_text(file), file.string());

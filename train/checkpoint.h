@@ -72,6 +72,10 @@ core::fs::path save_checkpoint(const core::fs::path& run_dir, const nn::Pointmap
 // The folder named by RUN/checkpoints/latest.json; throws InputError naming the file when it is
 // missing or corrupt, or when the folder it names is missing.
 core::fs::path latest_checkpoint(const core::fs::path& run_dir);
+// Removes the temp files that atomic writes of a killed invocation left in RUN and
+// RUN/checkpoints ("<name>.tmp.<pid>.<n>" of another process: never renamed into place, never
+// read). Returns how many were removed.
+int remove_stale_temp_files(const core::fs::path& run_dir);
 // Reads trainer_state.json of a checkpoint folder.
 TrainerState read_trainer_state(const core::fs::path& checkpoint_dir);
 // Loads weights and optimiser moments (every file is checked against state.files first, then

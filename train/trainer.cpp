@@ -186,6 +186,8 @@ RunStart open_run(const TrainConfig& config, const TrainInputs& inputs) {
   if (inputs.resume) {
     r.resume_dir = latest_checkpoint(out);
     r.resumed = read_trainer_state(r.resume_dir);
+    if (const int stale = remove_stale_temp_files(out))
+      HOST3R_LOG_INFO("train: removed {} temp file(s) of an interrupted earlier run from {}", stale, out.string());
   } else if (fs::exists(out / "checkpoints" / "latest.json")) {
     core::throw_input_error("{}: the run folder already has checkpoints; pass --resume or choose a new folder",
                             out.string());
