@@ -2,10 +2,14 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -190,6 +194,28 @@ fs::path latest_checkpoint(const fs::path& run_dir) {
     core::throw_input_error("{}: names '{}', which does not exist", file.string(), dir.string());
   }
   return dir;
+}
+
+RunLock::RunLock(const fs::path& run_dir) {
+  const fs::path path = run_dir / ".lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) core::throw_input_error("{}: cannot open the run's lock file ({})", path.string(), std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char holder[32] = {};
+    const ssize_t n = ::pread(fd_, holder, sizeof(holder) - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    core::throw_input_error("{}: another host3r train (pid {}) is writing this run folder; wait for it or choose "
+                            "another --out",
+                            run_dir.string(), n > 0 ? std::string(holder, size_t(n)) : std::string("unknown"));
+  }
+  const std::string pid = std::to_string(::getpid());
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != ssize_t(pid.size()))
+    HOST3R_LOG_WARN("train: cannot record the pid in {}", path.string());
+}
+
+RunLock::~RunLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing the descriptor releases the flock
 }
 
 int remove_stale_temp_files(const fs::path& run_dir) {

@@ -72,6 +72,21 @@ core::fs::path save_checkpoint(const core::fs::path& run_dir, const nn::Pointmap
 // The folder named by RUN/checkpoints/latest.json; throws InputError naming the file when it is
 // missing or corrupt, or when the folder it names is missing.
 core::fs::path latest_checkpoint(const core::fs::path& run_dir);
+// An exclusive lock on RUN/.lock held by a training process for its lifetime (flock: the kernel
+// releases it when the process ends, however it ends, so a killed run never leaves it held).
+// Two trainers on one run folder would remove each other's temp checkpoints and interleave
+// their logs; the second is refused with an InputError naming the folder and the holder's pid.
+class RunLock {
+ public:
+  explicit RunLock(const core::fs::path& run_dir);
+  ~RunLock();
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // Removes the temp files that atomic writes of a killed invocation left in RUN and
 // RUN/checkpoints ("<name>.tmp.<pid>.<n>" of another process: never renamed into place, never
 // read). Returns how many were removed.

@@ -319,6 +319,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   const bool root = comm.is_root();
   const fs::path out = inputs.out_dir;
   if (root) core::ensure_directory(out);
+  const std::optional<RunLock> lock = root ? std::optional<RunLock>(std::in_place, out) : std::nullopt;
   comm.barrier();
   const fs::path log_path = out / "log.jsonl";
 

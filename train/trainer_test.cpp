@@ -92,6 +92,27 @@ TEST_F(TrainerTest, ResumeAfterKillContinuesBitIdentically) {
   EXPECT_TRUE(fs::exists(root_ / "whole" / "curves_loss.svg"));
 }
 
+// One trainer per run folder: a second lock is refused with the holder's pid; released by the
+// holder's end (flock), so a killed run never leaves it held.
+TEST_F(TrainerTest, RunFolderLockRefusesASecondTrainer) {
+  const fs::path run = root_ / "locked";
+  fs::create_directories(run);
+  {
+    const RunLock first(run);
+    try {
+      const RunLock second(run);
+      ADD_FAILURE() << "expected an InputError";
+    } catch (const core::InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(run.string()), std::string::npos) << m;
+      EXPECT_NE(m.find("pid " + std::to_string(::getpid())), std::string::npos) << m;
+    }
+    TrainInputs in = inputs("locked");
+    EXPECT_THROW(run_training(config(), in), core::InputError);
+  }
+  const RunLock again(run);  // the first one's end released it
+}
+
 // A model with a matching head: the matching loss is trained and logged, its config keys are
 // saved with the run, a kill + resume continues bit-identically, validation reports the
 // matches route, and a file without the head (a DUSt3R-style model) can start the run.
