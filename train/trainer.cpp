@@ -252,6 +252,7 @@ struct StepGradients {
   bool finite = true;
   double loss = 0, regression = 0, grad_norm = NAN;
   double matching = 0, match_accuracy = 0;  // InfoNCE (no confidence) and accuracy, matching head only
+  double supervised_pixels = 0;  // valid GT pixels of the step, every process and micro-batch
 };
 
 StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& opt, BatchLoader& loader,
@@ -259,7 +260,7 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
                                    float alpha, int64_t step, const std::vector<nn::Tensor>& trainable) {
   opt.zero_grad();
   bool finite = true;
-  double step_loss = 0, step_reg = 0, step_match = 0, step_acc = 0;
+  double step_loss = 0, step_reg = 0, step_match = 0, step_acc = 0, supervised = 0;
   const bool matching = trains_matching(net.config(), oo);
   const MatchingLossOptions match_options{float(oo.matching_temperature), float(oo.matching_alpha)};
   for (int m = 0; m < oo.accumulation; ++m) {
@@ -268,6 +269,7 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
     HOST3R_CHECK(b.step == step && b.micro == m);
     double counts[2] = {nn::sum(b.mask1).item(), nn::sum(b.mask2).item()};
     comm.allreduce_sum(counts, 2);
+    supervised += counts[0] + counts[1];
     const LossDenominators denominators{counts[0], counts[1]};
     const nn::PairOutput o = net.forward(b.img1, b.img2);
     const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators);
@@ -300,6 +302,7 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
   g.regression = shared[2] / comm.size();
   g.matching = shared[3] / comm.size();
   g.match_accuracy = shared[4] / comm.size();
+  g.supervised_pixels = supervised;
   if (g.finite) comm.allreduce_sum_grads(trainable);
   g.grad_norm = g.finite ? opt.grad_norm() : NAN;
   return g;
@@ -411,13 +414,24 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
     const double step_loss = grads.loss, step_reg = grads.regression, gn = grads.grad_norm;
     state.pairs_seen += items_per_step;
     interval_items += items_per_step;
-    if (!finite || !std::isfinite(gn)) {
+    // A step without one valid ground-truth pixel (all-zero depth, empty masks) has loss 0 and
+    // would "train" silently: skipped like a non-finite step, and the run stops with an error
+    // when the data keeps giving no supervision.
+    const bool unsupervised = finite && grads.supervised_pixels == 0;
+    if (!finite || !std::isfinite(gn) || unsupervised) {
       opt.zero_grad();
       ++state.skipped_steps;
       ++state.bad_in_row;
-      HOST3R_LOG_WARN("train: step {} skipped: non-finite {} ({} in a row, limit {})", step,
-                      finite ? "gradient" : "loss", state.bad_in_row, oo.max_bad_steps);
-      write_record({{"type", "skip"}, {"step", step + 1}, {"reason", finite ? "gradient" : "loss"}});
+      const std::string reason = unsupervised ? "no supervision" : finite ? "gradient" : "loss";
+      HOST3R_LOG_WARN("train: step {} skipped: {} ({} in a row, limit {})", step,
+                      unsupervised ? "no hand-object pixel with valid depth in the batch" : "non-finite " + reason,
+                      state.bad_in_row, oo.max_bad_steps);
+      write_record({{"type", "skip"}, {"step", step + 1}, {"reason", reason}});
+      if (state.bad_in_row >= oo.max_bad_steps && unsupervised)
+        core::throw_input_error("train: {} consecutive steps without one hand-object pixel with valid depth "
+                                "(optim.max_bad_steps) at step {}: the shards in {} carry no supervision (depth all "
+                                "zero or hand/object masks empty?)",
+                                state.bad_in_row, step, inputs.data_dir.string());
       if (state.bad_in_row >= oo.max_bad_steps)
         core::throw_input_error("train: {} consecutive non-finite steps (optim.max_bad_steps) at step {}; last "
                                 "checkpoint is in {}",

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -197,6 +198,28 @@ TEST_F(TrainerTest, StopsAfterTooManyNonFiniteStepsInARow) {
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("3 consecutive non-finite steps"), std::string::npos) << e.what();
   }
+}
+
+// Data without one valid ground-truth pixel (all-zero depth or empty masks: every mask 0) gave
+// loss 0.0000 and "trained"; now its steps are skipped and the run stops naming the shards.
+TEST_F(TrainerTest, DataWithoutSupervisionStopsTheRun) {
+  TrainInputs in = inputs("unsupervised");
+  in.on_batch = [](Batch& b) {
+    std::fill(b.mask1.data(), b.mask1.data() + b.mask1.numel(), 0.f);
+    std::fill(b.mask2.data(), b.mask2.data() + b.mask2.numel(), 0.f);
+  };
+  TrainConfig c = config();
+  c.optim.max_bad_steps = 3;
+  try {
+    run_training(c, in);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("3 consecutive steps without one hand-object pixel with valid depth"), std::string::npos) << m;
+    EXPECT_NE(m.find((root_ / "data").string()), std::string::npos) << m;
+  }
+  // Nothing was learnt from it: no checkpoint was written.
+  EXPECT_FALSE(fs::exists(in.out_dir / "checkpoints" / "latest.json"));
 }
 
 TEST_F(TrainerTest, LatestJsonMustNameACheckpointOfThisRun) {
