@@ -158,6 +158,64 @@ void check_ply_counts(std::ifstream& in, uint64_t size, const std::string& file)
   throw_input_error("{}: PLY header has no end_header", file);
 }
 
+// OFF (text): assimp 5.2 reads face indices without a range check (a 92-byte file with an index
+// past its one vertex crashed host3r), so the whole file is checked here: the header's counts,
+// then every face's vertex count and indices against the vertices declared.
+void check_off(std::ifstream& in, uint64_t size, const std::string& file) {
+  in.clear();
+  in.seekg(0);
+  std::string text(size, '\0');
+  in.read(text.data(), std::streamsize(size));
+  std::istringstream lines(text);
+  std::string line;
+  long line_no = 0;
+  // Next line with content (comments after '#' dropped), split into words.
+  const auto next = [&](std::vector<std::string>& words) {
+    while (std::getline(lines, line)) {
+      ++line_no;
+      const size_t hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      std::istringstream w(line);
+      words.clear();
+      for (std::string t; w >> t;) words.push_back(t);
+      if (!words.empty()) return true;
+    }
+    return false;
+  };
+  const auto integer = [&](const std::string& w, const char* what) -> uint64_t {
+    if (w.empty() || w.size() > 18 || w.find_first_not_of("0123456789") != std::string::npos)
+      throw_input_error("{}:{}: OFF {} '{}', expected a non-negative integer", file, line_no, what, w);
+    return std::stoull(w);
+  };
+  std::vector<std::string> words;
+  if (!next(words) || words[0].find("OFF") == std::string::npos)
+    throw_input_error("{}: not an OFF file (no OFF keyword on the first line)", file);
+  if (words.size() > 1 && words[1] == "BINARY") throw_input_error("{}: binary OFF is not supported", file);
+  words.erase(words.begin());
+  if (words.empty() && !next(words)) throw_input_error("{}: OFF file ends before its counts", file);
+  if (words.size() < 2) throw_input_error("{}:{}: OFF counts line has {} values, expected 'vertices faces [edges]'",
+                                          file, line_no, words.size());
+  const uint64_t vertices = integer(words[0], "vertex count"), faces = integer(words[1], "face count");
+  if (vertices > size / 6 || faces > size / 6)
+    throw_input_error("{}: OFF header declares {} vertices and {} faces, more than its {} bytes can hold", file,
+                      vertices, faces, size);
+  for (uint64_t v = 0; v < vertices; ++v) {
+    if (!next(words)) throw_input_error("{}: OFF file ends at vertex {} of {}", file, v, vertices);
+    if (words.size() < 3) throw_input_error("{}:{}: OFF vertex {} has {} values, expected x y z", file, line_no, v,
+                                            words.size());
+  }
+  for (uint64_t f = 0; f < faces; ++f) {
+    if (!next(words)) throw_input_error("{}: OFF file ends at face {} of {}", file, f, faces);
+    const uint64_t k = integer(words[0], "face size");
+    if (k < 1 || words.size() < k + 1)
+      throw_input_error("{}:{}: OFF face {} declares {} vertices and lists {}", file, line_no, f, k, words.size() - 1);
+    for (uint64_t i = 1; i <= k; ++i)
+      if (integer(words[i], "vertex index") >= vertices)
+        throw_input_error("{}:{}: OFF face {} uses vertex {}, the file has {} vertices", file, line_no, f, words[i],
+                          vertices);
+  }
+}
+
 // Sizes that binary mesh formats declare up front, checked against the file's size before
 // assimp sees the file: assimp allocates (and clears) what a header declares, so a 24-byte GLB
 // declaring a 4 GB chunk, or an STL / PLY declaring 10^9 triangles, would take gigabytes
@@ -202,6 +260,8 @@ void check_declared_sizes(const fs::path& path, const std::string& file) {
                         84 + 50 * triangles, size);
   } else if (ext == ".ply" && std::memcmp(magic, "ply", 3) == 0) {
     check_ply_counts(in, size, file);
+  } else if (ext == ".off") {
+    check_off(in, size, file);
   }
 }
 

@@ -168,6 +168,15 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   write_file_atomic(dir / "many.ply", ply_header + std::string(64, '\0'));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "many.ply"); },
                                  {"many.ply", "declares 1000000000000 vertex elements"}));
+  // OFF faces are checked against the vertices (assimp 5.2 read out of range and crashed).
+  write_file_atomic(dir / "index.off", std::string("OFF\n1 1 0\n0 0 0\n3 0 1 2\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "index.off"); },
+                                 {"index.off:4:", "face 0 uses vertex 1, the file has 1 vertices"}));
+  write_file_atomic(dir / "short.off", std::string("OFF\n3 1 0\n0 0 0\n1 0 0\n# the third vertex is missing\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "short.off"); }, {"short.off", "ends at vertex 2 of 3"}));
+  write_file_atomic(dir / "counts.off", std::string("OFF\n4 2 0\n0 0 0\n1 0 0\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "counts.off"); },
+                                 {"counts.off", "declares 4 vertices and 2 faces, more than its 22 bytes"}));
   fs::create_directories(dir / "folder.obj");
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "folder.obj"); }, {"folder.obj", "not a regular file"}));
   // The checks pass real files of every format they look at.
@@ -183,6 +192,10 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   one.push_back(0);
   testing::write_bytes(dir / "one.stl", one);
   EXPECT_EQ(load_mesh(dir / "one.stl").faces.size(), 1u);
+  write_file_atomic(dir / "tetra.off",
+                    std::string("OFF # a comment\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n"
+                                "3 1 2 3 255 0 0\n"));
+  EXPECT_EQ(load_mesh(dir / "tetra.off").faces.size(), 4u);
   const TriangleMesh cube = textured_cube();
   save_mesh(dir / "cube.ply", cube);
   EXPECT_EQ(load_mesh(dir / "cube.ply").faces.size(), cube.faces.size());
