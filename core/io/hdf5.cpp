@@ -1,6 +1,12 @@
 #include "core/io/hdf5.h"
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
 #include <exception>
 #include <mutex>
 
@@ -600,6 +606,96 @@ File File::create(const fs::path& path) {
   return f;
 }
 
+namespace {
+// --- metadata probe in a child process -----------------------------------------------------
+// libhdf5 1.10.8 (Debian 12) crashes (SIGSEGV in H5HG_read's memcpy) or loops forever on some
+// corrupt global heaps, reached by reading a variable-length string (found by tests/fuzz). A
+// file is therefore first walked in a forked child: every object's attributes read (strings
+// included) and every string dataset up to kProbeMaxStrings values; a child that dies or does
+// not finish within kProbeSeconds turns into an InputError naming the file, instead of taking
+// the process down or hanging it. HDF5 errors in the child are ignored: the real open reports them.
+constexpr int kProbeSeconds = 10;
+constexpr int kProbeMaxObjects = 200000;
+constexpr hssize_t kProbeMaxStrings = 100000;
+
+struct ProbeState {
+  int objects = 0;
+};
+
+herr_t probe_attribute(hid_t location, const char* name, const H5A_info_t*, void*) {
+  const hid_t a = H5Aopen(location, name, H5P_DEFAULT);
+  if (a < 0) return 0;
+  const hid_t t = H5Aget_type(a);
+  if (t >= 0 && H5Tget_class(t) == H5T_STRING) {
+    try {
+      (void)read_string_values(a, true, "");
+    } catch (...) {
+    }
+  }
+  if (t >= 0) H5Tclose(t);
+  H5Aclose(a);
+  return 0;
+}
+
+herr_t probe_object(hid_t file, const char* name, const H5O_info_t* info, void* data) {
+  auto* state = static_cast<ProbeState*>(data);
+  if (++state->objects > kProbeMaxObjects) return 1;  // enough: stop the walk
+  const hid_t o = H5Oopen(file, name, H5P_DEFAULT);
+  if (o < 0) return 0;
+  hsize_t index = 0;
+  H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_NATIVE, &index, probe_attribute, nullptr);
+  if (info->type == H5O_TYPE_DATASET) {
+    const hid_t t = H5Dget_type(o), space = H5Dget_space(o);
+    if (t >= 0 && space >= 0 && H5Tget_class(t) == H5T_STRING &&
+        H5Sget_simple_extent_npoints(space) <= kProbeMaxStrings) {
+      try {
+        (void)read_string_values(o, false, "");
+      } catch (...) {
+      }
+    }
+    if (t >= 0) H5Tclose(t);
+    if (space >= 0) H5Sclose(space);
+  }
+  H5Oclose(o);
+  return 0;
+}
+
+void probe_in_child(const fs::path& path, const std::string& name) {
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) return;  // no child to spare: open without the probe
+  if (pid == 0) {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (file >= 0) {
+      ProbeState state;
+      H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_NATIVE, probe_object, &state, H5O_INFO_BASIC);
+    }
+    ::_exit(0);  // no destructors or atexit handlers of the parent's state
+  }
+  int status = 0;
+  for (int waited_ms = 0;; waited_ms += 5) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (r < 0 && errno != EINTR) return;
+    if (waited_ms >= kProbeSeconds * 1000) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library did not finish reading it within {} s", name,
+                        kProbeSeconds);
+    }
+    ::usleep(5000);
+  }
+  if (WIFSIGNALED(status))
+    throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library crashed reading it (signal {})", name,
+                      WTERMSIG(status));
+  // The child exits 0 whatever HDF5 reported; another status is a sanitizer's report of a crash.
+  if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
+    throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library crashed reading it (exit {})", name,
+                      WEXITSTATUS(status));
+}
+}  // namespace
+
 File File::open(const fs::path& path) {
   init_library();
   const std::string name = path.string();
@@ -610,6 +706,7 @@ File File::open(const fs::path& path) {
     throw_input_error("{}: not an HDF5 file (no HDF5 signature found)", name);
   }
   if (is_h5 < 0) fail(name, "cannot read HDF5 file");
+  probe_in_child(path, name);
   Handle fapl = file_access_props();
   File f;
   f.final_path_ = path;

@@ -18,7 +18,11 @@ foreach(t IN LISTS HOST3R_FUZZ_TARGETS)
     set(exe fuzz_${t}_replay)
     add_executable(${exe} ${t}.cpp replay_main.cpp)
     add_test(NAME fuzz_replay_${t} COMMAND ${exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
-    set_tests_properties(fuzz_replay_${t} PROPERTIES LABELS "unit;fuzz" TIMEOUT 120)
+    # Under ASan as in production: a malloc of an impossible size returns null (libhdf5 asks for
+    # sizes read from corrupt files and reports the failure), and the third-party leaks of
+    # lsan.supp are not ours.
+    set_tests_properties(fuzz_replay_${t} PROPERTIES LABELS "unit;fuzz" TIMEOUT 120 ENVIRONMENT
+      "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
   endif()
   target_compile_options(${exe} PRIVATE ${HOST3R_WARNINGS} ${HOST3R_ARCH_FLAGS})
   target_link_libraries(${exe} PRIVATE host3r::core_io)

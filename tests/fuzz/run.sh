@@ -6,19 +6,17 @@
 # (crash-*, leak-*, oom-*, timeout-*) land in OUT/<target>/; add each, once understood and fixed,
 # to corpus/<target> so the replay tests (ctest -L fuzz) keep it fixed. Prints one row per
 # target: runs, seconds, coverage, findings.
-#   tests/fuzz/run.sh [--seconds S] [--targets "a b ..."] [--out DIR] [--jobs J]
+#   tests/fuzz/run.sh [--seconds S] [--targets "a b ..."] [--out DIR]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 seconds=60
 out=build/fuzz/runs
 targets=""
-jobs=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --targets) targets=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    --jobs) jobs=$2; shift 2 ;;
     -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "run.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
@@ -28,20 +26,24 @@ cmake --preset fuzz >/dev/null
 [ -n "$targets" ] || targets=$(sed -n 's/^set(HOST3R_FUZZ_TARGETS \(.*\))$/\1/p' tests/fuzz/CMakeLists.txt)
 cmake --build --preset fuzz -j "$(nproc)" --target $(for t in $targets; do echo "fuzz_$t"; done)
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0
 found=0
+root=$PWD
 echo "| target | runs | seconds | coverage (edges) | corpus in / out | findings |"
 echo "|---|---|---|---|---|---|"
 for t in $targets; do
-  dir="$out/$t"
+  dir=$(realpath -m "$out/$t")
   rm -rf "$dir" && mkdir -p "$dir/corpus"
   cp tests/fuzz/corpus/"$t"/* "$dir/corpus/"
   set +e
-  "build/fuzz/tests/fuzz/fuzz_$t" "$dir/corpus" -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 \
-    -timeout=20 -max_len=65536 -artifact_prefix="$dir/" -print_final_stats=1 -jobs="$jobs" -workers="$jobs" \
-    >"$dir/log.txt" 2>&1
+  # Fork mode: a finding is saved and fuzzing goes on for the whole time (each job a child).
+  (cd "$dir" && "$root/build/fuzz/tests/fuzz/fuzz_$t" corpus -fork=1 -ignore_crashes=1 -ignore_ooms=1 \
+    -ignore_timeouts=1 -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=20 \
+    -max_len=65536 -artifact_prefix="$dir/" >log.txt 2>&1)
   set -e
-  runs=$(grep -a -o 'stat::number_of_executed_units: *[0-9]*' "$dir/log.txt" | awk '{s += $2} END {print s + 0}')
-  cov=$(grep -a -o 'cov: [0-9]*' "$dir/log.txt" | tail -1 | awk '{print $2}')
+  last=$(grep -a '^#[0-9]*: cov:' "$dir/log.txt" | tail -1 || true)
+  runs=$(echo "$last" | sed -n 's/^#\([0-9]*\):.*/\1/p')
+  cov=$(echo "$last" | sed -n 's/.* cov: \([0-9]*\).*/\1/p')
   findings=$(find "$dir" -maxdepth 1 -type f \( -name 'crash-*' -o -name 'leak-*' -o -name 'oom-*' -o -name 'timeout-*' \) | wc -l)
   found=$((found + findings))
   echo "| $t | $runs | $seconds | ${cov:-?} | $(ls tests/fuzz/corpus/"$t" | wc -l) / $(ls "$dir/corpus" | wc -l) | $findings |"
