@@ -70,9 +70,16 @@ png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 8, 8, 8, 2, 
 case_ model-metadata-only "$f/config_only.safetensors" infer --frames "$f/frames" --weights "$f/config_only.safetensors" \
   --out "$out/i1"
 if [ -f "$f/overflow.h5" ]; then
-  case_ h5-2^68-elements "$f/overflow.h5" inspect "$f/overflow.h5"
-  case_ h5-2GB-unallocated "$f/unallocated.h5" inspect "$f/unallocated.h5"
+  case_ h5-2^68-elements "$f/overflow.h5" inspect --stats "$f/overflow.h5"
+  case_ h5-2GB-unallocated "$f/unallocated.h5" inspect --stats "$f/unallocated.h5"
 fi
+# Inputs the fuzz targets found (tests/fuzz/corpus): assimp's OFF reader and libhdf5's global heap.
+tail -c +2 tests/fuzz/corpus/mesh/off_index_crash >"$f/index.off"
+cp tests/fuzz/corpus/hdf5/global_heap_crash_1 "$f/heap_crash.h5"
+cp tests/fuzz/corpus/hdf5/global_heap_hang "$f/heap_hang.h5"
+case_ off-index-past-vertices "$f/index.off" inspect "$f/index.off"
+case_ h5-global-heap-crash "$f/heap_crash.h5" inspect "$f/heap_crash.h5"
+case_ h5-global-heap-hang "$f/heap_hang.h5" inspect "$f/heap_hang.h5"
 echo
 echo "$failed case(s) not ended as they must; logs in $out"
 [ "$failed" = 0 ]

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <mutex>
 
@@ -606,15 +607,37 @@ File File::create(const fs::path& path) {
   return f;
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+#define HOST3R_SANITIZER_BUILD 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HOST3R_SANITIZER_BUILD 1
+#endif
+#endif
+#ifndef HOST3R_SANITIZER_BUILD
+#define HOST3R_SANITIZER_BUILD 0
+#endif
+#if HOST3R_SANITIZER_BUILD
+#include <sanitizer/common_interface_defs.h>
+#endif
+
 namespace {
 // --- metadata probe in a child process -----------------------------------------------------
 // libhdf5 1.10.8 (Debian 12) crashes (SIGSEGV in H5HG_read's memcpy) or loops forever on some
 // corrupt global heaps, reached by reading a variable-length string (found by tests/fuzz). A
 // file is therefore first walked in a forked child: every object's attributes read (strings
 // included) and every string dataset up to kProbeMaxStrings values; a child that dies or does
-// not finish within kProbeSeconds turns into an InputError naming the file, instead of taking
+// not finish within probe_seconds() (10 s) turns into an InputError naming the file, instead of taking
 // the process down or hanging it. HDF5 errors in the child are ignored: the real open reports them.
-constexpr int kProbeSeconds = 10;
+// HOST3R_HDF5_PROBE_SECONDS (1..600) overrides the bound (tests/fuzz/run.sh uses 1).
+int probe_seconds() {
+  static const int seconds = [] {
+    const char* v = std::getenv("HOST3R_HDF5_PROBE_SECONDS");
+    const int s = v ? std::atoi(v) : 10;
+    return s >= 1 && s <= 600 ? s : 10;
+  }();
+  return seconds;
+}
 constexpr int kProbeMaxObjects = 200000;
 constexpr hssize_t kProbeMaxStrings = 100000;
 
@@ -665,6 +688,11 @@ void probe_in_child(const fs::path& path, const std::string& name) {
   const pid_t pid = ::fork();
   if (pid < 0) return;  // no child to spare: open without the probe
   if (pid == 0) {
+#if HOST3R_SANITIZER_BUILD
+    // The child's crash is the parent's answer, not a finding: no report-time hook of the
+    // parent's (a fuzzer's artifact writer) runs in it.
+    __sanitizer_set_death_callback(nullptr);
+#endif
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file >= 0) {
@@ -678,11 +706,11 @@ void probe_in_child(const fs::path& path, const std::string& name) {
     const pid_t r = ::waitpid(pid, &status, WNOHANG);
     if (r == pid) break;
     if (r < 0 && errno != EINTR) return;
-    if (waited_ms >= kProbeSeconds * 1000) {
+    if (waited_ms >= probe_seconds() * 1000) {
       ::kill(pid, SIGKILL);
       ::waitpid(pid, &status, 0);
       throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library did not finish reading it within {} s", name,
-                        kProbeSeconds);
+                        probe_seconds());
     }
     ::usleep(5000);
   }

@@ -27,6 +27,8 @@ cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j "$(nproc)" --target $(for t in $targets; do echo "fuzz_$t"; done)
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0
+# The HDF5 metadata probe's bound (core/io/hdf5.cpp): 1 s instead of 10, or hang inputs eat the time.
+export HOST3R_HDF5_PROBE_SECONDS=1
 found=0
 root=$PWD
 echo "| target | runs | seconds | coverage (edges) | corpus in / out | findings |"
@@ -44,7 +46,11 @@ for t in $targets; do
   last=$(grep -a '^#[0-9]*: cov:' "$dir/log.txt" | tail -1 || true)
   runs=$(echo "$last" | sed -n 's/^#\([0-9]*\):.*/\1/p')
   cov=$(echo "$last" | sed -n 's/.* cov: \([0-9]*\).*/\1/p')
-  findings=$(find "$dir" -maxdepth 1 -type f \( -name 'crash-*' -o -name 'leak-*' -o -name 'oom-*' -o -name 'timeout-*' \) | wc -l)
+  # The fork-mode parent's counters (oom/timeout/crash) are the findings; each one's input is an
+  # artifact in $dir.
+  findings=$(echo "$last" | sed -n 's|.*oom/timeout/crash: \([0-9]*\)/\([0-9]*\)/\([0-9]*\).*|\1 \2 \3|p' |
+             awk '{print $1 + $2 + $3}')
+  findings=${findings:-0}
   found=$((found + findings))
   echo "| $t | $runs | $seconds | ${cov:-?} | $(ls tests/fuzz/corpus/"$t" | wc -l) / $(ls "$dir/corpus" | wc -l) | $findings |"
 done
