@@ -46,7 +46,7 @@ struct DataOptions {
   bool symmetrize = true;   // every pair appears as (A, B) and (B, A) in the same batch
   // Read every shard whole at start and compare its content checksum with datagen's sidecar
   // (shard sizes are always compared).
-  bool verify_checksums = false;
+  bool verify_checksums = true;
   // Ground-truth correspondences (train/correspondences.h) sampled per pair for the matching
   // head's loss; used only when the model has a matching head (MASt3R: 8192 at 512 x 384, the
   // same share of pixels at 128 x 96 is 512).
@@ -73,7 +73,8 @@ struct DataOptions {
     v("saturation", saturation, "colour jitter: saturation factor range +-");
     v("hue", hue, "colour jitter: hue shift range +-, turns");
     v("symmetrize", symmetrize, "both orders of each pair in a batch");
-    v("verify_checksums", verify_checksums, "check every shard's content checksum against its sidecar at start");
+    v("verify_checksums", verify_checksums,
+      "check every shard's content checksum against its sidecar when a run starts (not on --resume)");
     v("matches_per_pair", matches_per_pair, "GT correspondences sampled per pair for the matching loss (matching head only)");
     v("match_cell", match_cell, "0 = sample matches over pixels; N = at most one match per N x N cell of each view");
     v("prefetch_batches", prefetch_batches, "batches prepared ahead (memory bound)");

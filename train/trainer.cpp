@@ -165,8 +165,8 @@ History load_history(const fs::path& log, int64_t step) {
 }
 
 std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConfig& config,
-                                        std::unique_ptr<SceneIndex>& index) {
-  index = std::make_unique<SceneIndex>(val_dir, config.data.verify_checksums);
+                                        std::unique_ptr<SceneIndex>& index, bool verify_checksums) {
+  index = std::make_unique<SceneIndex>(val_dir, verify_checksums);
   const PairSampler sampler(*index, config.data);
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }
@@ -341,14 +341,17 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   state.train_config_yaml = core::config_to_yaml(config);
   state.model_config_yaml = core::config_to_yaml(model_config);
 
-  SceneIndex train_index(inputs.data_dir, config.data.verify_checksums);
+  // Content checksums when a run starts (about a second per 8 MB shard); a resume continues on
+  // data its start verified, and the sidecar size check still runs.
+  const bool verify = config.data.verify_checksums && !inputs.resume;
+  SceneIndex train_index(inputs.data_dir, verify);
   const PairSampler sampler(train_index, config.data);
   HOST3R_LOG_INFO("train: {} scenes, {} views in {} shards; {} parameters ({} trainable), {} threads",
                   train_index.scenes().size(), train_index.num_views(), train_index.shard_paths().size(),
                   net.num_parameters(), opt.num_trainable(), nn::num_threads());
   std::unique_ptr<SceneIndex> val_index;
   std::vector<PairSample> val_pairs;
-  if (!inputs.val_dir.empty() && root) val_pairs = load_validation(inputs.val_dir, config, val_index);
+  if (!inputs.val_dir.empty() && root) val_pairs = load_validation(inputs.val_dir, config, val_index, verify);
 
   History history;
   std::ofstream log;
@@ -506,7 +509,7 @@ ValidationResult evaluate_model(const fs::path& weights, const fs::path& val_dir
                                            : core::load_config<nn::PointmapNetConfig>(model_config));
   nn::load_weights(net, weights);
   std::unique_ptr<SceneIndex> index;
-  const std::vector<PairSample> pairs = load_validation(val_dir, config, index);
+  const std::vector<PairSample> pairs = load_validation(val_dir, config, index, config.data.verify_checksums);
   return validate(net, pairs, float(config.optim.alpha));
 }
 

@@ -1,5 +1,6 @@
 #include "train/trainer.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -16,6 +17,7 @@
 #include "core/util/check.h"
 #include "nn/autograd/gemm.h"
 #include "train/checkpoint.h"
+#include "datagen/mv_shard.h"
 #include "train/testing/synthetic_shards.h"
 
 namespace host3r::train {
@@ -112,6 +114,35 @@ TEST_F(TrainerTest, RunFolderLockRefusesASecondTrainer) {
     EXPECT_THROW(run_training(config(), in), core::InputError);
   }
   const RunLock again(run);  // the first one's end released it
+}
+
+// A new run compares every shard's content checksum with its sidecar (data.verify_checksums,
+// on by default); a resume does not read the data twice (the size check still runs).
+TEST_F(TrainerTest, NewRunsVerifyShardChecksumsResumesDoNot) {
+  const fs::path data = root_ / "checked_data";
+  testing::write_synthetic_shards(data, 4, 3, 48, 48, 2, 2);
+  const fs::path shard = data / "shard_00000.h5";
+  const datagen::MvShardInfo info = datagen::verify_mv_shard(shard);
+  std::ofstream(data / "shard_00000.json") << "{\"bytes\": " << core::fs::file_size(shard) << ", \"checksum\": \""
+                                            << fmt::format("{:016x}", info.checksum ^ 1) << "\"}";
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  TrainInputs in = inputs("checked");
+  in.data_dir = data;
+  try {
+    run_training(c, in);
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(shard.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("content checksum"), std::string::npos) << e.what();
+  }
+  c.data.verify_checksums = false;
+  EXPECT_EQ(run_training(c, in).last_step, 2);
+  c.data.verify_checksums = true;
+  c.optim.steps = 3;
+  TrainInputs resumed = in;
+  resumed.resume = true;
+  EXPECT_EQ(run_training(c, resumed).last_step, 3);
 }
 
 // A model with a matching head: the matching loss is trained and logged, its config keys are
