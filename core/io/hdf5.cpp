@@ -14,6 +14,21 @@
 #include "core/util/check.h"
 #include "core/util/log.h"
 
+// ASan builds (the sanitizer preset, the fuzz preset): the probe child clears the death callback.
+#if defined(__SANITIZE_ADDRESS__)
+#define HOST3R_SANITIZER_BUILD 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define HOST3R_SANITIZER_BUILD 1
+#endif
+#endif
+#ifndef HOST3R_SANITIZER_BUILD
+#define HOST3R_SANITIZER_BUILD 0
+#endif
+#if HOST3R_SANITIZER_BUILD
+#include <sanitizer/common_interface_defs.h>
+#endif
+
 namespace host3r::core::h5 {
 namespace {
 
@@ -606,20 +621,6 @@ File File::create(const fs::path& path) {
   f.uncaught_at_create_ = std::uncaught_exceptions();
   return f;
 }
-
-#if defined(__SANITIZE_ADDRESS__)
-#define HOST3R_SANITIZER_BUILD 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define HOST3R_SANITIZER_BUILD 1
-#endif
-#endif
-#ifndef HOST3R_SANITIZER_BUILD
-#define HOST3R_SANITIZER_BUILD 0
-#endif
-#if HOST3R_SANITIZER_BUILD
-#include <sanitizer/common_interface_defs.h>
-#endif
 
 namespace {
 // --- metadata probe in a child process -----------------------------------------------------
