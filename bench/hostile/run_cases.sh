@@ -32,9 +32,8 @@ case_() {
   local log="$out/$name.log"
   /usr/bin/time -f "%e %M" -o "$out/$name.time" timeout 60 prlimit --as=$((8 << 30)) "$host3r" "$@" >"$log" 2>&1
   local rc=$?
-  read -r secs rss_kb <"$out/$name.time" 2>/dev/null || { secs=?; rss_kb=0; }
-  # /usr/bin/time writes "Command exited with non-zero status N" first on failure.
-  [ "$(wc -l <"$out/$name.time")" -gt 1 ] && read -r secs rss_kb < <(tail -1 "$out/$name.time")
+  # The last line is "seconds KB" (/usr/bin/time puts "Command exited with ..." before it).
+  read -r secs rss_kb < <(tail -1 "$out/$name.time") || { secs=?; rss_kb=0; }
   local msg
   msg=$( (grep -a -m1 'error' "$log" || grep -a -v '^\s*$' "$log" | head -1) | cut -c1-160 | sed 's/|/\\|/g')
   local ok=yes

@@ -161,12 +161,8 @@ void check_ply_counts(std::ifstream& in, uint64_t size, const std::string& file)
 // OFF (text): assimp 5.2 reads face indices without a range check (a 92-byte file with an index
 // past its one vertex crashed host3r), so the whole file is checked here: the header's counts,
 // then every face's vertex count and indices against the vertices declared.
-void check_off(std::ifstream& in, uint64_t size, const std::string& file) {
-  in.clear();
-  in.seekg(0);
-  std::string text(size, '\0');
-  in.read(text.data(), std::streamsize(size));
-  std::istringstream lines(text);
+void check_off(const fs::path& path, uint64_t size, const std::string& file) {
+  std::istringstream lines(read_file_text(path));
   std::string line;
   long line_no = 0;
   // Next line with content (comments after '#' dropped), split into words.
@@ -261,7 +257,7 @@ void check_declared_sizes(const fs::path& path, const std::string& file) {
   } else if (ext == ".ply" && std::memcmp(magic, "ply", 3) == 0) {
     check_ply_counts(in, size, file);
   } else if (ext == ".off") {
-    check_off(in, size, file);
+    check_off(path, size, file);
   }
 }
 
@@ -447,8 +443,7 @@ void save_obj(const fs::path& path, const TriangleMesh& mesh, const std::string&
 
 void save_mesh(const fs::path& path, const TriangleMesh& mesh) {
   validate_mesh(mesh, mesh.name.empty() ? path.string() : mesh.name);
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string ext = lower_extension(path);
   const bool textured = !mesh.texture.empty() && !mesh.uvs.empty();
   const std::string stem = path.stem().string();
   const std::string texture_name = textured ? stem + "_texture.png" : "";

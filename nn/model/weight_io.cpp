@@ -159,10 +159,8 @@ std::optional<PointmapNetConfig> read_model_config_metadata(const core::fs::path
   uint64_t file_elements = 0, model_elements = 0;
   for (const auto& t : file.tensors()) file_elements += t.numel();
   for (const WeightSpec& w : weight_table(config)) {
-    uint64_t n = 1;
-    for (const int64_t d : w.shape.to_vector())
-      n = d > 0 && n <= UINT64_MAX / uint64_t(d) ? n * uint64_t(d) : UINT64_MAX;
-    model_elements = n > UINT64_MAX - model_elements ? UINT64_MAX : model_elements + n;
+    const std::optional<uint64_t> n = core::shape_numel(w.shape.to_vector());  // nullopt: past 64 bits
+    model_elements = !n || *n > UINT64_MAX - model_elements ? UINT64_MAX : model_elements + *n;
   }
   if (model_elements > file_elements) {
     core::throw_input_error(
