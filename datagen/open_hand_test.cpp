@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "core/io/io_test_util.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
 
@@ -122,15 +123,9 @@ TEST(OpenHand, CountsTheFileCannotHoldAreRefusedBeforeAllocation) {
   const fs::path dir = fs::temp_directory_path() / fmt::format("host3r_open_hand_counts_{}", ::getpid());
   const fs::path path = dir / "hand.txt";
   core::write_file_atomic(path, std::string("host3r_hand 1\nname h\nvertices 1000000000000\n0 0 0\n"));
-  try {
-    read_open_hand_asset(path);
-    ADD_FAILURE() << "expected InputError";
-  } catch (const core::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("hand.txt:3:"), std::string::npos) << m;
-    EXPECT_NE(m.find("a vertices count the rest of the file can hold"), std::string::npos) << m;
-    EXPECT_NE(m.find("1000000000000"), std::string::npos) << m;
-  }
+  EXPECT_TRUE(core::testing::throws_input_error(
+      [&] { read_open_hand_asset(path); },
+      {"hand.txt:3:", "a vertices count the rest of the file can hold", "1000000000000"}));
   core::write_file_atomic(path, std::string("host3r_hand 1\nname h\nvertices 1\n0 0 0\nfaces 99999999\n0 0 0\n"));
   EXPECT_THROW(read_open_hand_asset(path), core::InputError);
   fs::remove_all(dir);

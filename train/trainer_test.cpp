@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/io/config.h"
+#include "core/io/io_test_util.h"
 #include "core/io/safetensors.h"
 #include "core/util/rng.h"
 #include "core/util/check.h"
@@ -102,14 +103,8 @@ TEST_F(TrainerTest, RunFolderLockRefusesASecondTrainer) {
   fs::create_directories(run);
   {
     const RunLock first(run);
-    try {
-      const RunLock second(run);
-      ADD_FAILURE() << "expected an InputError";
-    } catch (const core::InputError& e) {
-      const std::string m = e.what();
-      EXPECT_NE(m.find(run.string()), std::string::npos) << m;
-      EXPECT_NE(m.find("pid " + std::to_string(::getpid())), std::string::npos) << m;
-    }
+    EXPECT_TRUE(core::testing::throws_input_error([&] { const RunLock second(run); },
+                                                  {run.string(), "pid " + std::to_string(::getpid())}));
     TrainInputs in = inputs("locked");
     EXPECT_THROW(run_training(config(), in), core::InputError);
   }
@@ -129,13 +124,7 @@ TEST_F(TrainerTest, NewRunsVerifyShardChecksumsResumesDoNot) {
   c.optim.steps = 2;
   TrainInputs in = inputs("checked");
   in.data_dir = data;
-  try {
-    run_training(c, in);
-    FAIL() << "no error";
-  } catch (const core::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(shard.string()), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("content checksum"), std::string::npos) << e.what();
-  }
+  EXPECT_TRUE(core::testing::throws_input_error([&] { run_training(c, in); }, {shard.string(), "content checksum"}));
   c.data.verify_checksums = false;
   EXPECT_EQ(run_training(c, in).last_step, 2);
   c.data.verify_checksums = true;
@@ -241,14 +230,9 @@ TEST_F(TrainerTest, DataWithoutSupervisionStopsTheRun) {
   };
   TrainConfig c = config();
   c.optim.max_bad_steps = 3;
-  try {
-    run_training(c, in);
-    FAIL() << "no error";
-  } catch (const core::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("3 consecutive steps without one hand-object pixel with valid depth"), std::string::npos) << m;
-    EXPECT_NE(m.find((root_ / "data").string()), std::string::npos) << m;
-  }
+  EXPECT_TRUE(core::testing::throws_input_error(
+      [&] { run_training(c, in); },
+      {"3 consecutive steps without one hand-object pixel with valid depth", (root_ / "data").string()}));
   // Nothing was learnt from it: no checkpoint was written.
   EXPECT_FALSE(fs::exists(in.out_dir / "checkpoints" / "latest.json"));
 }

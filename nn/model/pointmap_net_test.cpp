@@ -7,6 +7,7 @@
 #include <cstdlib>
 
 #include "core/io/config.h"
+#include "core/io/io_test_util.h"
 #include "core/io/safetensors.h"
 #include "core/util/check.h"
 #include "core/util/fs.h"
@@ -244,15 +245,8 @@ TEST(PointmapNet, ModelConfigMetadataMustMatchTheFilesTensors) {
   stripped.set_metadata(kModelConfigMetadataKey, big);
   const core::fs::path path = temp_path("config_only.safetensors");
   stripped.write(path);
-  try {
-    read_model_config_metadata(path);
-    ADD_FAILURE() << "expected an InputError";
-  } catch (const core::InputError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find(path.string()), std::string::npos) << m;
-    EXPECT_NE(m.find("enc_dim 4096"), std::string::npos) << m;
-    EXPECT_NE(m.find("holds 1 tensor elements"), std::string::npos) << m;
-  }
+  EXPECT_TRUE(core::testing::throws_input_error([&] { read_model_config_metadata(path); },
+                                                {path.string(), "enc_dim 4096", "holds 1 tensor elements"}));
 }
 
 TEST(PointmapNet, MismatchedFileReportsEveryProblemAtOnce) {
