@@ -8,7 +8,11 @@
 #include <ImfCompression.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <exception>
+#include <fstream>
+#include <vector>
 
 #include "core/io/image.h"
 #include "core/util/check.h"
@@ -45,6 +49,91 @@ void require_file(const fs::path& path) {
   if (!fs::exists(path)) throw_input_error("{}: EXR file does not exist", path.string());
 }
 
+// OpenEXR sizes each header attribute's buffer by the size the file states before it reads the
+// value (a 456-byte file stating a 1.9 GB string attribute had it allocate 1.9 GB), so every
+// attribute of every part's header is checked against the bytes the file has after it first.
+// Files that are not EXR (wrong magic) are left to OpenEXR's own error.
+void check_exr_header_sizes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw_input_error("{}: cannot open EXR file", path.string());
+  std::error_code ec;
+  const uint64_t file_size = fs::file_size(path, ec);
+  if (ec) throw_input_error("{}: cannot read EXR file size ({})", path.string(), ec.message());
+  std::array<unsigned char, 8> start{};
+  if (!in.read(reinterpret_cast<char*>(start.data()), 8)) return;
+  if (start[0] != 0x76 || start[1] != 0x2f || start[2] != 0x31 || start[3] != 0x01) return;
+  const uint32_t flags = uint32_t(start[5]) << 8 | uint32_t(start[6]) << 16 | uint32_t(start[7]) << 24;
+  const bool long_names = flags & 0x400, multipart = flags & 0x1000;
+  const size_t max_name = long_names ? 255 : 31;
+  uint64_t offset = 8;
+  // A null-terminated name or type of at most max_name characters; false at the end of a header.
+  auto read_token = [&](std::string& token, const char* what) {
+    token.clear();
+    for (;;) {
+      const int c = in.get();
+      if (c == std::char_traits<char>::eof()) {
+        throw_input_error("{}: EXR header ends inside an attribute {} (byte {})", path.string(), what, offset);
+      }
+      ++offset;
+      if (c == 0) return !token.empty();
+      if (token.size() == max_name) {
+        throw_input_error("{}: EXR header attribute {} at byte {} longer than {} characters", path.string(), what,
+                          offset - token.size() - 1, max_name);
+      }
+      token.push_back(static_cast<char>(c));
+    }
+  };
+  std::string name, type;
+  for (int part = 0;; ++part) {
+    int attributes = 0;
+    while (read_token(name, "name")) {
+      if (!read_token(type, "type")) {
+        throw_input_error("{}: EXR header attribute '{}' has an empty type", path.string(), name);
+      }
+      std::array<unsigned char, 4> b{};
+      if (!in.read(reinterpret_cast<char*>(b.data()), 4)) {
+        throw_input_error("{}: EXR header ends inside attribute '{}'", path.string(), name);
+      }
+      offset += 4;
+      const int32_t size = int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24);
+      if (size < 0 || uint64_t(size) > file_size - offset) {
+        throw_input_error("{}: EXR header attribute '{}' ({}) states {} bytes, but the file has {} after it",
+                          path.string(), name, type, size, file_size - offset);
+      }
+      if (type == "preview" || type == "stringvector") {
+        // Counts inside the value that OpenEXR allocates by: the preview's pixels, each
+        // string's length.
+        std::vector<unsigned char> v(static_cast<size_t>(size));
+        if (!in.read(reinterpret_cast<char*>(v.data()), size)) {
+          throw_input_error("{}: EXR header ends inside attribute '{}'", path.string(), name);
+        }
+        auto u32 = [&](size_t i) { return uint32_t(v[i]) | uint32_t(v[i + 1]) << 8 | uint32_t(v[i + 2]) << 16 | uint32_t(v[i + 3]) << 24; };
+        if (type == "preview") {
+          const uint64_t pixels = size >= 8 ? uint64_t(u32(0)) * u32(4) : 0;
+          if (size < 8 || 4 * pixels != uint64_t(size) - 8) {
+            throw_input_error("{}: EXR preview attribute '{}' states {} pixels in {} bytes", path.string(), name,
+                              pixels, size);
+          }
+        } else {
+          for (size_t i = 0; i < v.size();) {
+            if (v.size() - i < 4 || int32_t(u32(i)) < 0 || u32(i) > v.size() - i - 4) {
+              throw_input_error("{}: EXR string vector attribute '{}' states a string longer than its {} bytes",
+                                path.string(), name, size);
+            }
+            i += 4 + u32(i);
+          }
+        }
+      } else {
+        in.seekg(static_cast<std::streamoff>(size), std::ios::cur);
+      }
+      offset += uint64_t(size);
+      ++attributes;
+    }
+    if (attributes == 0 && part == 0) throw_input_error("{}: EXR header has no attributes", path.string());
+    if (!multipart || attributes == 0) return;  // a multi-part file's headers end with an empty one
+  }
+}
+
 }  // namespace
 
 std::vector<float>& ExrImage::add(const std::string& name, std::vector<float> plane) {
@@ -66,6 +155,7 @@ const std::vector<float>& ExrImage::channel(const std::string& name) const {
 
 ExrInfo read_exr_info(const fs::path& path) {
   require_file(path);
+  check_exr_header_sizes(path);
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();
@@ -87,6 +177,7 @@ ExrInfo read_exr_info(const fs::path& path) {
 
 ExrImage read_exr(const fs::path& path, const std::vector<std::string>& channels) {
   require_file(path);
+  check_exr_header_sizes(path);
   const std::string file_name = path.string();
   try {
     Imf::InputFile file(path.c_str());

@@ -4,6 +4,7 @@
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
+#include <ImfPreviewImage.h>
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -191,6 +192,57 @@ TEST(Exr, NamedChannelsRoundTrip) {
   EXPECT_EQ(read_depth_exr(dir / "d.exr", &w, &h), z);
   EXPECT_EQ(w, 6);
   EXPECT_EQ(h, 3);
+}
+
+// OpenEXR allocates a header attribute at its stated size before reading it: a small file that
+// states 1.9 GB for one attribute is refused from the sizes (found by tests/fuzz, exr target).
+TEST(Exr, AttributeSizeBeyondTheFileRefusedBeforeOpenExr) {
+  TempDir dir("exr");
+  write_depth_exr(dir / "d.exr", 4, 4, std::vector<float>(16, 2.0f));
+  std::vector<uint8_t> bytes = core::read_file_bytes(dir / "d.exr");
+  const std::string key("compression\0compression\0", 24);
+  const auto at = std::search(bytes.begin(), bytes.end(), key.begin(), key.end());
+  ASSERT_NE(at, bytes.end());
+  const size_t size_field = size_t(at - bytes.begin()) + key.size();
+  ASSERT_EQ(bytes[size_field], 1u);  // compression is one byte
+  bytes[size_field] = 0;
+  bytes[size_field + 3] = 0x70;  // 0x70000000 bytes
+  testing::write_bytes(dir / "big_attribute.exr", bytes);
+  EXPECT_TRUE(throws_input_error([&] { read_exr(dir / "big_attribute.exr", {"Z"}); },
+                                 {"big_attribute.exr", "attribute 'compression'", "states 1879048192 bytes"}));
+  EXPECT_TRUE(throws_input_error([&] { read_exr_info(dir / "big_attribute.exr"); },
+                                 {"big_attribute.exr", "states 1879048192 bytes"}));
+  bytes[size_field + 3] = 0x80;  // a negative size
+  testing::write_bytes(dir / "negative.exr", bytes);
+  EXPECT_TRUE(throws_input_error([&] { read_exr_info(dir / "negative.exr"); }, {"negative.exr", "states -2147483648 bytes"}));
+  bytes.resize(size_field - 5);  // ends inside the type name
+  testing::write_bytes(dir / "cut.exr", bytes);
+  EXPECT_TRUE(throws_input_error([&] { read_exr_info(dir / "cut.exr"); }, {"cut.exr", "ends inside an attribute type"}));
+  // The unmodified file still reads.
+  EXPECT_EQ(read_exr(dir / "d.exr", {"Z"}).width, 4);
+  {  // A 2 x 2 preview image whose width is then stated as 30000 (OpenEXR would allocate 60000 pixels).
+    Imf::Header header(4, 4);
+    header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+    header.setPreviewImage(Imf::PreviewImage(2, 2));
+    std::vector<float> z(16, 1.0f);
+    Imf::FrameBuffer fb;
+    fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float), 4 * sizeof(float)));
+    Imf::OutputFile out((dir / "preview.exr").c_str(), header);
+    out.setFrameBuffer(fb);
+    out.writePixels(4);
+  }
+  EXPECT_EQ(read_exr(dir / "preview.exr", {"Z"}).width, 4);
+  bytes = core::read_file_bytes(dir / "preview.exr");
+  const std::string preview("preview\0preview\0", 16);
+  const auto p = std::search(bytes.begin(), bytes.end(), preview.begin(), preview.end());
+  ASSERT_NE(p, bytes.end());
+  const size_t width_field = size_t(p - bytes.begin()) + preview.size() + 4;
+  ASSERT_EQ(bytes[width_field], 2u);
+  bytes[width_field] = 0x30;
+  bytes[width_field + 1] = 0x75;  // 30000
+  testing::write_bytes(dir / "preview_big.exr", bytes);
+  EXPECT_TRUE(throws_input_error([&] { read_exr_info(dir / "preview_big.exr"); },
+                                 {"preview_big.exr", "preview attribute 'preview' states 60000 pixels in 24 bytes"}));
 }
 
 TEST(Exr, HeaderValidation) {
