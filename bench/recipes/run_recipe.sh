@@ -15,6 +15,10 @@
 #   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
 #       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--pairs P] [--host3r EXE] [--out DIR]
+#       [--weights MODEL]
+# --weights measures MODEL without training (a reference row, "0" steps): the config and --set
+# values still pick the network's resolutions for the held-out pairs.
+# --tuning K uses tuning seeds 2001..2000+K (default 10; rows before 2026-12-23 used 2).
 # --pairs is the tuning infer's pair selection (default all, the complete graph of the study
 # table's rows; infer's own default is auto = similar:3).
 # --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
@@ -32,11 +36,12 @@ init=""
 seed=""
 steps=3000
 max_minutes=0
-tuning=2
+tuning=10
 frames=60
 out=recipes_out
 relative_pose=procrustes
 pairs=all
+weights=""
 sets=()
 command_line="$*"
 while [ $# -gt 0 ]; do
@@ -56,7 +61,8 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2 ;;
     --relative-pose) relative_pose=$2; shift 2 ;;
     --pairs) pairs=$2; shift 2 ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
+    --weights) weights=$2; shift 2 ;;
+    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -66,7 +72,7 @@ done
 case "$name" in *[!A-Za-z0-9._-]*) echo "run_recipe.sh: --name '$name': letters, digits, '.', '_', '-' only" >&2; exit 2 ;; esac
 [[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "run_recipe.sh: --steps must be a positive integer, got '$steps'" >&2; exit 2; }
 [[ "$tuning" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --tuning must be an integer >= 0, got '$tuning'" >&2; exit 2; }
-for f in "$host3r" "$config" "$data" "$val" ${init:+"$init"}; do
+for f in "$host3r" "$config" "$data" "$val" ${init:+"$init"} ${weights:+"$weights"}; do
   [ -e "$f" ] || { echo "run_recipe.sh: '$f' not found" >&2; exit 1; }
 done
 [ -n "$seed" ] && sets+=(--set "seed=$seed")
@@ -75,16 +81,23 @@ done
 dir="$out/$name"
 run="$dir/run"
 mkdir -p "$dir"
-echo "== $name: train ($steps steps) -> $run"
-resume=()
-[ -f "$run/checkpoints/latest.json" ] && resume=(--resume)
-t0=$(date +%s)
-"$host3r" train --config "$config" "${sets[@]}" --data "$data" --val "$val" --out "$run" \
-  --steps "$steps" --max-minutes "$max_minutes" "${resume[@]}" 2>&1 | tee "$dir/train.log" | grep -E "validation|checkpoint|error|stop" || true
-[ "${PIPESTATUS[0]}" -eq 0 ] || { echo "run_recipe.sh: training of '$name' failed (see $dir/train.log)" >&2; exit 1; }
-train_s=$(( $(date +%s) - t0 ))
-model="$run/model.safetensors"
-last_step=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["step"])' "$run/checkpoints/latest.json")
+if [ -n "$weights" ]; then
+  echo "== $name: measuring $weights (no training)"
+  model="$weights"
+  last_step=0
+  train_s=0
+else
+  echo "== $name: train ($steps steps) -> $run"
+  resume=()
+  [ -f "$run/checkpoints/latest.json" ] && resume=(--resume)
+  t0=$(date +%s)
+  "$host3r" train --config "$config" "${sets[@]}" --data "$data" --val "$val" --out "$run" \
+    --steps "$steps" --max-minutes "$max_minutes" "${resume[@]}" 2>&1 | tee "$dir/train.log" | grep -E "validation|checkpoint|error|stop" || true
+  [ "${PIPESTATUS[0]}" -eq 0 ] || { echo "run_recipe.sh: training of '$name' failed (see $dir/train.log)" >&2; exit 1; }
+  train_s=$(( $(date +%s) - t0 ))
+  model="$run/model.safetensors"
+  last_step=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["step"])' "$run/checkpoints/latest.json")
+fi
 
 echo "== $name: held-out pairs"
 "$host3r" train --eval-only --config "$config" "${sets[@]}" --weights "$model" --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
@@ -128,7 +141,7 @@ if int(tuning) > 0:
                      "detection_percent": agg["detection_rate_percent"]}
 with open(os.path.join(out, "rows.jsonl"), "a") as fh:
     fh.write(json.dumps(row) + "\n")
-bound = "" if int(last) >= int(steps) else " (time bound)"
+bound = "" if int(last) >= int(steps) or int(last) == 0 else " (time bound)"
 cells = [name, f"{last}{bound}", f"{int(train_s) / 60:.0f}"]
 for part in ("all", "le60"):
     r = row[part]
