@@ -250,6 +250,7 @@ struct Run {
 struct Colmap {
   eval::ColmapPeerOptions peer;
   std::string peer_frames, peer_masks, peer_out;
+  bool expert = false;
 
   void add(CLI::App& sub) {
     sub.add_option("--frames", peer_frames, "frames folder (e.g. SEQ/rgb)")->required();
@@ -261,20 +262,33 @@ struct Colmap {
         ->check(CLI::IsMember({"exhaustive", "sequential"}));
     sub.add_option("--threads", peer.threads, "COLMAP threads");
     sub.add_option("--max-image-size", peer.max_image_size, "SiftExtraction.max_image_size");
+    sub.add_flag("--expert", expert,
+                 "try what an expert would (camera models SIMPLE_RADIAL / SIMPLE_PINHOLE / PINHOLE, guided "
+                 "matching, relaxed mapper minimums, sequential matching, masks off) and keep the reconstruction "
+                 "that registers the most frames (ties: lowest reprojection error); every attempt is in "
+                 "colmap_peer.json");
+    sub.add_option("--budget", peer.budget_s, "--expert: start no further attempt after this many seconds (0 = none)")
+        ->check(CLI::NonNegativeNumber);
   }
 
   int run() {
     peer.frames = peer_frames;
     if (!peer_masks.empty()) peer.masks = fs::path(peer_masks);
     peer.out = peer_out;
+    if (expert) peer.attempts = eval::expert_attempts(peer.masks.has_value());
     const eval::ColmapPeerResult r = eval::run_colmap_peer(peer);
-    fmt::print("COLMAP registered {}/{} frames ({} model(s)) in {:.1f} s; wrote {}/poses.json, colmap_peer.json\n",
-               r.num_registered, r.num_frames, r.num_models, r.seconds, peer_out);
+    for (const auto& a : r.attempts) {
+      fmt::print("  attempt {:<48} {:>3}/{} frames, {} model(s), {:.2f} px, {:.1f} s\n", a.attempt.label(),
+                 a.num_registered, r.num_frames, a.num_models, a.mean_reprojection_error_px, a.seconds);
+    }
+    fmt::print("COLMAP registered {}/{} frames ({} model(s){}) in {:.1f} s; wrote {}/poses.json, colmap_peer.json\n",
+               r.num_registered, r.num_frames, r.num_models,
+               r.chosen >= 0 ? ", kept: " + r.attempts[r.chosen].attempt.label() : std::string(), r.seconds, peer_out);
     return 0;
   }
 };
 
-const std::array kSubcommands = {
+const std::array kEvalSubcommands = {
     Subcommand{"poses",
                "Rigid pose metrics: RRE/RTE over all frame pairs, detection rate, threshold scores over "
                "N^2; writes results.json, report.md, report.html",
@@ -300,7 +314,7 @@ int cmd_eval(int argc, char** argv) {
   CLI::App app{command_description("eval"), argv[0]};
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off");
-  return run_subcommands(app, kSubcommands, argc, argv,
+  return run_subcommands(app, kEvalSubcommands, argc, argv,
                          [&log_level] { core::set_log_level(core::parse_log_level(log_level)); });
 }
 

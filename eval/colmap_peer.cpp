@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -65,10 +66,46 @@ int64_t frame_number(const std::string& name) {
 
 }  // namespace
 
-void ColmapPeerOptions::check() const {
-  if (matcher != "exhaustive" && matcher != "sequential") {
-    core::throw_input_error("COLMAP peer: matcher '{}', expected exhaustive or sequential", matcher);
+std::string ColmapAttempt::label() const {
+  std::string s = camera_model + " " + matcher + (masks ? " masks" : " no-masks");
+  if (guided) s += " guided";
+  if (relaxed_mapper) s += " relaxed";
+  return s;
+}
+
+std::vector<ColmapAttempt> expert_attempts(bool have_masks) {
+  std::vector<ColmapAttempt> a = {
+      {"SIMPLE_RADIAL", "exhaustive", true, false, false},  // COLMAP's own default camera
+      {"SIMPLE_PINHOLE", "exhaustive", true, false, false},
+      {"PINHOLE", "exhaustive", true, false, false},
+      {"SIMPLE_PINHOLE", "exhaustive", true, true, false},
+      {"SIMPLE_PINHOLE", "exhaustive", true, false, true},
+      {"SIMPLE_RADIAL", "exhaustive", true, true, true},
+      {"SIMPLE_PINHOLE", "sequential", true, false, true},
+      {"SIMPLE_PINHOLE", "exhaustive", false, false, false},
+      {"SIMPLE_PINHOLE", "exhaustive", false, true, true},
+  };
+  if (!have_masks) {
+    std::vector<ColmapAttempt> unmasked;
+    for (ColmapAttempt x : a) {
+      x.masks = false;
+      const bool seen = std::any_of(unmasked.begin(), unmasked.end(), [&](const ColmapAttempt& y) { return y.label() == x.label(); });
+      if (!seen) unmasked.push_back(x);
+    }
+    a = unmasked;
   }
+  return a;
+}
+
+void ColmapPeerOptions::check() const {
+  auto check_matcher = [](const std::string& m) {
+    if (m != "exhaustive" && m != "sequential") {
+      core::throw_input_error("COLMAP peer: matcher '{}', expected exhaustive or sequential", m);
+    }
+  };
+  check_matcher(matcher);
+  for (const ColmapAttempt& a : attempts) check_matcher(a.matcher);
+  if (budget_s < 0) core::throw_input_error("COLMAP peer: budget {} s < 0", budget_s);
   if (threads < 1) core::throw_input_error("COLMAP peer: threads {} < 1", threads);
   if (max_image_size < 64) core::throw_input_error("COLMAP peer: max_image_size {} < 64", max_image_size);
   if (out.empty()) core::throw_input_error("COLMAP peer: no output folder");
@@ -94,8 +131,6 @@ ColmapPeerResult run_colmap_peer(const ColmapPeerOptions& o) {
   fs::remove_all(logs);
   core::ensure_directory(work);
   core::ensure_directory(logs);
-  const fs::path db = work / "database.db", sparse = work / "sparse";
-  core::ensure_directory(sparse);
   if (o.masks) {
     // COLMAP looks the mask of image NAME up as <mask_path>/NAME.png.
     core::ensure_directory(work / "masks");
@@ -114,13 +149,14 @@ ColmapPeerResult run_colmap_peer(const ColmapPeerOptions& o) {
     std::istringstream in(core::read_file_text(logs / "version.log"));
     while (version.empty() && std::getline(in, version)) {}
   }
-  json steps = json::array();
   const std::string threads = std::to_string(o.threads);
-  auto step = [&](const std::string& name, std::vector<std::string> args, bool may_fail) {
+  // One COLMAP step: runs it with its log in OUT/logs/<attempt>_<name>.log and records it.
+  auto step = [&](json& steps, const std::string& tag, const std::string& name, std::vector<std::string> args,
+                  bool may_fail) {
     args.insert(args.begin(), {o.colmap, name});
-    const fs::path log = logs / (name + ".log");
+    const fs::path log = logs / (tag + "_" + name + ".log");
     core::Timer t;
-    HOST3R_LOG_INFO("colmap {}", name);
+    HOST3R_LOG_INFO("colmap {} ({})", name, tag);
     const int rc = run_logged(args, log);
     steps.push_back({{"step", name}, {"command", args}, {"exit_code", rc}, {"seconds", t.seconds()},
                      {"log", fs::relative(log, o.out).string()}});
@@ -128,33 +164,118 @@ ColmapPeerResult run_colmap_peer(const ColmapPeerOptions& o) {
     if (rc != 0 && !may_fail) core::throw_input_error("colmap {} failed with exit code {}; see {}", name, rc, log.string());
     return rc;
   };
-  std::vector<std::string> fe = {"--database_path", db.string(), "--image_path", o.frames.string(),
-                                 "--ImageReader.single_camera", "1", "--ImageReader.camera_model", o.camera_model,
-                                 "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads", threads,
-                                 "--SiftExtraction.max_image_size", std::to_string(o.max_image_size)};
-  if (o.masks) fe.insert(fe.end(), {"--ImageReader.mask_path", (work / "masks").string()});
-  step("feature_extractor", fe, false);
-  step(o.matcher + "_matcher",
-       {"--database_path", db.string(), "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads", threads}, false);
-  const int mapper_rc = step("mapper",
-                             {"--database_path", db.string(), "--image_path", o.frames.string(), "--output_path",
-                              sparse.string(), "--Mapper.num_threads", threads},
-                             true);
+
+  std::vector<ColmapAttempt> attempts = o.attempts;
+  if (attempts.empty()) attempts.push_back({o.camera_model, o.matcher, true, false, false});
+  for (ColmapAttempt& a : attempts) a.masks = a.masks && o.masks.has_value();
 
   ColmapPeerResult result;
   result.num_frames = static_cast<int>(names.size());
+  // Databases after feature extraction and after matching, shared by the attempts that agree on
+  // the settings those steps depend on.
+  std::map<std::string, fs::path> features_db, matches_db;
   std::optional<ColmapModel> best;
   fs::path best_dir;
-  for (const auto& e : fs::directory_iterator(sparse)) {
-    if (!e.is_directory() || !fs::exists(e.path() / "images.bin")) continue;
-    ++result.num_models;
-    const fs::path txt = work / ("model_txt_" + e.path().filename().string());
-    core::ensure_directory(txt);
-    step("model_converter", {"--input_path", e.path().string(), "--output_path", txt.string(), "--output_type", "TXT"},
-         false);
-    ColmapModel m = read_colmap_text_model(txt);
-    if (!best || m.images.size() > best->images.size()) best = std::move(m), best_dir = txt;
+  json attempt_log = json::array();
+  for (size_t i = 0; i < attempts.size(); ++i) {
+    const ColmapAttempt& a = attempts[i];
+    if (i > 0 && o.budget_s > 0 && timer.seconds() >= o.budget_s) {
+      attempt_log.push_back({{"attempt", a.label()}, {"skipped", fmt::format("budget of {} s spent", o.budget_s)}});
+      continue;
+    }
+    if (best && static_cast<int>(best->images.size()) == result.num_frames) {
+      attempt_log.push_back({{"attempt", a.label()}, {"skipped", "an earlier attempt registered every frame"}});
+      continue;
+    }
+    core::Timer attempt_timer;
+    json steps = json::array();
+    const std::string tag = fmt::format("attempt_{}", i);
+    const std::string fkey = a.camera_model + (a.masks ? " masks" : " no-masks");
+    const std::string mkey = fkey + " " + a.matcher + (a.guided ? " guided" : "");
+    if (!features_db.count(fkey)) {
+      const fs::path db = work / fmt::format("features_{}.db", features_db.size());
+      std::vector<std::string> fe = {"--database_path", db.string(), "--image_path", o.frames.string(),
+                                     "--ImageReader.single_camera", "1", "--ImageReader.camera_model", a.camera_model,
+                                     "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads", threads,
+                                     "--SiftExtraction.max_image_size", std::to_string(o.max_image_size)};
+      if (a.masks) fe.insert(fe.end(), {"--ImageReader.mask_path", (work / "masks").string()});
+      step(steps, tag, "feature_extractor", fe, false);
+      features_db[fkey] = db;
+    }
+    if (!matches_db.count(mkey)) {
+      const fs::path db = work / fmt::format("matches_{}.db", matches_db.size());
+      fs::copy_file(features_db[fkey], db, fs::copy_options::overwrite_existing);
+      std::vector<std::string> ma = {"--database_path", db.string(), "--SiftMatching.use_gpu", "0",
+                                     "--SiftMatching.num_threads", threads, "--SiftMatching.guided_matching",
+                                     a.guided ? "1" : "0"};
+      step(steps, tag, a.matcher + "_matcher", ma, false);
+      matches_db[mkey] = db;
+    }
+    const fs::path adir = work / tag, sparse = adir / "sparse";
+    core::ensure_directory(sparse);
+    const fs::path db = adir / "database.db";
+    fs::copy_file(matches_db[mkey], db, fs::copy_options::overwrite_existing);
+    std::vector<std::string> mapper = {"--database_path", db.string(), "--image_path", o.frames.string(),
+                                       "--output_path", sparse.string(), "--Mapper.num_threads", threads};
+    if (a.relaxed_mapper) {
+      mapper.insert(mapper.end(), {"--Mapper.init_min_num_inliers", "30", "--Mapper.abs_pose_min_num_inliers", "12",
+                                   "--Mapper.abs_pose_min_inlier_ratio", "0.15", "--Mapper.min_num_matches", "10",
+                                   "--Mapper.init_min_tri_angle", "4"});
+    }
+    const int mapper_rc = step(steps, tag, "mapper", mapper, true);
+    fs::remove(db);
+
+    ColmapAttemptResult ar;
+    ar.attempt = a;
+    std::optional<ColmapModel> attempt_best;
+    fs::path attempt_dir;
+    for (const auto& e : fs::directory_iterator(sparse)) {
+      if (!e.is_directory() || !fs::exists(e.path() / "images.bin")) continue;
+      ++ar.num_models;
+      const fs::path txt = adir / ("model_txt_" + e.path().filename().string());
+      core::ensure_directory(txt);
+      step(steps, tag, "model_converter",
+           {"--input_path", e.path().string(), "--output_path", txt.string(), "--output_type", "TXT"}, false);
+      ColmapModel m = read_colmap_text_model(txt);
+      if (!attempt_best || m.images.size() > attempt_best->images.size()) attempt_best = std::move(m), attempt_dir = txt;
+    }
+    if (attempt_best) {
+      ar.num_registered = static_cast<int>(attempt_best->images.size());
+      ar.num_points = static_cast<int64_t>(attempt_best->points.size());
+      double sum = 0;
+      for (const ColmapPoint& p : attempt_best->points) sum += p.error;
+      ar.mean_reprojection_error_px = attempt_best->points.empty() ? 0.0 : sum / double(attempt_best->points.size());
+    }
+    ar.seconds = attempt_timer.seconds();
+    // Most registered frames wins; ties go to the lower mean reprojection error.
+    const bool better = attempt_best && ar.num_registered > 0 &&
+                        (result.chosen < 0 || ar.num_registered > result.attempts[result.chosen].num_registered ||
+                         (ar.num_registered == result.attempts[result.chosen].num_registered &&
+                          ar.mean_reprojection_error_px < result.attempts[result.chosen].mean_reprojection_error_px));
+    result.attempts.push_back(ar);
+    attempt_log.push_back({{"attempt", a.label()},
+                           {"camera_model", a.camera_model},
+                           {"matcher", a.matcher},
+                           {"masks", a.masks},
+                           {"guided_matching", a.guided},
+                           {"relaxed_mapper", a.relaxed_mapper},
+                           {"mapper_exit_code", mapper_rc},
+                           {"num_models", ar.num_models},
+                           {"num_registered", ar.num_registered},
+                           {"num_points", ar.num_points},
+                           {"mean_reprojection_error_px", ar.mean_reprojection_error_px},
+                           {"seconds", ar.seconds},
+                           {"steps", steps}});
+    HOST3R_LOG_INFO("colmap attempt {} ({}): {}/{} frames registered, {} model(s), {:.2f} px, {:.1f} s", i, a.label(),
+                    ar.num_registered, result.num_frames, ar.num_models, ar.mean_reprojection_error_px, ar.seconds);
+    if (better) {
+      result.chosen = static_cast<int>(result.attempts.size()) - 1;
+      result.num_models = ar.num_models;
+      best = std::move(attempt_best);
+      best_dir = attempt_dir;
+    }
   }
+  if (result.chosen < 0 && !result.attempts.empty()) result.num_models = result.attempts.front().num_models;
 
   json poses_json = {{"format", "host3r.poses"}, {"convention", "opencv"}, {"frames", json::array()}};
   json intr;
@@ -177,6 +298,11 @@ ColmapPeerResult run_colmap_peer(const ColmapPeerOptions& o) {
       fs::copy_file(best_dir / f, o.out / "colmap" / f, fs::copy_options::overwrite_existing);
     }
     write_points_ply(o.out / "points.ply", best->points);
+  } else {
+    // No reconstruction: no stale files of an earlier run in OUT.
+    fs::remove_all(o.out / "colmap");
+    fs::remove(o.out / "points.ply");
+    fs::remove(o.out / "intrinsics.json");
   }
   for (int64_t id : ids) {
     if (!registered.count(id)) result.failed.push_back(id);
@@ -187,20 +313,23 @@ ColmapPeerResult run_colmap_peer(const ColmapPeerOptions& o) {
   if (best) core::write_file_atomic(o.out / "intrinsics.json", intr.dump(2) + "\n");
   result.seconds = timer.seconds();
 
+  const ColmapAttemptResult* chosen = result.chosen >= 0 ? &result.attempts[result.chosen] : nullptr;
   json report = {
       {"format", "host3r.colmap_peer"},
       {"colmap_version", version},
       {"frames", o.frames.string()},
       {"masks", o.masks ? json(o.masks->string()) : json(nullptr)},
       {"options",
-       {{"colmap", o.colmap}, {"camera_model", o.camera_model}, {"single_camera", true}, {"focal", "unknown (COLMAP's prior)"},
-        {"matcher", o.matcher}, {"threads", o.threads}, {"max_image_size", o.max_image_size}, {"gpu", false}}},
-      {"steps", steps},
-      {"mapper_exit_code", mapper_rc},
+       {{"colmap", o.colmap}, {"single_camera", true}, {"focal", "unknown (COLMAP's prior)"}, {"threads", o.threads},
+        {"max_image_size", o.max_image_size}, {"budget_s", o.budget_s}, {"gpu", false}}},
+      {"attempts", attempt_log},
+      {"chosen", chosen ? json(chosen->attempt.label()) : json(nullptr)},
+      {"chosen_rule", "most registered frames, then the lowest mean reprojection error"},
       {"num_frames", result.num_frames},
       {"num_models", result.num_models},
       {"num_registered", result.num_registered},
       {"num_points", best ? static_cast<int64_t>(best->points.size()) : 0},
+      {"mean_reprojection_error_px", chosen ? json(chosen->mean_reprojection_error_px) : json(nullptr)},
       {"failed", result.failed},
       {"dense", "not run: COLMAP's patch_match_stereo needs CUDA and Debian's colmap 3.8 is built without it; "
                 "no mesh is produced (the sparse points are in points.ply)"},

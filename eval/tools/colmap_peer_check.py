@@ -11,7 +11,11 @@ usage: colmap_peer_check.py HOST3R_EXE WORK_DIR [DATAGEN_CONFIG]
 3. Runs `host3r eval colmap --frames --masks`, then `host3r eval poses` on its poses.json.
 4. Fails unless COLMAP registered at least 80 % of the frames, the mean RRE is under 2 deg,
    the estimated focal is within 5 % of the true one, and the peer's files are complete.
-5. With DATAGEN_CONFIG: `host3r datagen sequence` (24 frames, 320x240), the peer on its rgb/ and
+5. `--expert --budget 300` on the same frames: the attempt log lists every expert setting
+   (run or skipped, with the reason), the kept attempt registers every frame and its poses
+   score >= 95 % at 5 cm & 5 deg; on featureless frames every attempt runs, none registers, and
+   the result is "0/N frames registered" with every frame failed, not an error.
+6. With DATAGEN_CONFIG: `host3r datagen sequence` (24 frames, 320x240), the peer on its rgb/ and
    mask/, `host3r eval run --sequence SEQ --est PEER`; checks that the report's detection rate
    is COLMAP's registered fraction (COLMAP may register nothing on these plain renders).
 """
@@ -19,8 +23,20 @@ import json
 import os
 import random
 import shutil
+import struct
 import subprocess
 import sys
+import zlib
+
+
+def write_gray_png(path, w, h, level):
+    """A uniform grey 8-bit PNG (no features for SIFT)."""
+    def chunk(tag, data):
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xffffffff)
+    raw = b"".join(b"\x00" + bytes([level]) * w for _ in range(h))
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)) +
+                chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
 
 
 def speckled_box(path, n=24, half=0.1, seed=3):
@@ -116,6 +132,51 @@ def main():
     print(("colmap peer: " if ok else "FAIL: ") + summary)
     if not ok:
         return 1
+    # The expert: every setting logged, the kept one registers every frame.
+    expert = os.path.join(work, "peer_expert")
+    subprocess.run([host3r, "eval", "--log-level", "warn", "colmap", "--frames", frames, "--masks", masks, "--out",
+                    expert, "--expert", "--budget", "300"], check=True)
+    info = json.load(open(os.path.join(expert, "colmap_peer.json")))
+    labels = [a["attempt"] for a in info["attempts"]]
+    if len(labels) != 9 or len(set(labels)) != 9:
+        print("FAIL: the expert's attempt log lists %s, expected 9 distinct settings" % labels)
+        return 1
+    for a in info["attempts"]:
+        if "skipped" not in a and not all(k in a for k in ("num_registered", "mean_reprojection_error_px", "steps")):
+            print("FAIL: attempt %s has neither counts nor a skip reason" % a["attempt"])
+            return 1
+    if info["chosen"] is None or info["num_registered"] != views:
+        print("FAIL: the expert kept %s with %d/%d frames" % (info["chosen"], info["num_registered"], views))
+        return 1
+    out_e = os.path.join(work, "eval_expert")
+    subprocess.run([host3r, "eval", "--log-level", "warn", "poses", "--gt", gt_path, "--est",
+                    os.path.join(expert, "poses.json"), "--method", "COLMAP expert", "--out", out_e], check=True,
+                   stdout=subprocess.DEVNULL)
+    agg = json.load(open(os.path.join(out_e, "results.json")))["pose"]["aggregate"]
+    at5 = [t for t in agg["thresholds"] if abs(t["deg"] - 5) < 1e-9]
+    score5 = at5[0]["score_percent"] if at5 else float("nan")
+    print("colmap expert: kept '%s', %d/%d frames, @5cm&5deg %.1f %%, %d attempts logged" % (
+        info["chosen"], info["num_registered"], views, score5, len(labels)))
+    if not score5 >= 95:
+        print("FAIL: the expert's poses score %.1f %% at 5 cm & 5 deg" % score5)
+        return 1
+    # Featureless frames: a result with nothing registered, not a crash or an error.
+    blank = os.path.join(work, "blank")
+    os.makedirs(blank)
+    for k in range(6):
+        write_gray_png(os.path.join(blank, "%010d.png" % k), 160, 120, 128)
+    peer_b = os.path.join(work, "peer_blank")
+    r = subprocess.run([host3r, "eval", "--log-level", "warn", "colmap", "--frames", blank, "--out", peer_b,
+                        "--expert", "--budget", "120"], capture_output=True, text=True)
+    blank_info = json.load(open(os.path.join(peer_b, "colmap_peer.json")))
+    blank_poses = json.load(open(os.path.join(peer_b, "poses.json")))
+    run_attempts = [a for a in blank_info["attempts"] if "skipped" not in a]
+    if (r.returncode != 0 or "registered 0/6 frames" not in r.stdout or blank_info["num_registered"] != 0 or
+            sorted(blank_poses["failed"]) != list(range(6)) or not run_attempts or
+            any(a["num_registered"] != 0 for a in run_attempts)):
+        print("FAIL: featureless frames: exit %d, stdout %r, stderr %r" % (r.returncode, r.stdout, r.stderr))
+        return 1
+    print("featureless frames: 0/6 registered, %d attempts run" % len(run_attempts))
     if len(sys.argv) > 3:
         seq, peer2, out2 = (os.path.join(work, d) for d in ("seq", "peer_seq", "eval_seq"))
         subprocess.run([host3r, "datagen", "sequence", "--config", sys.argv[3], "--out", seq, "--set",
