@@ -118,11 +118,14 @@ def main():
         if not os.path.exists(os.path.join(peer, f)):
             print("FAIL: the peer wrote no %s" % f)
             return 1
-    out = os.path.join(work, "eval")
-    subprocess.run([host3r, "eval", "--log-level", "warn", "poses", "--gt", gt_path, "--est",
-                    os.path.join(peer, "poses.json"), "--method", "COLMAP", "--out", out], check=True,
-                   stdout=subprocess.DEVNULL)
-    res = json.load(open(os.path.join(out, "results.json")))["pose"]["aggregate"]
+    def score(peer_dir, method, out):
+        """`host3r eval poses` of a peer folder against the GT: the aggregate of results.json."""
+        subprocess.run([host3r, "eval", "--log-level", "warn", "poses", "--gt", gt_path, "--est",
+                        os.path.join(peer_dir, "poses.json"), "--method", method, "--out", out], check=True,
+                       stdout=subprocess.DEVNULL)
+        return json.load(open(os.path.join(out, "results.json")))["pose"]["aggregate"]
+
+    res = score(peer, "COLMAP", os.path.join(work, "eval"))
     intr = json.load(open(os.path.join(peer, "intrinsics.json")))
     focal_err = abs(intr["fx"] - cams[0]["fx"]) / cams[0]["fx"]
     summary = "detection %.1f %%, RRE %.3f deg, RTE %.4f m, focal %.1f px (true %.1f)" % (
@@ -148,11 +151,7 @@ def main():
     if info["chosen"] is None or info["num_registered"] != views:
         print("FAIL: the expert kept %s with %d/%d frames" % (info["chosen"], info["num_registered"], views))
         return 1
-    out_e = os.path.join(work, "eval_expert")
-    subprocess.run([host3r, "eval", "--log-level", "warn", "poses", "--gt", gt_path, "--est",
-                    os.path.join(expert, "poses.json"), "--method", "COLMAP expert", "--out", out_e], check=True,
-                   stdout=subprocess.DEVNULL)
-    agg = json.load(open(os.path.join(out_e, "results.json")))["pose"]["aggregate"]
+    agg = score(expert, "COLMAP expert", os.path.join(work, "eval_expert"))
     at5 = [t for t in agg["thresholds"] if abs(t["deg"] - 5) < 1e-9]
     score5 = at5[0]["score_percent"] if at5 else float("nan")
     print("colmap expert: kept '%s', %d/%d frames, @5cm&5deg %.1f %%, %d attempts logged" % (
