@@ -1,3 +1,9 @@
+# The sanitizer preset builds the libraries and their unit tests only: no test there runs the
+# executable, so it is not built (nor linked with ASan) there.
+if(HOST3R_UNIT_TESTS_ONLY)
+  return()
+endif()
+
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h @ONLY)
 
 # Every command's body is here (cmd_<name>.cpp, the table in commands.cpp); the libraries below

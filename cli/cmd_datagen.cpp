@@ -247,7 +247,7 @@ struct Sequence {
   }
 };
 
-constexpr std::array kSubcommands = {
+constexpr std::array kDatagenSubcommands = {
     Subcommand{"make-hand", "Derive the open hand asset from the MakeHuman base mesh", subcommand_setup<MakeHand>},
     Subcommand{"make-object", "Write one procedural object (OBJ or PLY, with texture)", subcommand_setup<MakeObject>},
     Subcommand{"sample-grasps", "Synthesize grasps on procedural objects; report rate and speed", subcommand_setup<SampleGrasps>},
@@ -261,7 +261,7 @@ constexpr std::array kSubcommands = {
 
 int cmd_datagen(int argc, char** argv) {
   CLI::App app{command_description("datagen"), argv[0]};
-  return run_subcommands(app, kSubcommands, argc, argv);
+  return run_subcommands(app, kDatagenSubcommands, argc, argv);
 }
 
 }  // namespace host3r::cli

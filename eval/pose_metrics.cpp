@@ -22,9 +22,8 @@ namespace host3r::eval {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double median(std::vector<double> v) { return v.empty() ? kNaN : core::median(std::move(v)); }
+double median(std::vector<double> v) { return v.empty() ? core::kNaN : core::median(std::move(v)); }
 
 Eigen::Vector3d position_of(const Eigen::Matrix4d& world_from_cam, PositionSource source) {
   if (source == PositionSource::kCameraCentre) return world_from_cam.topRightCorner<3, 1>();
@@ -285,9 +284,9 @@ SequencePoseResult evaluate_poses(const std::vector<core::FramePose>& gt, const 
   out.rte_histogram.assign(101, 0);
   for (const auto& t : options.thresholds) out.thresholds.push_back({t, 0, 0, 0, 0});
   if (frames.r_gt.empty()) {
-    out.rre_mean_deg = out.rre_median_deg = out.rte_mean_m = out.rte_median_m = kNaN;
-    out.abs_trans_mean_m = out.abs_trans_median_m = kNaN;
-    out.abs_rot_mean_deg = out.abs_rot_median_deg = kNaN;
+    out.rre_mean_deg = out.rre_median_deg = out.rte_mean_m = out.rte_median_m = core::kNaN;
+    out.abs_trans_mean_m = out.abs_trans_median_m = core::kNaN;
+    out.abs_rot_mean_deg = out.abs_rot_median_deg = core::kNaN;
     for (int d = 1; d <= options.curve_max_deg; ++d) out.threshold_curve.emplace_back(d, 0.0);
     return out;
   }
@@ -339,7 +338,7 @@ AggregatePoseResult aggregate_poses(const std::vector<SequencePoseResult>& seque
     agg.abs_trans_mean_m /= nv;
     agg.abs_rot_mean_deg /= nv;
   } else {
-    agg.rre_mean_deg = agg.rte_mean_m = agg.abs_trans_mean_m = agg.abs_rot_mean_deg = kNaN;
+    agg.rre_mean_deg = agg.rte_mean_m = agg.abs_trans_mean_m = agg.abs_rot_mean_deg = core::kNaN;
   }
   if (agg.num_sequences_with_poses < agg.num_sequences) {
     deviations.insert(fmt::format(

@@ -9,15 +9,15 @@
 #include "core/util/check.h"
 #include "eval/mesh_sampling.h"
 #include "core/geometry/nearest_neighbors.h"
+#include "core/util/stats.h"
 
 namespace host3r::eval {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double mean(const std::vector<double>& v) {
-  if (v.empty()) return kNaN;
+  if (v.empty()) return core::kNaN;
   double s = 0;
   for (double x : v) s += x;
   return s / static_cast<double>(v.size());
@@ -39,7 +39,7 @@ double fraction_below(const std::vector<double>& d, double threshold) {
 
 // Mean |n_a . n_b(nearest b point)| over the a samples.
 double normal_agreement(const SurfaceSamples& a, const SurfaceSamples& b) {
-  if (a.points.empty() || b.points.empty()) return kNaN;
+  if (a.points.empty() || b.points.empty()) return core::kNaN;
   const core::PointKdTree tree(b.points);
   const auto hits = tree.nearest_all(a.points);
   double s = 0;
@@ -113,8 +113,8 @@ ReconResult missing_reconstruction(std::string name) {
   ReconResult r;
   r.name = std::move(name);
   r.has_mesh = false;
-  r.accuracy_cm = r.completion_cm = kNaN;
-  r.normal_accuracy_percent = r.normal_completion_percent = r.normal_consistency_percent = kNaN;
+  r.accuracy_cm = r.completion_cm = core::kNaN;
+  r.normal_accuracy_percent = r.normal_completion_percent = r.normal_consistency_percent = core::kNaN;
   return r;
 }
 
@@ -194,7 +194,7 @@ ReconResult evaluate_reconstruction(const core::TriangleMesh& pred_mesh, const c
     out.normal_completion_percent = 100.0 * normal_agreement(gt_n, pred_n);
     out.normal_consistency_percent = 0.5 * (out.normal_accuracy_percent + out.normal_completion_percent);
   } else {
-    out.normal_accuracy_percent = out.normal_completion_percent = out.normal_consistency_percent = kNaN;
+    out.normal_accuracy_percent = out.normal_completion_percent = out.normal_consistency_percent = core::kNaN;
   }
   keep_plot_subset(pred_s.points, d_pred_to_gt, options.num_plot_points, out.plot_pred_points, out.plot_pred_dist_m);
   if (!pred.faces.empty()) {
@@ -233,7 +233,7 @@ AggregateReconResult aggregate_reconstructions(const std::vector<ReconResult>& s
     void add(double v) {
       if (std::isfinite(v)) sum += v, ++n;
     }
-    double value() const { return n ? sum / static_cast<double>(n) : kNaN; }
+    double value() const { return n ? sum / static_cast<double>(n) : core::kNaN; }
   } acc, comp, cr, prec, f, nc;
   for (const auto& s : sequences) {
     for (const auto& d : s.deviations) deviations.insert(d);
@@ -247,7 +247,7 @@ AggregateReconResult aggregate_reconstructions(const std::vector<ReconResult>& s
     nc.add(s.normal_consistency_percent);
   }
   agg.reconstruction_rate_percent =
-      agg.num_sequences ? 100.0 * static_cast<double>(agg.num_with_mesh) / static_cast<double>(agg.num_sequences) : kNaN;
+      agg.num_sequences ? 100.0 * static_cast<double>(agg.num_with_mesh) / static_cast<double>(agg.num_sequences) : core::kNaN;
   agg.accuracy_cm = acc.value();
   agg.completion_cm = comp.value();
   agg.completion_ratio_percent = cr.value();

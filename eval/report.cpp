@@ -10,6 +10,7 @@
 
 #include "core/util/fs.h"
 #include "core/util/svg_plot.h"
+#include "core/util/stats.h"
 
 namespace host3r::eval {
 
@@ -17,7 +18,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr const char* kProtocol =
     "SHOWMe benchmark protocol (Swamy et al., ICCV Workshops 2023), as implemented and documented in host3r's "
     "eval/README.md";
@@ -48,7 +48,7 @@ double score_at(const std::vector<ThresholdScore>& ts, double deg, double m) {
   for (const auto& t : ts) {
     if (t.threshold.deg == deg && t.threshold.m == m) return t.score_percent;
   }
-  return kNaN;
+  return core::kNaN;
 }
 
 json curve_json(const std::vector<std::pair<double, double>>& c) {
@@ -197,9 +197,9 @@ const std::vector<ReferencePoseRow>& showme_reference_pose_rows() {
 
 const std::vector<ReferenceReconRow>& showme_reference_recon_rows() {
   static const std::vector<ReferenceReconRow> rows = {
-      {"GT poses + HHOR", kNaN, kNaN, 82.3},
-      {"COLMAP + HHOR", kNaN, kNaN, 41.3},
-      {"SHOWMe + HHOR", kNaN, kNaN, 55.6},
+      {"GT poses + HHOR", core::kNaN, core::kNaN, 82.3},
+      {"COLMAP + HHOR", core::kNaN, core::kNaN, 41.3},
+      {"SHOWMe + HHOR", core::kNaN, core::kNaN, 55.6},
       {"HOSt3R + HHOR", 0.58, 0.59, 56.4},
   };
   return rows;
@@ -467,7 +467,7 @@ std::string per_frame_plot(const std::string& id, const SequencePoseResult& s) {
   for (size_t i = 0; i < s.recovered_ids.size(); ++i) {
     // Break the lines across missing frames.
     if (i > 0 && s.recovered_ids[i] != s.recovered_ids[i - 1] + 1) {
-      for (auto* ser : {&rre, &ate, &are}) ser->x.push_back(kNaN), ser->y.push_back(kNaN);
+      for (auto* ser : {&rre, &ate, &are}) ser->x.push_back(core::kNaN), ser->y.push_back(core::kNaN);
     }
     rre.x.push_back(static_cast<double>(s.recovered_ids[i]));
     rre.y.push_back(s.frame_rre_mean_deg[i]);

@@ -12,17 +12,17 @@
 namespace host3r::infer {
 namespace {
 
-struct Problem {
+struct TranslationProblem {
   std::vector<core::Rigid3d> world_from_cam;  // [0] = identity
   std::vector<Eigen::Matrix3d> rotations;
   std::vector<TranslationEdge> edges;
   std::vector<char> outlier;
 };
 
-Problem make_problem(int n, const std::vector<std::pair<int, int>>& pairs, double noise, double outliers,
+TranslationProblem make_translation_problem(int n, const std::vector<std::pair<int, int>>& pairs, double noise, double outliers,
                      uint64_t seed, bool random_scale = false) {
   core::Rng rng(seed);
-  Problem p;
+  TranslationProblem p;
   for (int i = 0; i < n; ++i) {
     core::Rigid3d t(core::so3::random_rotation(rng), Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()));
     p.world_from_cam.push_back(t);
@@ -47,13 +47,13 @@ Problem make_problem(int n, const std::vector<std::pair<int, int>>& pairs, doubl
 }
 
 // Makes edge k the (exact, heaviest) reference of the per-edge scale mode.
-void make_reference(Problem& p, int k) {
+void make_reference(TranslationProblem& p, int k) {
   const core::Rigid3d ref = p.world_from_cam[p.edges[k].i].inverse() * p.world_from_cam[p.edges[k].j];
   p.edges[k].translation = ref.translation;
   p.edges[k].weight = 2.0;
 }
 
-double max_center_error(const TranslationAveragingResult& r, const Problem& p) {
+double max_center_error(const TranslationAveragingResult& r, const TranslationProblem& p) {
   double m = 0.0;
   for (size_t i = 0; i < p.world_from_cam.size(); ++i)
     m = std::max(m, (r.centers[i] - p.world_from_cam[i].translation).norm());
@@ -62,7 +62,7 @@ double max_center_error(const TranslationAveragingResult& r, const Problem& p) {
 
 TEST(TranslationAveraging, WithoutNoise) {
   const int n = 25;
-  const Problem p = make_problem(n, select_pairs(n, PairSelection::kWindow, 3), 0.0, 0.0, 1);
+  const TranslationProblem p = make_translation_problem(n, select_pairs(n, PairSelection::kWindow, 3), 0.0, 0.0, 1);
   const TranslationAveragingResult r = average_translations(n, p.rotations, p.edges);
   ASSERT_TRUE(r.ok) << r.failure;
   EXPECT_LT(max_center_error(r, p), 1e-9);
@@ -74,7 +74,7 @@ TEST(TranslationAveraging, PerEdgeScaleWithoutNoise) {
   // Every edge has an unknown scale except the reference (heaviest) one, which fixes the
   // global scale: positions and scales are recovered exactly.
   const int n = 12;
-  Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 0.0, 0.0, 2, true);
+  TranslationProblem p = make_translation_problem(n, select_pairs(n, PairSelection::kComplete), 0.0, 0.0, 2, true);
   make_reference(p, 5);
   TranslationAveragingOptions o;
   o.scale = TranslationScale::kPerEdge;
@@ -88,7 +88,7 @@ TEST(TranslationAveraging, PerEdgeScaleWithoutNoise) {
 TEST(TranslationAveraging, PerEdgeScaleNeedsParallelRigidity) {
   // A chain has one free scale per edge: not rigid, reported rather than returned.
   const int n = 5;
-  const Problem p = make_problem(n, select_pairs(n, PairSelection::kWindow, 1), 0.0, 0.0, 3);
+  const TranslationProblem p = make_translation_problem(n, select_pairs(n, PairSelection::kWindow, 1), 0.0, 0.0, 3);
   TranslationAveragingOptions o;
   o.scale = TranslationScale::kPerEdge;
   const TranslationAveragingResult r = average_translations(n, p.rotations, p.edges, o);
@@ -100,7 +100,7 @@ TEST(TranslationAveraging, WithNoiseAndOutliers) {
   // Complete graph of 20, 1% noise, 30% of the edges with a random direction. Stated tolerance:
   // every centre within 2% of the scene size with Geman-McClure IRLS.
   const int n = 20;
-  const Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 0.01, 0.3, 4);
+  const TranslationProblem p = make_translation_problem(n, select_pairs(n, PairSelection::kComplete), 0.01, 0.3, 4);
   double size = 0.0;
   for (const auto& a : p.world_from_cam)
     for (const auto& b : p.world_from_cam) size = std::max(size, (a.translation - b.translation).norm());
@@ -119,7 +119,7 @@ TEST(TranslationAveraging, PerEdgeScaleWithNoise) {
   // (set by the reference edge's own noise). Per-edge scale together with corrupted edges is
   // not claimed: the projected residuals let a corrupted direction pull the solution in.
   const int n = 20;
-  Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 0.01, 0.0, 4, true);
+  TranslationProblem p = make_translation_problem(n, select_pairs(n, PairSelection::kComplete), 0.01, 0.0, 4, true);
   make_reference(p, 0);
   double size = 0.0;
   for (const auto& a : p.world_from_cam)
@@ -144,7 +144,7 @@ TEST(TranslationAveraging, PerEdgeScaleWithNoise) {
 TEST(TranslationAveraging, DeterministicSeed) {
   const int n = 10;
   auto run = [&] {
-    const Problem p = make_problem(n, select_pairs(n, PairSelection::kComplete), 0.02, 0.2, 5);
+    const TranslationProblem p = make_translation_problem(n, select_pairs(n, PairSelection::kComplete), 0.02, 0.2, 5);
     TranslationAveragingOptions o;
     o.robust = RobustKernel::kHuber;
     return average_translations(n, p.rotations, p.edges, o).centers;
