@@ -5,22 +5,34 @@
 # limit (a reader that asks for more than that from a small file is a finding). Findings
 # (crash-*, leak-*, oom-*, timeout-*) land in OUT/<target>/; add each, once understood and fixed,
 # to corpus/<target> so the replay tests (ctest -L fuzz) keep it fixed. Prints one row per
-# target: runs, seconds, coverage, findings.
-#   tests/fuzz/run.sh [--seconds S] [--targets "a b ..."] [--out DIR]
+# target: runs, seconds, coverage, findings; exits 1 on any finding.
+#   tests/fuzz/run.sh [--seconds S] [--targets "a b ..."] [--out DIR] [--jobs J] [--seed N] [--no-fork]
+# --jobs runs J targets at once (default 1); --seed fixes libFuzzer's seed (default 0: random),
+# so a run is a time-bounded prefix of one input sequence; --no-fork stops each target at its
+# first finding instead of going on in fork mode (what scripts/test uses in CI).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 seconds=60
 out=build/fuzz/runs
 targets=""
+jobs=1
+seed=0
+fork=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds=$2; shift 2 ;;
     --targets) targets=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    --jobs) jobs=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --no-fork) fork=0; shift ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "run.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
+[[ "$seconds" =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: --seconds must be a positive integer, got '$seconds'" >&2; exit 2; }
+[[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: --jobs must be a positive integer, got '$jobs'" >&2; exit 2; }
+[[ "$seed" =~ ^[0-9]+$ ]] || { echo "run.sh: --seed must be an integer >= 0, got '$seed'" >&2; exit 2; }
 command -v clang++ >/dev/null || { echo "run.sh: clang++ missing (scripts/setup installs clang from scripts/deps)" >&2; exit 1; }
 cmake --preset fuzz >/dev/null
 [ -n "$targets" ] || targets=$(sed -n 's/^set(HOST3R_FUZZ_TARGETS \(.*\))$/\1/p' tests/fuzz/CMakeLists.txt)
@@ -29,30 +41,53 @@ export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=0 UBSAN_OPTIONS=pri
 export LSAN_OPTIONS=suppressions=$PWD/tests/fuzz/lsan.supp:print_suppressions=0
 # The HDF5 metadata probe's bound (core/io/hdf5.cpp): 1 s instead of 10, or hang inputs eat the time.
 export HOST3R_HDF5_PROBE_SECONDS=1
-found=0
 root=$PWD
-echo "| target | runs | seconds | coverage (edges) | corpus in / out | findings |"
-echo "|---|---|---|---|---|---|"
-for t in $targets; do
+mode=(-fork=1 -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1)
+[ "$fork" = 1 ] || mode=()
+# One target: fuzz it, then write its table row and finding count to $dir/row.txt.
+fuzz_one() {
+  local t=$1 dir rc last runs cov findings
   dir=$(realpath -m "$out/$t")
   rm -rf "$dir" && mkdir -p "$dir/corpus"
-  cp tests/fuzz/corpus/"$t"/* "$dir/corpus/"
+  cp "$root"/tests/fuzz/corpus/"$t"/* "$dir/corpus/"
   set +e
   # Fork mode: a finding is saved and fuzzing goes on for the whole time (each job a child).
-  (cd "$dir" && "$root/build/fuzz/tests/fuzz/fuzz_$t" corpus -fork=1 -ignore_crashes=1 -ignore_ooms=1 \
-    -ignore_timeouts=1 -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=20 \
+  (cd "$dir" && "$root/build/fuzz/tests/fuzz/fuzz_$t" corpus "${mode[@]}" -seed="$seed" \
+    -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=20 \
     -max_len=65536 -artifact_prefix="$dir/" >log.txt 2>&1)
+  rc=$?
   set -e
   last=$(grep -a '^#[0-9]*: cov:' "$dir/log.txt" | tail -1 || true)
-  runs=$(echo "$last" | sed -n 's/^#\([0-9]*\):.*/\1/p')
+  [ -n "$last" ] || last=$(grep -a '^#[0-9]*[[:space:]]' "$dir/log.txt" | tail -1 || true)
+  runs=$(echo "$last" | sed -n 's/^#\([0-9]*\).*/\1/p')
   cov=$(echo "$last" | sed -n 's/.* cov: \([0-9]*\).*/\1/p')
-  # The fork-mode parent's counters (oom/timeout/crash) are the findings; each one's input is an
-  # artifact in $dir.
-  findings=$(echo "$last" | sed -n 's|.*oom/timeout/crash: \([0-9]*\)/\([0-9]*\)/\([0-9]*\).*|\1 \2 \3|p' |
-             awk '{print $1 + $2 + $3}')
+  if [ "$fork" = 1 ]; then
+    # The fork-mode parent's counters (oom/timeout/crash) are the findings; each one's input is
+    # an artifact in $dir.
+    findings=$(echo "$last" | sed -n 's|.*oom/timeout/crash: \([0-9]*\)/\([0-9]*\)/\([0-9]*\).*|\1 \2 \3|p' |
+               awk '{print $1 + $2 + $3}')
+  else
+    # Without fork a finding ends the run with a non-zero exit and one artifact.
+    findings=$([ "$rc" = 0 ] && echo 0 || echo 1)
+  fi
   findings=${findings:-0}
-  found=$((found + findings))
-  echo "| $t | $runs | $seconds | ${cov:-?} | $(ls tests/fuzz/corpus/"$t" | wc -l) / $(ls "$dir/corpus" | wc -l) | $findings |"
+  echo "$findings | $t | ${runs:-?} | $seconds | ${cov:-?} | $(ls "$root"/tests/fuzz/corpus/"$t" | wc -l) / $(ls "$dir/corpus" | wc -l) | $findings |" >"$dir/row.txt"
+}
+echo "| target | runs | seconds | coverage (edges) | corpus in / out | findings |"
+echo "|---|---|---|---|---|---|"
+running=0
+for t in $targets; do
+  if [ "$running" -ge "$jobs" ]; then wait -n || true; running=$((running - 1)); fi
+  fuzz_one "$t" &
+  running=$((running + 1))
+done
+wait
+found=0
+for t in $targets; do
+  row=$(cat "$(realpath -m "$out/$t")/row.txt")
+  found=$((found + ${row%% *}))
+  echo "|${row#* |}"
+  [ "${row%% *}" = 0 ] || echo "  $t: see $(realpath -m "$out/$t")/log.txt" >&2
 done
 echo
 echo "$found finding(s); logs and artifacts in $out"
