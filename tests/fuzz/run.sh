@@ -87,7 +87,11 @@ for t in $targets; do
   row=$(cat "$(realpath -m "$out/$t")/row.txt")
   found=$((found + ${row%% *}))
   echo "|${row#* |}"
-  [ "${row%% *}" = 0 ] || echo "  $t: see $(realpath -m "$out/$t")/log.txt" >&2
+  if [ "${row%% *}" != 0 ]; then
+    # The report's end (sanitizer or libFuzzer summary, the artifact's name) where CI shows it.
+    echo "  $t: finding; the end of $(realpath -m "$out/$t")/log.txt:" >&2
+    grep -av '^#[0-9]' "$(realpath -m "$out/$t")/log.txt" | tail -n 40 | sed 's/^/    /' >&2
+  fi
 done
 echo
 echo "$found finding(s); logs and artifacts in $out"
