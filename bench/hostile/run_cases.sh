@@ -72,13 +72,16 @@ if [ -f "$f/overflow.h5" ]; then
   case_ h5-2^68-elements "$f/overflow.h5" inspect --stats "$f/overflow.h5"
   case_ h5-2GB-unallocated "$f/unallocated.h5" inspect --stats "$f/unallocated.h5"
 fi
-# Inputs the fuzz targets found (tests/fuzz/corpus): assimp's OFF reader and libhdf5's global heap.
+# Inputs the fuzz targets found (tests/fuzz/corpus): assimp's OFF reader, libhdf5's global heap,
+# OpenEXR's header attributes.
 tail -c +2 tests/fuzz/corpus/mesh/off_index_crash >"$f/index.off"
+cp tests/fuzz/corpus/exr/attribute_size_1_9e9 "$f/big_attribute.exr"
 cp tests/fuzz/corpus/hdf5/global_heap_crash_1 "$f/heap_crash.h5"
 cp tests/fuzz/corpus/hdf5/global_heap_hang "$f/heap_hang.h5"
 case_ off-index-past-vertices "$f/index.off" inspect "$f/index.off"
 case_ h5-global-heap-crash "$f/heap_crash.h5" inspect "$f/heap_crash.h5"
 case_ h5-global-heap-hang "$f/heap_hang.h5" inspect "$f/heap_hang.h5"
+case_ exr-1.9GB-attribute "$f/big_attribute.exr" inspect "$f/big_attribute.exr"
 echo
 echo "$failed case(s) not ended as they must; logs in $out"
 [ "$failed" = 0 ]
