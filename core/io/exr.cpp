@@ -110,7 +110,8 @@ void check_exr_header_sizes(const fs::path& path) {
         auto u32 = [&](size_t i) { return uint32_t(v[i]) | uint32_t(v[i + 1]) << 8 | uint32_t(v[i + 2]) << 16 | uint32_t(v[i + 3]) << 24; };
         if (type == "preview") {
           const uint64_t pixels = size >= 8 ? uint64_t(u32(0)) * u32(4) : 0;
-          if (size < 8 || 4 * pixels != uint64_t(size) - 8) {
+          // Compared as a count (4 bytes per pixel): 4 * pixels could wrap around 64 bits.
+          if (size < 8 || (size - 8) % 4 != 0 || pixels != uint64_t(size - 8) / 4) {
             throw_input_error("{}: EXR preview attribute '{}' states {} pixels in {} bytes", path.string(), name,
                               pixels, size);
           }
