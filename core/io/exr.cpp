@@ -49,6 +49,11 @@ void require_file(const fs::path& path) {
   if (!fs::exists(path)) throw_input_error("{}: EXR file does not exist", path.string());
 }
 
+// The little-endian 32-bit value at p (EXR stores every integer so).
+uint32_t le32(const unsigned char* p) {
+  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+}
+
 // OpenEXR sizes each header attribute's buffer by the size the file states before it reads the
 // value (a 456-byte file stating a 1.9 GB string attribute had it allocate 1.9 GB), so every
 // attribute of every part's header is checked against the bytes the file has after it first.
@@ -62,7 +67,7 @@ void check_exr_header_sizes(const fs::path& path) {
   std::array<unsigned char, 8> start{};
   if (!in.read(reinterpret_cast<char*>(start.data()), 8)) return;
   if (start[0] != 0x76 || start[1] != 0x2f || start[2] != 0x31 || start[3] != 0x01) return;
-  const uint32_t flags = uint32_t(start[5]) << 8 | uint32_t(start[6]) << 16 | uint32_t(start[7]) << 24;
+  const uint32_t flags = le32(start.data() + 4);
   const bool long_names = flags & 0x400, multipart = flags & 0x1000;
   const size_t max_name = long_names ? 255 : 31;
   uint64_t offset = 8;
@@ -95,7 +100,7 @@ void check_exr_header_sizes(const fs::path& path) {
         throw_input_error("{}: EXR header ends inside attribute '{}'", path.string(), name);
       }
       offset += 4;
-      const int32_t size = int32_t(uint32_t(b[0]) | uint32_t(b[1]) << 8 | uint32_t(b[2]) << 16 | uint32_t(b[3]) << 24);
+      const int32_t size = int32_t(le32(b.data()));
       if (size < 0 || uint64_t(size) > file_size - offset) {
         throw_input_error("{}: EXR header attribute '{}' ({}) states {} bytes, but the file has {} after it",
                           path.string(), name, type, size, file_size - offset);
@@ -107,7 +112,7 @@ void check_exr_header_sizes(const fs::path& path) {
         if (!in.read(reinterpret_cast<char*>(v.data()), size)) {
           throw_input_error("{}: EXR header ends inside attribute '{}'", path.string(), name);
         }
-        auto u32 = [&](size_t i) { return uint32_t(v[i]) | uint32_t(v[i + 1]) << 8 | uint32_t(v[i + 2]) << 16 | uint32_t(v[i + 3]) << 24; };
+        auto u32 = [&](size_t i) { return le32(v.data() + i); };
         if (type == "preview") {
           const uint64_t pixels = size >= 8 ? uint64_t(u32(0)) * u32(4) : 0;
           // Compared as a count (4 bytes per pixel): 4 * pixels could wrap around 64 bits.
