@@ -100,6 +100,10 @@ void MvAppearanceOptions::check() const {
     core::throw_input_error("procedural_probability must be in [0, 1], got {}", procedural_probability);
   check_range(skin_tone, "skin_tone", 0, 1);
   check_range(specular, "specular", 0, 1);
+  if (texture_style != "category") parse_texture_style(texture_style);
+  if (texture_size < 16 || texture_size > 4096)
+    core::throw_input_error("texture_size must be in [16, 4096] texels, got {}", texture_size);
+  if (!(skin_detail >= 0 && skin_detail <= 0.5)) core::throw_input_error("skin_detail must be in [0, 0.5], got {}", skin_detail);
 }
 
 void MvOccluderOptions::check() const {
@@ -229,6 +233,8 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
     ObjectOptions oo;
     oo.min_size = o.objects.size_m.first;
     oo.max_size = o.objects.size_m.second;
+    oo.texture_size = o.appearance.texture_size;
+    if (o.appearance.texture_style != "category") oo.texture_style = parse_texture_style(o.appearance.texture_style);
     s.object = make_object(ObjectCategory(c), object_rng, oo);
     s.category = std::string(category_name(ObjectCategory(c)));
     s.object_name = s.object.name;
@@ -277,6 +283,17 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
     s.object_material.procedural_scale = float(look.uniform(0.005, 0.03));
   }
   s.hand_material.specular = float(look.uniform(0.0, 0.1));
+  if (o.appearance.skin_detail > 0) {
+    // Its own stream, so scenes without skin detail draw exactly what they always drew.
+    core::Rng skin = rng.substream(6);
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (const auto& c : s.hand.colors) mean += c;
+    if (!s.hand.colors.empty()) mean /= float(s.hand.colors.size());
+    const double depth = o.appearance.skin_detail * skin.uniform(0.6, 1.0);
+    s.hand_material.procedural = render::Material::Procedural::kNoise;
+    s.hand_material.albedo2 = (mean.array() * Eigen::Array3f(float(1 - depth), float(1 - 1.2 * depth), float(1 - 1.3 * depth))).matrix();
+    s.hand_material.procedural_scale = float(skin.uniform(0.002, 0.004));
+  }
 
   core::Rng pose_rng = rng.substream(4);
   s.world_from_object = core::Rigid3d(core::so3::random_rotation(pose_rng), Eigen::Vector3d::Zero()).matrix();

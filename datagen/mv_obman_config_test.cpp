@@ -41,6 +41,22 @@ TEST(MvObmanConfig, InvalidRangesAreErrors) {
   EXPECT_THROW(core::parse_config<MvObmanOptions>("storage:\n  deflate_level: 12\n", "x"), core::InputError);
   EXPECT_THROW(core::parse_config<MvObmanOptions>("hand_shape:\n  scale: [1.2, 0.8]\n", "x"), core::InputError);
   EXPECT_THROW(core::parse_config<MvObmanOptions>("hand_shape:\n  mano_beta_std: -1\n", "x"), core::InputError);
+  EXPECT_THROW(core::parse_config<MvObmanOptions>("appearance:\n  texture_size: 8\n", "x"), core::InputError);
+  EXPECT_THROW(core::parse_config<MvObmanOptions>("appearance:\n  skin_detail: 0.9\n", "x"), core::InputError);
+  try {
+    core::parse_config<MvObmanOptions>("appearance:\n  texture_style: plaid\n", "x");
+    FAIL() << "no error";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'plaid'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("product"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MvObmanConfig, ShowmeSequenceConfigLoads) {
+  const auto o = core::load_config<MvObmanOptions>(source_file("configs/demo/sequence_showme.yaml"));
+  EXPECT_EQ(o.sequence.resolution, (std::array<int, 2>{1280, 720}));
+  EXPECT_EQ(o.appearance.texture_style, "product");
+  EXPECT_GT(o.appearance.skin_detail, 0);
 }
 
 TEST(MvObmanConfig, ShardSpec) {

@@ -68,6 +68,13 @@ struct MvAppearanceOptions {
   double procedural_probability = 0.3;  // object gets an extra procedural checker/noise layer
   std::pair<double, double> skin_tone = {0.0, 1.0};
   std::pair<double, double> specular = {0.0, 0.3};
+  // Procedural objects' textures: "category" (each category's own styles) or one style of
+  // datagen/objects.h for every object ("product": printed packaging); ignored for user meshes.
+  std::string texture_style = "category";
+  int texture_size = 256;  // procedural texture side, texels (1024 suits 1280x720 renders)
+  // Skin texture on the hand and forearm: value noise of 2-4 mm blobs that darkens the skin
+  // colour by up to this fraction (0 = the vertex colours alone).
+  double skin_detail = 0.0;
   template <typename V>
   void visit(V& v) {
     v("ambient", ambient, "SH ambient irradiance range");
@@ -78,6 +85,9 @@ struct MvAppearanceOptions {
     v("procedural_probability", procedural_probability, "probability of a procedural object texture layer");
     v("skin_tone", skin_tone, "hand skin tone range (0 light .. 1 dark)");
     v("specular", specular, "object specular coefficient range");
+    v("texture_style", texture_style, "procedural object textures: 'category' or one style (solid, stripes, checker, noise, label, product)");
+    v("texture_size", texture_size, "procedural object texture side, texels");
+    v("skin_detail", skin_detail, "skin texture on the hand: darkening amplitude of 2-4 mm noise (0 = none)");
   }
   void check() const;
 };

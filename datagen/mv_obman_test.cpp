@@ -161,6 +161,38 @@ TEST(MvObman, SampleSpecTwiceGivesTheSameScene) {
   }
 }
 
+// The SHOWMe-like appearance keys (product textures, skin detail) change how a scene looks,
+// never what it is: same object geometry, grasp, hand and world pose as the defaults.
+TEST(MvObman, ProductTexturesAndSkinDetailKeepTheScene) {
+  const MvObmanOptions plain = small_options();
+  MvObmanOptions showme = plain;
+  showme.appearance.texture_style = "product";
+  showme.appearance.texture_size = 128;
+  showme.appearance.skin_detail = 0.25;
+  const MvSceneGenerator a(plain), b(showme);
+  for (uint64_t i = 0; i < 3; ++i) {
+    const MvSceneSpec s = a.sample_spec(i, 0), t = b.sample_spec(i, 0);
+    EXPECT_EQ(s.object.vertices, t.object.vertices) << "scene " << i;
+    EXPECT_EQ(s.grasp.pose, t.grasp.pose) << "scene " << i;
+    EXPECT_EQ(s.world_from_object, t.world_from_object) << "scene " << i;
+    EXPECT_EQ(s.hand.vertices, t.hand.vertices) << "scene " << i;
+    EXPECT_EQ(t.object.texture.width, 128);
+    EXPECT_NE(s.object.texture.rgb, t.object.texture.rgb) << "scene " << i;
+    EXPECT_EQ(s.hand_material.procedural, render::Material::Procedural::kNone);
+    EXPECT_EQ(t.hand_material.procedural, render::Material::Procedural::kNoise);
+    // The skin pattern darkens the skin (never a foreign colour) at a 2-4 mm feature size.
+    EXPECT_GE(t.hand_material.procedural_scale, 0.002f);
+    EXPECT_LE(t.hand_material.procedural_scale, 0.004f);
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (const auto& c : t.hand.colors) mean += c;
+    mean /= float(t.hand.colors.size());
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LT(t.hand_material.albedo2[k], mean[k]);
+      EXPECT_GT(t.hand_material.albedo2[k], 0.5f * mean[k]);
+    }
+  }
+}
+
 // The hand shape is drawn per scene within the configured ranges, the grasp is synthesised
 // with it (its contacts and penetration are those of the shaped hand), and the rendered mesh
 // is the shaped hand.

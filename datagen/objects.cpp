@@ -260,6 +260,164 @@ void put(core::TextureImage& t, int x, int y, const Vector3d& c) {
   for (int k = 0; k < 3; ++k) t.rgb[o + k] = static_cast<uint8_t>(std::clamp(std::lround(255.0 * c[k]), 0L, 255L));
 }
 
+Vector3d texel(const core::TextureImage& t, int x, int y) {
+  const size_t o = (static_cast<size_t>(y) * t.width + x) * 3;
+  return {t.rgb[o] / 255.0, t.rgb[o + 1] / 255.0, t.rgb[o + 2] / 255.0};
+}
+
+// Axis-aligned fill, x wrapping around the u seam (labels go round), y clipped.
+void fill_rect(core::TextureImage& t, int x0, int y0, int x1, int y1, const Vector3d& c) {
+  for (int y = std::max(y0, 0); y < std::min(y1, t.height); ++y)
+    for (int x = x0; x < x1; ++x) put(t, ((x % t.width) + t.width) % t.width, y, c);
+}
+
+// A product's printed surface: a substrate (plastic, paper or wood grain) under a label band
+// carrying panels of printed matter - logos, title and body text in a random glyph set,
+// barcodes, ruled tables - so that every side of the object looks different and carries
+// corners at several scales, as real packaging does.
+core::TextureImage make_product_texture(core::Rng& rng, int size) {
+  core::TextureImage t;
+  t.width = t.height = size;
+  t.rgb.assign(static_cast<size_t>(size) * size * 3, 0);
+  const int substrate = static_cast<int>(rng.uniform_int(0, 2));  // 0 plastic, 1 paper, 2 wood
+  const Vector3d base = substrate == 2 ? hsv(rng.uniform(0.05, 0.11), rng.uniform(0.45, 0.75), rng.uniform(0.35, 0.8))
+                                       : random_color(rng);
+  const Vector3d base_dark = base * rng.uniform(0.55, 0.8);
+  const uint64_t seed = rng.next_u64();
+  const ValueNoise coarse(8, seed), fine(64, seed + 1), warp(4, seed + 2), pores(128, seed + 3);
+  const double rings = rng.uniform(10, 30);
+  for (int y = 0; y < size; ++y) {
+    const double v = 1.0 - (y + 0.5) / size;
+    for (int x = 0; x < size; ++x) {
+      const double u = (x + 0.5) / size;
+      const double f = fine(u * 64, v * 64);
+      Vector3d c;
+      if (substrate == 0) {
+        c = base * (0.92 + 0.06 * coarse(u * 8, v * 8) + 0.04 * f);
+      } else if (substrate == 1) {
+        c = base * (0.84 + 0.1 * f + 0.06 * pores(u * 128, v * 128));
+      } else {
+        const double r = v * rings + 1.5 * warp(u * 4, v * 4) + 0.15 * f;
+        const double band = 0.5 + 0.5 * std::cos(2 * std::numbers::pi * r);
+        c = (base + (base_dark - base) * std::pow(band, 3.0)) * (0.9 + 0.1 * pores(u * 128, v * 128));
+      }
+      put(t, x, y, c);
+    }
+  }
+
+  // Label band (rows y0..y1), light or dark, ruled at its edges in an accent colour.
+  const int y0 = static_cast<int>(size * rng.uniform(0.12, 0.3)), y1 = static_cast<int>(size * rng.uniform(0.7, 0.88));
+  const bool dark = rng.bernoulli(0.35);
+  const Vector3d paper = dark ? hsv(rng.uniform(), rng.uniform(0.3, 0.9), rng.uniform(0.1, 0.3))
+                              : hsv(rng.uniform(), rng.uniform(0.0, 0.25), rng.uniform(0.8, 0.97));
+  const Vector3d ink = dark ? hsv(rng.uniform(), rng.uniform(0.0, 0.2), rng.uniform(0.85, 1.0))
+                            : hsv(rng.uniform(), rng.uniform(0.3, 1.0), rng.uniform(0.05, 0.3));
+  const Vector3d accent = hsv(rng.uniform(), rng.uniform(0.6, 1.0), rng.uniform(0.55, 0.95));
+  const Vector3d accent2 = hsv(rng.uniform(), rng.uniform(0.6, 1.0), rng.uniform(0.55, 0.95));
+  fill_rect(t, 0, y0, size, y1, paper);
+  const int rule = std::max(1, size / 128);
+  fill_rect(t, 0, y0, size, y0 + rule, accent);
+  fill_rect(t, 0, y1 - rule, size, y1, accent);
+
+  // Glyphs: 5 x 7 bit patterns of a random "font" (40 glyphs), drawn at `bit` texels per bit.
+  std::array<uint64_t, 40> font{};
+  for (auto& g : font) {
+    g = rng.next_u64();
+    g |= 1ull << rng.uniform_int(0, 34);  // never an empty glyph
+  }
+  const auto glyph = [&](int x0, int ytop, int bit, int id, const Vector3d& c) {
+    for (int gy = 0; gy < 7; ++gy)
+      for (int gx = 0; gx < 5; ++gx)
+        if ((font[static_cast<size_t>(id)] >> (gy * 5 + gx)) & 1u)
+          fill_rect(t, x0 + gx * bit, ytop + gy * bit, x0 + (gx + 1) * bit, ytop + (gy + 1) * bit, c);
+  };
+  // One line of words from x0 to x1 at row ytop; returns nothing, clips at x1.
+  const auto text_line = [&](int x0, int x1, int ytop, int bit, const Vector3d& c) {
+    int x = x0;
+    while (true) {
+      const int letters = static_cast<int>(rng.uniform_int(2, 8));
+      if (x + letters * 6 * bit > x1) break;
+      for (int k = 0; k < letters; ++k, x += 6 * bit) glyph(x, ytop, bit, static_cast<int>(rng.uniform_int(0, 39)), c);
+      x += 4 * bit;
+    }
+  };
+
+  const int panels = static_cast<int>(rng.uniform_int(2, 4));
+  const int panel_w = size / panels, band_h = y1 - y0;
+  const int body_bit = std::max(1, size / 340), title_bit = std::max(2, size / 160);
+  for (int p = 0; p < panels; ++p) {
+    const int px0 = p * panel_w + panel_w / 16, px1 = (p + 1) * panel_w - panel_w / 16;
+    int y = y0 + band_h / 12;
+    // Logo: a disk or ring with an inner mark, left of the title.
+    const int r = std::max(3, static_cast<int>(std::min(band_h * 0.12, panel_w * 0.12)));
+    const int cx = px0 + r, cy = y + r;
+    const bool ring = rng.bernoulli(0.5);
+    const int sides = static_cast<int>(rng.uniform_int(3, 6));
+    const double spin = rng.uniform(0, 2 * std::numbers::pi);
+    for (int yy = cy - r; yy <= cy + r; ++yy)
+      for (int xx = cx - r; xx <= cx + r; ++xx) {
+        if (yy < 0 || yy >= size) continue;
+        const double dx = xx - cx, dy = yy - cy, d = std::hypot(dx, dy);
+        const bool in_logo = d <= r && !(ring && d < 0.72 * r);
+        // Inner mark: a regular polygon inside the ring / over the disk.
+        const double a = std::atan2(dy, dx) - spin;
+        const double sector = 2 * std::numbers::pi / sides;
+        const double apothem = 0.55 * r * std::cos(sector / 2) /
+                               std::cos(std::fmod(std::fmod(a, sector) + sector, sector) - sector / 2);
+        const bool in_mark = d <= apothem;
+        if (in_mark) fill_rect(t, xx, yy, xx + 1, yy + 1, ring ? accent2 : paper);
+        else if (in_logo) fill_rect(t, xx, yy, xx + 1, yy + 1, accent);
+      }
+    text_line(cx + 2 * r, px1, cy - 4 * title_bit, title_bit, p % 2 ? accent2 : ink);
+    y += 2 * r + band_h / 16;
+    // Body text.
+    const int lines = static_cast<int>(rng.uniform_int(3, 7));
+    for (int l = 0; l < lines && y + 9 * body_bit < y1 - band_h / 4; ++l, y += 10 * body_bit)
+      text_line(px0, px1 - static_cast<int>(rng.uniform(0, 0.4) * (px1 - px0)), y, body_bit, ink);
+    y += 3 * body_bit;
+    const int kind = static_cast<int>(rng.uniform_int(0, 2));
+    if (kind == 0) {
+      // Barcode: bars of 1-4 units, digits below.
+      const int unit = std::max(1, body_bit), h = std::max(4, (y1 - y) / 3);
+      int x = px0;
+      const int xend = px0 + (px1 - px0) / 2;
+      for (bool bar = true; x < xend; bar = !bar) {
+        const int w = unit * static_cast<int>(rng.uniform_int(1, 4));
+        if (bar) fill_rect(t, x, y, x + w, y + h, ink);
+        x += w;
+      }
+      text_line(px0, xend, y + h + 2 * body_bit, body_bit, ink);
+      y += h + 12 * body_bit;
+    } else if (kind == 1) {
+      // Ruled table: rows of short text between lines.
+      const int row_h = 10 * body_bit;
+      const int rows = static_cast<int>(rng.uniform_int(3, 6));
+      for (int k = 0; k < rows && y + row_h < y1 - rule * 2; ++k, y += row_h) {
+        const int yy = y;
+        fill_rect(t, px0, yy, px1, yy + std::max(1, body_bit / 2), ink);
+        text_line(px0 + body_bit, (px0 + px1) / 2, yy + 2 * body_bit, body_bit, ink);
+        text_line((px0 + px1) / 2 + 4 * body_bit, px1, yy + 2 * body_bit, body_bit, ink);
+      }
+    } else {
+      // A coloured badge with one word in it.
+      const int bw = (px1 - px0) / 3, bh = 12 * title_bit / 2;
+      fill_rect(t, px1 - bw, y, px1, y + bh, accent2);
+      text_line(px1 - bw + title_bit, px1 - title_bit, y + (bh - 7 * body_bit) / 2, body_bit, paper);
+      y += bh + 4 * body_bit;
+    }
+    // The rest of the panel: more body text.
+    for (; y + 9 * body_bit < y1 - 2 * rule; y += 10 * body_bit)
+      text_line(px0, px1 - static_cast<int>(rng.uniform(0, 0.3) * (px1 - px0)), y, body_bit, ink);
+  }
+  // Small print on the substrate above and below the band (lot numbers, embossing).
+  const Vector3d emboss = texel(t, 0, 0) * 0.6;
+  for (int x0 = 0; x0 < size; x0 += size / 3) {
+    text_line(x0 + size / 24, x0 + size / 6, y0 / 2, body_bit, emboss);
+    text_line(x0 + size / 12, x0 + size / 4, (y1 + size) / 2, body_bit, emboss);
+  }
+  return t;
+}
+
 double sample_size(core::Rng& rng, double lo, double hi, const ObjectOptions& o) {
   double a = std::max(lo, o.min_size), b = std::min(hi, o.max_size);
   if (a > b) a = b = std::clamp(0.5 * (lo + hi), o.min_size, o.max_size);
@@ -278,12 +436,12 @@ std::vector<Vector2d> rounded_rectangle(double length, double width, double radi
   return out;
 }
 
-void finish(core::TriangleMesh& mesh, const char* category, core::Rng& rng, TextureStyle style, int texture_size) {
+void finish(core::TriangleMesh& mesh, const char* category, core::Rng& rng, TextureStyle style, const ObjectOptions& o) {
   const core::Aabb3f box = core::bounds(mesh);
   const Eigen::Vector3f c = box.center();
   for (auto& v : mesh.vertices) v -= c;
   core::compute_vertex_normals(mesh);
-  mesh.texture = make_texture(style, rng, texture_size);
+  mesh.texture = make_texture(o.texture_style.value_or(style), rng, o.texture_size);
   mesh.name = fmt::format("procedural/{}", category);
 }
 
@@ -303,8 +461,16 @@ ObjectCategory parse_category(std::string_view name) {
                           fmt::join(kObjectCategoryNames, ", "));
 }
 
+TextureStyle parse_texture_style(std::string_view name) {
+  static constexpr std::array<std::string_view, 6> kNames = {"solid", "stripes", "checker", "noise", "label", "product"};
+  for (size_t i = 0; i < kNames.size(); ++i)
+    if (kNames[i] == name) return static_cast<TextureStyle>(i);
+  core::throw_input_error("unknown texture style '{}' (expected one of: {})", name, fmt::join(kNames, ", "));
+}
+
 core::TextureImage make_texture(TextureStyle style, core::Rng& rng, int size) {
   HOST3R_CHECK(size >= 4);
+  if (style == TextureStyle::kProduct) return make_product_texture(rng, size);
   core::TextureImage t;
   t.width = t.height = size;
   t.rgb.assign(static_cast<size_t>(size) * size * 3, 0);
@@ -335,6 +501,7 @@ core::TextureImage make_texture(TextureStyle style, core::Rng& rng, int size) {
           c = (1 - n) * a + n * b;
           break;
         }
+        case TextureStyle::kProduct: break;  // make_product_texture, above
         case TextureStyle::kLabel: {
           if (v > band_lo && v < band_hi) {
             c = b;
@@ -373,8 +540,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       }
       prof.insert(prof.end(), {{rn, zc}, {rc, zc}, {rc, h - 0.002}, {rc - 0.002, h}, {0, h}});
       append_part(mesh, revolve(prof, seg));
-      finish(mesh, "bottle", rng, pick(rng, {TextureStyle::kLabel, TextureStyle::kLabel, TextureStyle::kSolid}),
-             o.texture_size);
+      finish(mesh, "bottle", rng, pick(rng, {TextureStyle::kLabel, TextureStyle::kLabel, TextureStyle::kSolid}), o);
       break;
     }
     case ObjectCategory::kMug: {
@@ -394,8 +560,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
         path.emplace_back(r - 0.002 + reach * std::sin(a), 0.0, zc - hz * std::cos(a));
       }
       append_part(mesh, sweep_tube(path, tube, 16), 0, 0.8, 1, 1.0);
-      finish(mesh, "mug", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kStripes, TextureStyle::kNoise}),
-             o.texture_size);
+      finish(mesh, "mug", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kStripes, TextureStyle::kNoise}), o);
       break;
     }
     case ObjectCategory::kCan: {
@@ -405,7 +570,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
                                     {r, 0.006},      {r, h - 0.008},     {r - 0.003, h - 0.003},
                                     {r - 0.003, h},  {r - 0.005, h},     {r - 0.006, h - 0.002}, {0, h - 0.002}};
       append_part(mesh, revolve(prof, seg));
-      finish(mesh, "can", rng, TextureStyle::kLabel, o.texture_size);
+      finish(mesh, "can", rng, TextureStyle::kLabel, o);
       break;
     }
     case ObjectCategory::kJar: {
@@ -418,7 +583,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
                                     {0.86 * r, 0.82 * h}, {0.86 * r, 0.85 * h}, {0.93 * r, 0.85 * h}, {0.93 * r, h - 0.003},
                                     {0.9 * r, h},    {0, h}};
       append_part(mesh, revolve(prof, seg));
-      finish(mesh, "jar", rng, pick(rng, {TextureStyle::kLabel, TextureStyle::kNoise}), o.texture_size);
+      finish(mesh, "jar", rng, pick(rng, {TextureStyle::kLabel, TextureStyle::kNoise}), o);
       break;
     }
     case ObjectCategory::kBowl: {
@@ -438,8 +603,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       }
       prof.emplace_back(0, tb);
       append_part(mesh, revolve(prof, seg));
-      finish(mesh, "bowl", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kNoise, TextureStyle::kStripes}),
-             o.texture_size);
+      finish(mesh, "bowl", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kNoise, TextureStyle::kStripes}), o);
       break;
     }
     case ObjectCategory::kBox: {
@@ -447,22 +611,21 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       const Vector3d half = 0.5 * size * Vector3d(1.0, rng.uniform(0.3, 1.0), rng.uniform(0.2, 0.8));
       const double e = rng.uniform(0.08, 0.25);
       append_part(mesh, superquadric(half, e, e, o.grid));
-      finish(mesh, "box", rng, pick(rng, {TextureStyle::kChecker, TextureStyle::kNoise, TextureStyle::kLabel}),
-             o.texture_size);
+      finish(mesh, "box", rng, pick(rng, {TextureStyle::kChecker, TextureStyle::kNoise, TextureStyle::kLabel}), o);
       break;
     }
     case ObjectCategory::kPhone: {
       const double len = sample_size(rng, 0.12, 0.17, o);
       const double w = len * rng.uniform(0.45, 0.52), thick = rng.uniform(0.007, 0.011);
       append_part(mesh, extrude_convex(rounded_rectangle(len, w, rng.uniform(0.006, 0.012), 6), thick));
-      finish(mesh, "phone", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kNoise}), o.texture_size);
+      finish(mesh, "phone", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kNoise}), o);
       break;
     }
     case ObjectCategory::kRemote: {
       const double len = sample_size(rng, 0.14, 0.22, o);
       const Vector3d half = 0.5 * Vector3d(len, rng.uniform(0.035, 0.055), rng.uniform(0.015, 0.025));
       append_part(mesh, superquadric(half, rng.uniform(0.3, 0.5), rng.uniform(0.2, 0.4), o.grid));
-      finish(mesh, "remote", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kNoise}), o.texture_size);
+      finish(mesh, "remote", rng, pick(rng, {TextureStyle::kSolid, TextureStyle::kNoise}), o);
       break;
     }
     case ObjectCategory::kKnife: {
@@ -485,15 +648,14 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
       outline.emplace_back(x0, 0.5 * bh);
       Part blade = extrude_convex(outline, bt);
       append_part(mesh, blade, 0, 0, 0.5, 1);
-      finish(mesh, "knife", rng, TextureStyle::kNoise, o.texture_size);
+      finish(mesh, "knife", rng, TextureStyle::kNoise, o);
       break;
     }
     case ObjectCategory::kBall: {
       const double d = sample_size(rng, 0.04, 0.12, o);
       const Vector3d half = 0.5 * d * Vector3d(1.0, rng.uniform(0.93, 1.0), rng.uniform(0.93, 1.0));
       append_part(mesh, superquadric(half, 1.0, 1.0, o.grid));
-      finish(mesh, "ball", rng, pick(rng, {TextureStyle::kStripes, TextureStyle::kChecker, TextureStyle::kSolid}),
-             o.texture_size);
+      finish(mesh, "ball", rng, pick(rng, {TextureStyle::kStripes, TextureStyle::kChecker, TextureStyle::kSolid}), o);
       break;
     }
   }

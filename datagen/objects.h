@@ -10,6 +10,7 @@
 // cube-sphere grid (box, remote, ball, knife handle), extrusions of convex outlines (phone,
 // knife blade) and a swept tube (mug handle).
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -28,6 +29,14 @@ std::string_view category_name(ObjectCategory category);
 // Throws InputError listing the valid names.
 ObjectCategory parse_category(std::string_view name);
 
+// Procedural textures (RGB8, square). kProduct is printed packaging: a plastic, paper or wood
+// substrate under a label band of panels with a logo, title and body text in a random glyph
+// set, a barcode, a ruled table or a badge - different on every side, with corners at several
+// scales (for feature-based peers on renders at real-video resolution).
+enum class TextureStyle { kSolid, kStripes, kChecker, kNoise, kLabel, kProduct };
+// Throws InputError listing the valid names (solid, stripes, checker, noise, label, product).
+TextureStyle parse_texture_style(std::string_view name);
+
 struct ObjectOptions {
   // The largest bounding-box side of every object lies in [min_size, max_size] (metres),
   // intersected with the category's natural range (e.g. a ball 4-12 cm, a bottle 15-25 cm).
@@ -36,6 +45,10 @@ struct ObjectOptions {
   int radial_segments = 48;   // around surfaces of revolution
   int grid = 16;              // cube-sphere cells per face side (superquadrics)
   int texture_size = 256;     // square texture side (pixels)
+  // Every object's texture in this style instead of its category's own (kProduct: printed
+  // packaging, as real products look; see make_texture). Geometry is drawn first, so an
+  // object keeps its shape and size whatever the style.
+  std::optional<TextureStyle> texture_style;
 };
 
 // Deterministic in the generator state.
@@ -43,8 +56,7 @@ core::TriangleMesh make_object(ObjectCategory category, core::Rng& rng, const Ob
 // A category drawn uniformly, then make_object.
 core::TriangleMesh make_random_object(core::Rng& rng, const ObjectOptions& options = {});
 
-// Procedural textures (RGB8, square).
-enum class TextureStyle { kSolid, kStripes, kChecker, kNoise, kLabel };
+// Procedural texture of a style (RGB8, square).
 core::TextureImage make_texture(TextureStyle style, core::Rng& rng, int size);
 
 }  // namespace host3r::datagen

@@ -87,6 +87,63 @@ TEST(Objects, TexturesDifferByStyle) {
   EXPECT_GT(variance(checker), variance(solid));
 }
 
+// Share of horizontally adjacent texel pairs whose colours differ by more than 48 in a channel.
+double edge_share(const core::TextureImage& t) {
+  size_t edges = 0;
+  for (int y = 0; y < t.height; ++y)
+    for (int x = 0; x + 1 < t.width; ++x) {
+      const size_t a = (size_t(y) * t.width + x) * 3;
+      for (int k = 0; k < 3; ++k)
+        if (std::abs(int(t.rgb[a + k]) - int(t.rgb[a + 3 + k])) > 48) {
+          ++edges;
+          break;
+        }
+    }
+  return double(edges) / (double(t.height) * (t.width - 1));
+}
+
+TEST(Objects, ProductTextureIsDeterministicBusyAndDifferentOnEverySide) {
+  core::Rng a(7), b(7), c(7);
+  const auto t = make_texture(TextureStyle::kProduct, a, 512);
+  EXPECT_EQ(make_texture(TextureStyle::kProduct, b, 512).rgb, t.rgb);
+  const auto label = make_texture(TextureStyle::kLabel, c, 512);
+  // Printed matter everywhere: far more edges than the plain label style.
+  EXPECT_GT(edge_share(t), 0.03);
+  EXPECT_GT(edge_share(t), 3 * edge_share(label));
+  // The four quarters around the u seam (the sides of a can) are not copies of one another.
+  const int q = t.width / 4;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      double diff = 0;
+      for (int y = 0; y < t.height; ++y)
+        for (int x = 0; x < q; ++x)
+          for (int k = 0; k < 3; ++k)
+            diff += std::abs(int(t.rgb[(size_t(y) * t.width + i * q + x) * 3 + k]) -
+                             int(t.rgb[(size_t(y) * t.width + j * q + x) * 3 + k]));
+      EXPECT_GT(diff / (double(t.height) * q * 3), 4.0) << "quarters " << i << " and " << j;
+    }
+  EXPECT_EQ(parse_texture_style("product"), TextureStyle::kProduct);
+  EXPECT_THROW(parse_texture_style("plaid"), core::InputError);
+}
+
+TEST(Objects, TextureStyleOverrideKeepsTheGeometry) {
+  for (int c = 0; c < kNumObjectCategories; ++c) {
+    core::Rng r1(11, c), r2(11, c);
+    ObjectOptions product;
+    product.texture_style = TextureStyle::kProduct;
+    product.texture_size = 128;
+    ObjectOptions plain;
+    plain.texture_size = 128;
+    const auto m1 = make_object(ObjectCategory(c), r1, plain);
+    const auto m2 = make_object(ObjectCategory(c), r2, product);
+    ASSERT_EQ(m1.vertices.size(), m2.vertices.size()) << category_name(ObjectCategory(c));
+    for (size_t i = 0; i < m1.vertices.size(); ++i) ASSERT_EQ(m1.vertices[i], m2.vertices[i]);
+    EXPECT_EQ(m1.uvs, m2.uvs);
+    EXPECT_NE(m1.texture.rgb, m2.texture.rgb);
+    EXPECT_EQ(m2.texture.width, 128);
+  }
+}
+
 core::TriangleMesh tetrahedron() {
   core::TriangleMesh m;
   m.name = "tet.obj";

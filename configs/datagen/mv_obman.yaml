@@ -33,6 +33,9 @@ appearance:
   procedural_probability: 0.3
   skin_tone: [0, 1]
   specular: [0, 0.3]
+  texture_style: category   # or one style for every procedural object (product: printed packaging)
+  texture_size: 256
+  skin_detail: 0            # skin texture on the hand (darkening amplitude, 0..0.5)
 occluder:
   forearm_probability: 0.5
   forearm_length_m: [0.12, 0.25]
