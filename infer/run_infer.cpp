@@ -121,12 +121,23 @@ CropRect hand_object_crop(const std::vector<const core::ImageU8*>& masks, int wi
   const int g = std::gcd(net_w, net_h);
   const int uw = net_w / g, uh = net_h / g;
   const double need_w = 2.0 * ex / (1.0 - margin), need_h = 2.0 * ey / (1.0 - margin);
-  for (int m = std::max(1, int(std::ceil(std::max(need_w / uw, need_h / uh)))); m * uw <= width && m * uh <= height;
-       ++m) {
+  const int m_fit = std::min(width / uw, height / uh);  // the largest rectangle inside the frame
+  const int m_need = std::max(1, int(std::ceil(std::max(need_w / uw, need_h / uh))));
+  const auto centred = [&](int m) {
     const int w = m * uw, h = m * uh;
-    if ((width - w) % 2 != 0 || (height - h) % 2 != 0) continue;
-    return CropRect{(width - w) / 2, (height - h) / 2, w, h, false};
-  }
+    return (width - w) % 2 == 0 && (height - h) % 2 == 0;
+  };
+  // The smallest rectangle that holds the union; when none fits, the largest inside the frame
+  // (the hand-object is then cut at the frame's short sides, as training's crops cut it).
+  const auto rect = [&](int m, bool clipped) {
+    if (m * uw == width && m * uh == height) return CropRect{0, 0, width, height, true, clipped};
+    return CropRect{(width - m * uw) / 2, (height - m * uh) / 2, m * uw, m * uh, false, clipped};
+  };
+  for (int m = m_need; m <= m_fit; ++m)
+    if (centred(m)) return rect(m, false);
+  for (int m = std::min(m_need - 1, m_fit); m >= 1; --m)
+    if (centred(m)) return rect(m, true);
+  r.clipped = true;
   return r;
 }
 
@@ -192,14 +203,18 @@ Prepared prepare_network(const InferCommand& command, std::vector<InputFrame>& f
                                 frames.front().rgb.width, frames.front().rgb.height);
       mask_ptrs.push_back(&f.mask);
     }
-    const nn::PrepareGeometry net = nn::prepare_geometry(frames.front().rgb.width, frames.front().rgb.height, config);
-    p.crop = hand_object_crop(mask_ptrs, frames.front().rgb.width, frames.front().rgb.height, net.width, net.height,
-                            command.crop_margin);
+    // The crop has the aspect of the training crops (data.resolutions 4:3 landscape, 3:4
+    // portrait), whatever the frames' own (a 16:9 video would otherwise reach the network at
+    // 2:1, a token grid it never saw).
+    const int fw = frames.front().rgb.width, fh = frames.front().rgb.height;
+    p.crop = hand_object_crop(mask_ptrs, fw, fh, fw >= fh ? 4 : 3, fw >= fh ? 3 : 4, command.crop_margin);
+    const std::string clipped = p.crop.clipped ? "; the masks' union reaches past it, cut as in training" : "";
     if (p.crop.full)
-      HOST3R_LOG_INFO("infer: no hand-object crop ({})", command.masks.empty() ? "no masks" : "masks span the frame");
+      HOST3R_LOG_INFO("infer: no hand-object crop ({}{})", command.masks.empty() ? "no masks" : "the whole frame",
+                      clipped);
     else
-      HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}", p.crop.width, p.crop.height, p.crop.x, p.crop.y,
-                      frames.front().rgb.width, frames.front().rgb.height);
+      HOST3R_LOG_INFO("infer: hand-object crop {}x{} at ({}, {}) of {}x{}{}", p.crop.width, p.crop.height, p.crop.x,
+                      p.crop.y, fw, fh, clipped);
   }
   const int input_w = p.crop.full ? frames.front().rgb.width : p.crop.width;
   const int input_h = p.crop.full ? frames.front().rgb.height : p.crop.height;
@@ -269,7 +284,8 @@ json infer_json(const InferCommand& command, const InferOptions& options, const 
                          {"robust", robust_kernel_name(options.global.translation.robust)}}}}},
       {"source", prepared.source_json},
       {"crop", crop.full ? json(nullptr)
-                         : json{{"x", crop.x}, {"y", crop.y}, {"width", crop.width}, {"height", crop.height}}},
+                         : json{{"x", crop.x}, {"y", crop.y}, {"width", crop.width}, {"height", crop.height},
+                                {"clipped", crop.clipped}}},
       {"size", {result.width, result.height}},
       {"frames", ids.size()},
       {"posed_frames", ids.size() - result.failed.size()},

@@ -59,13 +59,17 @@ struct InferCommand {
 // The hand-object crop rectangle of a frames x (W x H) sequence (source pixels).
 struct CropRect {
   int x = 0, y = 0, width = 0, height = 0;
-  bool full = true;  // the whole frame: no crop applies
+  bool full = true;      // the whole frame: no crop applies
+  bool clipped = false;  // the masks' union reaches past the rectangle (it is the largest that fits)
 };
 // Union of the masks' non-zero pixels about (W/2, H/2) -> the smallest centred rectangle with
 // the aspect net_w : net_h that keeps it in the inner (1 - margin) part; its sides are whole
 // multiples of net_w / g and net_h / g (g = gcd) and W - width, H - height are even, so the
-// rectangle is exactly centred and nn::prepare_image brings it to net_w x net_h without a
-// further crop. full = true when no mask pixel exists or the rectangle would not fit.
+// rectangle is exactly centred and nn::prepare_image brings it to the network size without a
+// further crop. When no such rectangle fits, the largest centred one inside the frame, with
+// clipped = true (training's crops are cut the same way: train/pair_data.cpp). full = true when
+// no mask pixel exists or the rectangle is the whole frame. `host3r infer` passes the training
+// crops' aspect (4:3, or 3:4 for portrait frames), not the frame's.
 CropRect hand_object_crop(const std::vector<const core::ImageU8*>& masks, int width, int height, int net_w,
                           int net_h, double margin);
 

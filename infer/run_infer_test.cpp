@@ -548,9 +548,43 @@ TEST(HandObjectCrop, CentredAspectKeptAndTheUnionInside) {
   EXPECT_TRUE(hand_object_crop({}, 160, 120, 128, 96, 0.1).full);
   core::ImageU8 edge = a;
   edge.at(0, 60) = 255;
-  EXPECT_TRUE(hand_object_crop({&edge}, 160, 120, 128, 96, 0.1).full);
+  const CropRect whole_frame = hand_object_crop({&edge}, 160, 120, 128, 96, 0.1);
+  EXPECT_TRUE(whole_frame.full);
+  EXPECT_TRUE(whole_frame.clipped);
+  EXPECT_FALSE(r.clipped);
   const core::ImageU8 small(80, 60, 1);
   EXPECT_THROW(hand_object_crop({&a, &small}, 160, 120, 128, 96, 0.1), core::InputError);
+}
+
+// A 16:9 video whose hand-object spans the frame's height: the crop is the largest centred 4:3
+// rectangle (what training's crops look like), not the whole 16:9 frame.
+TEST(HandObjectCrop, WideFramesGetTheTrainingAspectAndAreCutLikeTraining) {
+  core::ImageU8 tall(1280, 720, 1), compact(1280, 720, 1);
+  for (int y = 0; y < 720; ++y)
+    for (int x = 600; x < 700; ++x) tall.at(x, y) = 255;
+  const CropRect r = hand_object_crop({&tall}, 1280, 720, 4, 3, 0.1);
+  ASSERT_FALSE(r.full);
+  EXPECT_TRUE(r.clipped);
+  EXPECT_EQ(r.width, 960);
+  EXPECT_EQ(r.height, 720);
+  EXPECT_EQ(r.x, 160);
+  EXPECT_EQ(r.y, 0);
+  for (int y = 300; y < 420; ++y)
+    for (int x = 590; x < 690; ++x) compact.at(x, y) = 255;  // half-extents 50 x 60 about the centre
+  const CropRect c = hand_object_crop({&compact}, 1280, 720, 4, 3, 0.1);
+  ASSERT_FALSE(c.full);
+  EXPECT_FALSE(c.clipped);
+  EXPECT_EQ(c.width * 3, c.height * 4);
+  EXPECT_GE(c.height, 2 * 60 / 0.9);
+  EXPECT_EQ(2 * c.x + c.width, 1280);
+  EXPECT_EQ(2 * c.y + c.height, 720);
+  // Prepared for the network it is the training size, 128 x 96 for the tiny model.
+  const nn::PointmapNetConfig config = core::load_config<nn::PointmapNetConfig>(
+      fs::path(HOST3R_SOURCE_DIR) / "configs" / "model" / "tiny.yaml");
+  const core::ImageU8 prepared = nn::prepare_image(core::ImageU8(r.width, r.height, 3), config);
+  const nn::PrepareGeometry g43 = nn::prepare_geometry(160, 120, config);
+  EXPECT_EQ(prepared.width, g43.width);
+  EXPECT_EQ(prepared.height, g43.height);
 }
 
 TEST(FrameSource, EvenlySpacedAndNumberedFiles) {

@@ -4,13 +4,21 @@
 #   host3r          the shipped model (host3r infer --weights), then host3r recon
 #   host3r-focal    the shipped model with the camera's focal known (host3r infer --focal fx)
 #   host3r-gt-pm    the same pipeline on pointmaps from GT depth (upper bound of the geometry)
-#   colmap          Debian's COLMAP 3.8 on the CPU (host3r eval colmap), poses only
+#   colmap          Debian's COLMAP 3.8 on the CPU (host3r eval colmap), poses only; with
+#                   --colmap-expert every setting an expert would try (host3r eval colmap
+#                   --expert), the reconstruction that registers most frames kept
 # Every row is evaluated by `host3r eval run` (SHOWMe protocol) into tables shaped like the
 # paper's Tab. 1 (poses) and Tab. 2 (reconstruction); wall time and peak memory per stage
 # (GNU time) go to OUT/stages.tsv; OUT/RESULTS.md collects everything.
 #   bench/e2e/run_e2e.sh [--host3r EXE] [--sequences K] [--frames N] [--weights FILE]
 #                        [--method tsdf|vh|neural] [--out DIR] [--no-colmap] [--seed0 S]
 #                        [--pairs P]   (host3r infer --pairs of the network rows; default: infer's)
+#                        [--config FILE] (sequence config: configs/demo/sequence.yaml, 256x192;
+#                                     configs/demo/sequence_showme.yaml: 1280x720, product textures)
+#                        [--colmap-expert] [--colmap-budget S] (expert attempts; no new one after S s)
+#                        [--keep-peer] (COLMAP results already in OUT are kept, not run again)
+#                        [--gt-pairs P] (--pairs of the GT-pointmap row; default: infer's, the
+#                                     complete graph, 0.3 s a pair at 1280x720: window:5 there)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 host3r=build/default/cli/host3r
@@ -22,6 +30,11 @@ out=bench_e2e_out
 colmap=1
 seed0=1001
 pairs=()
+config=configs/demo/sequence.yaml
+colmap_args=()
+colmap_budget=1200
+keep_peer=0
+gt_pairs=()
 command_line="$*"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -34,15 +47,23 @@ while [ $# -gt 0 ]; do
     --no-colmap) colmap=0; shift ;;
     --seed0) seed0=$2; shift 2 ;;
     --pairs) pairs=(--pairs "$2"); shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+    --config) config=$2; shift 2 ;;
+    --colmap-expert) colmap_args=(--expert); shift ;;
+    --colmap-budget) colmap_budget=$2; shift 2 ;;
+    --keep-peer) keep_peer=1; shift ;;
+    --gt-pairs) gt_pairs=(--pairs "$2"); shift 2 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "run_e2e.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
-for f in "$host3r" "$weights"; do
+[ ${#colmap_args[@]} -gt 0 ] && colmap_args+=(--budget "$colmap_budget")
+for f in "$host3r" "$weights" "$config"; do
   [ -e "$f" ] || { echo "run_e2e.sh: '$f' not found" >&2; exit 1; }
 done
 mkdir -p "$out"
 stages="$out/stages.tsv"
+# The previous run's stage rows stay readable for --keep-peer.
+[ -f "$stages" ] && mv "$stages" "$out/stages.prev.tsv"
 printf 'sequence\tstage\twall_s\tpeak_rss_mb\n' > "$stages"
 # run_stage SEQ STAGE cmd...: runs cmd under GNU time, appends wall time and peak RSS.
 run_stage() {
@@ -64,7 +85,7 @@ for ((i = 0; i < k; i++)); do
   seqs+=("$name")
   s="$out/sequences/$name"
   if [ ! -f "$s/poses.json" ]; then
-    run_stage "$name" datagen "$host3r" datagen sequence --config configs/demo/sequence.yaml \
+    run_stage "$name" datagen "$host3r" datagen sequence --config "$config" \
       --set seed="$seed" --set sequence.frames="$frames" --out "$s"
   fi
   run_stage "$name" infer "$host3r" infer --frames "$s/rgb" --masks "$s/mask" --weights "$weights" \
@@ -78,12 +99,16 @@ for ((i = 0; i < k; i++)); do
   run_stage "$name" recon-focal "$host3r" recon --input "$out/host3r-focal/$name/infer" --method "$method" \
     --out "$out/host3r-focal/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
   run_stage "$name" infer-gt-pm "$host3r" infer --frames "$s/rgb" --masks "$s/mask" \
-    --pointmaps-from-depth "$s" --num-frames "$frames" --out "$out/host3r-gt-pm/$name/infer"
+    --pointmaps-from-depth "$s" --num-frames "$frames" "${gt_pairs[@]}" --out "$out/host3r-gt-pm/$name/infer"
   run_stage "$name" recon-gt-pm "$host3r" recon --input "$out/host3r-gt-pm/$name/infer" --method "$method" \
     --out "$out/host3r-gt-pm/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
-  if [ "$colmap" = 1 ]; then
+  if [ "$colmap" = 1 ] && [ "$keep_peer" = 1 ] && [ -f "$out/colmap/$name/colmap_peer.json" ]; then
+    echo "== $name: colmap kept from the previous run ($out/colmap/$name)"
+    awk -F'\t' -v n="$name" '$1 == n && $2 == "colmap"' "$out/stages.prev.tsv" >> "$stages" 2>/dev/null || true
+  elif [ "$colmap" = 1 ]; then
     # COLMAP failing on a sequence is a result (no poses), not a benchmark error.
-    run_stage "$name" colmap "$host3r" eval colmap --frames "$s/rgb" --masks "$s/mask" \
+    rm -rf "$out/colmap/$name"
+    run_stage "$name" colmap "$host3r" eval colmap --frames "$s/rgb" --masks "$s/mask" "${colmap_args[@]}" \
       --out "$out/colmap/$name" || echo "== $name: COLMAP failed (counted as no poses)"
   fi
 done
@@ -110,10 +135,13 @@ evaluate() {
 evaluate host3r "host3r (shipped model, $method)" 1
 evaluate host3r-focal "host3r (shipped model, known focal, $method)" 1
 evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
-[ "$colmap" = 1 ] && evaluate colmap "COLMAP 3.8 (CPU)" 0
+colmap_label="COLMAP 3.8 (CPU)"
+[ ${#colmap_args[@]} -gt 0 ] && colmap_label="COLMAP 3.8 (CPU, expert settings)"
+[ "$colmap" = 1 ] && evaluate colmap "$colmap_label" 0
+res=$(awk '/resolution:/ { gsub(/[^0-9,]/, ""); sub(",", "x"); print; exit }' "$config")
 
 {
-  echo "# End-to-end benchmark: $k held-out synthetic sequences, $frames frames"
+  echo "# End-to-end benchmark: $k held-out synthetic sequences, $frames frames, ${res:-?} ($config)"
   echo
   echo "Command: \`bench/e2e/run_e2e.sh $command_line\` ($(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
   rows=()
@@ -137,6 +165,34 @@ evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
   echo "## Reconstruction (shaped like the paper's Tab. 2; COLMAP gives no mesh on the CPU)"
   echo
   table 2 "${rows[@]}"
+  echo
+  echo "## Per method and sequence (N frames, M posed or registered; RRE / RTE over the M posed"
+  echo "frames; detection and threshold scores over all N frames, unposed frames failing)"
+  for f in "${rows[@]}"; do
+    echo
+    echo "$(basename "$(dirname "$f")"):"
+    echo
+    awk '/^\| Sequence/ { on = 1 } on && /^\|/ { print; next } on { exit }' "$f"
+  done
+  if [ "$colmap" = 1 ]; then
+    echo
+    echo "COLMAP attempts per sequence (colmap_peer.json: setting, registered frames, mean reprojection error px, seconds):"
+    echo
+    for name in "${seqs[@]}"; do
+      j="$out/colmap/$name/colmap_peer.json"
+      [ -f "$j" ] || { echo "- $name: no attempt log"; continue; }
+      python3 - "$j" "$name" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+parts = []
+for a in j.get("attempts", []):
+    err = a.get("mean_reprojection_error_px")
+    parts.append("{} {}/{}{}, {:.0f} s".format(a.get("attempt", "?"), a.get("num_registered", 0), j.get("num_frames", "?"),
+                 "" if not err else " ({:.2f} px)".format(err), a.get("seconds", 0)))
+print("- {}: kept '{}'; ".format(sys.argv[2], j.get("chosen") or "none") + "; ".join(parts))
+PY
+    done
+  fi
   echo
   echo "Full reports: $out/eval/<row>/report.md and report.html."
   echo

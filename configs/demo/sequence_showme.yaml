@@ -17,5 +17,5 @@ sequence:
   tilt_deg: 20
   wobble_deg: 5
   distance_m: 0.4
-  fov_deg: 55
+  fov_deg: 69.4   # the 256x192 videos' vertical field of view (42.6 deg), so the hand-object fills as much of the height
   resolution: [1280, 720]
