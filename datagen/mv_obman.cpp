@@ -101,6 +101,10 @@ void MvAppearanceOptions::check() const {
   check_range(skin_tone, "skin_tone", 0, 1);
   check_range(specular, "specular", 0, 1);
   if (texture_style != "category") parse_texture_style(texture_style);
+  if (!(product_texture_probability >= 0 && product_texture_probability <= 1))
+    core::throw_input_error("product_texture_probability must be in [0, 1], got {}", product_texture_probability);
+  if (product_texture_probability > 0 && texture_style != "category")
+    core::throw_input_error("product_texture_probability needs texture_style 'category' (got '{}')", texture_style);
   if (texture_size < 16 || texture_size > 4096)
     core::throw_input_error("texture_size must be in [16, 4096] texels, got {}", texture_size);
   if (!(skin_detail >= 0 && skin_detail <= 0.5)) core::throw_input_error("skin_detail must be in [0, 0.5], got {}", skin_detail);
@@ -235,6 +239,9 @@ MvSceneSpec MvSceneGenerator::sample_spec(uint64_t index, int attempt) const {
     oo.max_size = o.objects.size_m.second;
     oo.texture_size = o.appearance.texture_size;
     if (o.appearance.texture_style != "category") oo.texture_style = parse_texture_style(o.appearance.texture_style);
+    // Its own stream, so that data without product textures draws exactly what it always drew.
+    if (o.appearance.product_texture_probability > 0 && rng.substream(7).bernoulli(o.appearance.product_texture_probability))
+      oo.texture_style = TextureStyle::kProduct;
     s.object = make_object(ObjectCategory(c), object_rng, oo);
     s.category = std::string(category_name(ObjectCategory(c)));
     s.object_name = s.object.name;

@@ -11,7 +11,8 @@ namespace {
 std::string source_file(const char* rel) { return std::string(HOST3R_TEST_SOURCE_DIR) + "/" + rel; }
 
 TEST(MvObmanConfig, ShippedConfigsLoadAndRoundTrip) {
-  for (const char* f : {"configs/datagen/mv_obman.yaml", "configs/datagen/mv_obman_small.yaml"}) {
+  for (const char* f : {"configs/datagen/mv_obman.yaml", "configs/datagen/mv_obman_small.yaml",
+                        "configs/datagen/mv_obman_cpu.yaml", "configs/datagen/mv_obman_cpu_mixed.yaml"}) {
     const auto o = core::load_config<MvObmanOptions>(source_file(f));
     const auto back = core::parse_config<MvObmanOptions>(core::config_to_yaml(o), "round trip");
     EXPECT_EQ(core::config_to_yaml(back), core::config_to_yaml(o)) << f;

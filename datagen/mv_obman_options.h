@@ -71,6 +71,9 @@ struct MvAppearanceOptions {
   // Procedural objects' textures: "category" (each category's own styles) or one style of
   // datagen/objects.h for every object ("product": printed packaging); ignored for user meshes.
   std::string texture_style = "category";
+  // With texture_style "category": the probability that a scene's procedural object gets the
+  // "product" style instead (printed packaging in training data; drawn on its own stream).
+  double product_texture_probability = 0.0;
   int texture_size = 256;  // procedural texture side, texels (1024 suits 1280x720 renders)
   // Skin texture on the hand and forearm: value noise of 2-4 mm blobs that darkens the skin
   // colour by up to this fraction (0 = the vertex colours alone).
@@ -86,6 +89,8 @@ struct MvAppearanceOptions {
     v("skin_tone", skin_tone, "hand skin tone range (0 light .. 1 dark)");
     v("specular", specular, "object specular coefficient range");
     v("texture_style", texture_style, "procedural object textures: 'category' or one style (solid, stripes, checker, noise, label, product)");
+    v("product_texture_probability", product_texture_probability,
+      "with texture_style 'category': probability of the 'product' style per scene");
     v("texture_size", texture_size, "procedural object texture side, texels");
     v("skin_detail", skin_detail, "skin texture on the hand: darkening amplitude of 2-4 mm noise (0 = none)");
   }

@@ -193,6 +193,29 @@ TEST(MvObman, ProductTexturesAndSkinDetailKeepTheScene) {
   }
 }
 
+// product_texture_probability mixes the product style into category-textured data: about that
+// share of scenes get it, each scene keeps its geometry and grasp, and a scene that does not
+// get it is the default scene bit for bit.
+TEST(MvObman, ProductTextureProbabilityMixesStylesPerScene) {
+  const MvObmanOptions plain = small_options();
+  MvObmanOptions mixed = plain;
+  mixed.appearance.product_texture_probability = 0.5;
+  const MvSceneGenerator a(plain), b(mixed);
+  int product = 0;
+  const int n = 16;
+  for (uint64_t i = 0; i < uint64_t(n); ++i) {
+    const MvSceneSpec s = a.sample_spec(i, 0), t = b.sample_spec(i, 0);
+    EXPECT_EQ(s.object.vertices, t.object.vertices) << "scene " << i;
+    EXPECT_EQ(s.grasp.pose, t.grasp.pose) << "scene " << i;
+    if (s.object.texture.rgb != t.object.texture.rgb) ++product;
+  }
+  EXPECT_GE(product, 3);
+  EXPECT_LE(product, 13);
+  MvObmanOptions bad = mixed;
+  bad.appearance.texture_style = "noise";
+  EXPECT_THROW(bad.check(), core::InputError);
+}
+
 // The hand shape is drawn per scene within the configured ranges, the grasp is synthesised
 // with it (its contacts and penetration are those of the shaped hand), and the rendered mesh
 // is the shaped hand.

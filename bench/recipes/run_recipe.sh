@@ -15,10 +15,13 @@
 #   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
 #       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--pairs P] [--host3r EXE] [--out DIR]
-#       [--weights MODEL]
+#       [--weights MODEL] [--tuning-config FILE]
 # --weights measures MODEL without training (a reference row, "0" steps): the config and --set
 # values still pick the network's resolutions for the held-out pairs.
 # --tuning K uses tuning seeds 2001..2000+K (default 10; rows before 2026-12-23 used 2).
+# --tuning-config is the tuning sequences' datagen config (default configs/demo/sequence.yaml,
+# 256x192 in the category textures; configs/demo/sequence_showme.yaml: 1280x720, printed-
+# packaging textures, as bench/e2e's SHOWMe-like table); the row names it.
 # --pairs is the tuning infer's pair selection (default all, the complete graph of the study
 # table's rows; infer's own default is auto = similar:3).
 # --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
@@ -42,6 +45,7 @@ out=recipes_out
 relative_pose=procrustes
 pairs=all
 weights=""
+tuning_config=configs/demo/sequence.yaml
 sets=()
 command_line="$*"
 while [ $# -gt 0 ]; do
@@ -62,7 +66,8 @@ while [ $# -gt 0 ]; do
     --relative-pose) relative_pose=$2; shift 2 ;;
     --pairs) pairs=$2; shift 2 ;;
     --weights) weights=$2; shift 2 ;;
-    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
+    --tuning-config) tuning_config=$2; shift 2 ;;
+    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -72,7 +77,7 @@ done
 case "$name" in *[!A-Za-z0-9._-]*) echo "run_recipe.sh: --name '$name': letters, digits, '.', '_', '-' only" >&2; exit 2 ;; esac
 [[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "run_recipe.sh: --steps must be a positive integer, got '$steps'" >&2; exit 2; }
 [[ "$tuning" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --tuning must be an integer >= 0, got '$tuning'" >&2; exit 2; }
-for f in "$host3r" "$config" "$data" "$val" ${init:+"$init"} ${weights:+"$weights"}; do
+for f in "$host3r" "$config" "$data" "$val" "$tuning_config" ${init:+"$init"} ${weights:+"$weights"}; do
   [ -e "$f" ] || { echo "run_recipe.sh: '$f' not found" >&2; exit 1; }
 done
 [ -n "$seed" ] && sets+=(--set "seed=$seed")
@@ -108,9 +113,10 @@ seq_args=()
 for ((i = 0; i < tuning; i++)); do
   s=$((2001 + i))
   seqdir="$out/sequences/seq_${s}_f$frames"
+  [ "$tuning_config" = configs/demo/sequence.yaml ] || seqdir+="_$(basename "$tuning_config" .yaml)"
   if [ ! -f "$seqdir/poses.json" ]; then
     echo "== tuning sequence $s ($frames frames)"
-    "$host3r" datagen sequence --config configs/demo/sequence.yaml --set seed="$s" --set sequence.frames="$frames" \
+    "$host3r" datagen sequence --config "$tuning_config" --set seed="$s" --set sequence.frames="$frames" \
       --out "$seqdir" > "$dir/datagen_$s.log" 2>&1
   fi
   echo "== $name: infer seq_$s"
@@ -122,9 +128,9 @@ if [ "$tuning" -gt 0 ]; then
   "$host3r" eval run "${seq_args[@]}" --method "$name" --out "$dir/eval" > "$dir/eval.log" 2>&1
 fi
 
-python3 - "$dir" "$name" "$last_step" "$steps" "$train_s" "$tuning" "$out" "$command_line" "$relative_pose" <<'EOF'
+python3 - "$dir" "$name" "$last_step" "$steps" "$train_s" "$tuning" "$out" "$command_line" "$relative_pose" "$tuning_config" <<'EOF'
 import json, os, sys
-d, name, last, steps, train_s, tuning, out, cmd, relative_pose = sys.argv[1:]
+d, name, last, steps, train_s, tuning, out, cmd, relative_pose, tuning_config = sys.argv[1:]
 def val(f):
     with open(os.path.join(d, f)) as fh:
         return json.loads(fh.read())
@@ -138,7 +144,9 @@ row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": 
 if int(tuning) > 0:
     agg = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["aggregate"]
     row["tuning"] = {"rre_mean_deg": agg["rre_mean_deg"], "at30_percent": agg["score_at_30deg_30cm_percent"],
-                     "detection_percent": agg["detection_rate_percent"]}
+                     "detection_percent": agg["detection_rate_percent"], "config": tuning_config,
+                     "per_sequence_rre_deg": [s.get("rre_mean_deg") for s in
+                                              json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["sequences"]]}
 with open(os.path.join(out, "rows.jsonl"), "a") as fh:
     fh.write(json.dumps(row) + "\n")
 bound = "" if int(last) >= int(steps) or int(last) == 0 else " (time bound)"

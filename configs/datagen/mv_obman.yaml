@@ -34,6 +34,7 @@ appearance:
   skin_tone: [0, 1]
   specular: [0, 0.3]
   texture_style: category   # or one style for every procedural object (product: printed packaging)
+  product_texture_probability: 0   # with 'category': share of scenes with the product style
   texture_size: 256
   skin_detail: 0            # skin texture on the hand (darkening amplitude, 0..0.5)
 occluder:
