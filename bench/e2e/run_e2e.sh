@@ -186,6 +186,9 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 parts = []
 for a in j.get("attempts", []):
+    if a.get("skipped"):
+        parts.append("{} not run ({})".format(a.get("attempt", "?"), a["skipped"]))
+        continue
     err = a.get("mean_reprojection_error_px")
     parts.append("{} {}/{}{}, {:.0f} s".format(a.get("attempt", "?"), a.get("num_registered", 0), j.get("num_frames", "?"),
                  "" if not err else " ({:.2f} px)".format(err), a.get("seconds", 0)))
