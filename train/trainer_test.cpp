@@ -17,6 +17,7 @@
 #include "core/util/rng.h"
 #include "core/util/check.h"
 #include "nn/autograd/gemm.h"
+#include "nn/model/weight_io.h"
 #include "train/checkpoint.h"
 #include "datagen/mv_shard.h"
 #include "train/testing/synthetic_shards.h"
@@ -456,6 +457,28 @@ TEST_F(TrainerTest, FrozenPrefixesKeepTheirInitialWeights) {
   TrainConfig bad = c;
   bad.optim.freeze = {"no_such_layer"};
   EXPECT_THROW(run_training(bad, inputs("freeze_bad")), core::InputError);
+}
+
+// Every shipped train config loads, names a model config that loads, and trains at sizes the
+// model runs at (long side = the model's image_size); the shipped weights carry the config of
+// the recipe that made them (configs/train/host3r_tiny_r256.yaml).
+TEST(TrainConfigs, ShippedConfigsLoadAndMatchTheirModels) {
+  const fs::path root = HOST3R_TEST_SOURCE_DIR;
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(root / "configs" / "train")) {
+    if (e.path().extension() != ".yaml") continue;
+    const TrainConfig c = core::load_config<TrainConfig>(e.path());
+    const nn::PointmapNetConfig m = core::load_config<nn::PointmapNetConfig>(root / c.model);
+    for (const auto& r : c.data.resolutions)
+      if (m.resize == nn::ResizeMode::kLongSide) EXPECT_EQ(std::max(r[0], r[1]), m.image_size) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 4);
+  const auto shipped = nn::read_model_config_metadata(root / "assets" / "models" / "host3r-tiny.safetensors");
+  ASSERT_TRUE(shipped.has_value());
+  const TrainConfig recipe = core::load_config<TrainConfig>(root / "configs" / "train" / "host3r_tiny_r256.yaml");
+  EXPECT_EQ(core::config_to_yaml(*shipped),
+            core::config_to_yaml(core::load_config<nn::PointmapNetConfig>(root / recipe.model)));
 }
 
 TEST_F(TrainerTest, RefusesToOverwriteARunWithoutResume) {
