@@ -52,7 +52,7 @@ while [ $# -gt 0 ]; do
     --colmap-budget) colmap_budget=$2; shift 2 ;;
     --keep-peer) keep_peer=1; shift ;;
     --gt-pairs) gt_pairs=(--pairs "$2"); shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
     *) echo "run_e2e.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
