@@ -101,11 +101,20 @@ bool estimate_focals(Run& run) {
     dirs.emplace_back(f, f + 1);
     dirs.emplace_back(f + 1, f);
   }
+  // Each frame's focal estimates from its adjacent pairs, in the order (f, f - 1), (f, f + 1).
+  std::vector<std::map<int, double>> per_frame(static_cast<size_t>(n));
   core::Progress progress("adjacent pairs", static_cast<int64_t>(dirs.size()), run.progress);
   for (size_t b = 0; b < dirs.size(); b += options.batch_size) {
     const std::vector<Directed> batch(dirs.begin() + b, dirs.begin() + std::min(dirs.size(), b + options.batch_size));
     std::vector<PairPointmaps> out = run.source.predict(batch);
-    for (size_t k = 0; k < batch.size(); ++k) run.adjacent.emplace(batch[k], std::move(out[k]));
+    for (size_t k = 0; k < batch.size(); ++k) {
+      const auto [f, g] = batch[k];
+      if (options.known_focal <= 0.0) {
+        const FocalEstimate e = estimate_focal_weiszfeld(out[k].pts_a, result.principal_point, run.source.focal_mask(f));
+        if (e.ok() && std::isfinite(e.focal)) per_frame[size_t(f)][g] = e.focal;
+      }
+      if (run.source.keep_predictions()) run.adjacent.emplace(batch[k], std::move(out[k]));
+    }
     progress.advance(static_cast<int64_t>(batch.size()));
   }
   progress.finish();
@@ -117,13 +126,8 @@ bool estimate_focals(Run& run) {
       continue;
     }
     std::vector<double> est;
-    for (int g : {f - 1, f + 1}) {
-      auto it = run.adjacent.find({f, g});
-      if (it == run.adjacent.end()) continue;
-      const FocalEstimate e =
-          estimate_focal_weiszfeld(it->second.pts_a, result.principal_point, run.source.focal_mask(f));
-      if (e.ok() && std::isfinite(e.focal)) est.push_back(e.focal);
-    }
+    for (int g : {f - 1, f + 1})
+      if (auto it = per_frame[size_t(f)].find(g); it != per_frame[size_t(f)].end()) est.push_back(it->second);
     if (n == 1) {
       const PairPointmaps self = std::move(run.source.predict({{0, 0}}).front());
       const FocalEstimate e = estimate_focal_weiszfeld(self.pts_a, result.principal_point, run.source.focal_mask(0));
@@ -308,25 +312,36 @@ void depth_maps(Run& run) {
   const InferOptions& options = run.options;
   const int n = run.n, w = run.source.width(), h = run.source.height();
   StageTimer t{run.result.timings, "depth"};
+  // A source that does not keep its predictions (keep_predictions) predicts the two directions
+  // of the frame's adjacent pair again here.
+  PointmapsByPair again;
+  const auto find = [&](Directed d) -> const PairPointmaps* {
+    if (auto it = run.adjacent.find(d); it != run.adjacent.end()) return &it->second;
+    if (run.source.keep_predictions()) return nullptr;
+    if (auto it = again.find(d); it != again.end()) return &it->second;
+    return &again.emplace(d, std::move(run.source.predict({d}).front())).first->second;
+  };
   for (int f = 0; f < n; ++f) {
     FrameResult& fr = result.frames[f];
     if (!fr.cam_from_world) continue;
+    again.clear();
     for (int g : {f + 1, f - 1}) {
-      auto it = run.adjacent.find({f, g});
-      if (it == run.adjacent.end() || !result.frames[g].cam_from_world) continue;
+      if (g < 0 || g >= n || !result.frames[g].cam_from_world) continue;
+      const PairPointmaps* it = find({f, g});
+      if (it == nullptr) continue;
       auto known = run.pnp.find({f, g});
       DirectedPnp d;
       if (known != run.pnp.end()) {
         d = known->second;
       } else {
-        auto rev = run.adjacent.find({g, f});
+        const PairPointmaps* rev = find({g, f});
         if (options.relative_pose == RelativePose::kMatches) {
-          if (rev != run.adjacent.end())
-            d = match_direction(it->second, rev->second, masks[f], masks[g], options.matching, options.match_pose);
+          if (rev != nullptr)
+            d = match_direction(*it, *rev, masks[f], masks[g], options.matching, options.match_pose);
         } else {
-          d = measure_direction(it->second, result.camera(g), masks[f], masks[g], options.pnp);
-          if (options.relative_pose == RelativePose::kProcrustes && rev != run.adjacent.end())
-            align_direction(d, it->second, rev->second, masks[g]);
+          d = measure_direction(*it, result.camera(g), masks[f], masks[g], options.pnp);
+          if (options.relative_pose == RelativePose::kProcrustes && rev != nullptr)
+            align_direction(d, *it, *rev, masks[g]);
         }
       }
       const double t_pair = d.cam_b_from_cam_a.translation.norm();
@@ -334,7 +349,7 @@ void depth_maps(Run& run) {
       const Eigen::Vector3d cf = fr.cam_from_world->inverse().translation;
       const Eigen::Vector3d cg = result.frames[g].cam_from_world->inverse().translation;
       const double scale = (cg - cf).norm() / t_pair;
-      const PairPointmaps& pm = it->second;
+      const PairPointmaps& pm = *it;
       fr.depth.assign(static_cast<size_t>(w) * h, 0.0f);
       fr.confidence.assign(static_cast<size_t>(w) * h, 0.0f);
       for (size_t p = 0; p < fr.depth.size(); ++p) {

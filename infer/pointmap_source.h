@@ -35,6 +35,11 @@ class PointmapSource {
   // A cheap per-frame feature for pair selection (--pairs similar:K), one vector per frame;
   // empty when the source has none.
   virtual std::vector<std::vector<float>> frame_features() { return {}; }
+  // Whether the pipeline should keep the adjacent pairs' predictions from the focal stage for
+  // the later stages (true: predicting again costs a network forward) or predict them again
+  // when needed (false: ground-truth depth, cheap to recompute and 29 MB a directed pair at
+  // 1280x720, 3.5 GB for the 118 adjacent directions of 60 frames).
+  virtual bool keep_predictions() const { return true; }
   virtual const char* name() const = 0;
 };
 
@@ -77,6 +82,7 @@ class DepthPointmaps final : public PointmapSource {
   std::vector<PairPointmaps> predict(const std::vector<std::pair<int, int>>& pairs) override;
   Eigen::Vector2d principal_point() const override { return {cameras_.front().cx, cameras_.front().cy}; }
   std::vector<uint8_t> focal_mask(int frame) const override { return valid_[frame]; }
+  bool keep_predictions() const override { return false; }
   const char* name() const override { return "ground-truth depth"; }
 
  private:
