@@ -46,11 +46,12 @@ if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
                    $<TARGET_FILE:host3r> ${CMAKE_CURRENT_BINARY_DIR}/report_chromium)
   set_tests_properties(eval_report_chromium PROPERTIES LABELS "browser" TIMEOUT 300)
   # The COLMAP peer end to end on EGL renders (a speckled box with known poses, then a datagen
-  # sequence): Debian's colmap (scripts/deps) on the CPU, about 1-2 minutes on 2 cores.
+  # sequence in bench/e2e's SHOWMe-like appearance): Debian's colmap (scripts/deps) on the CPU,
+  # about 1-2 minutes on 2 cores.
   add_test(NAME eval_colmap_peer
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/colmap_peer_check.py
                    $<TARGET_FILE:host3r> ${CMAKE_CURRENT_BINARY_DIR}/colmap_peer
-                   ${PROJECT_SOURCE_DIR}/configs/datagen/mv_obman_small.yaml)
+                   ${PROJECT_SOURCE_DIR}/configs/demo/sequence_showme.yaml)
   set_tests_properties(eval_colmap_peer PROPERTIES LABELS "colmap;render;slow" TIMEOUT 900)
 endif()
 

@@ -15,9 +15,12 @@ usage: colmap_peer_check.py HOST3R_EXE WORK_DIR [DATAGEN_CONFIG]
    (run or skipped, with the reason), the kept attempt registers every frame and its poses
    score >= 95 % at 5 cm & 5 deg; on featureless frames every attempt runs, none registers, and
    the result is "0/N frames registered" with every frame failed, not an error.
-6. With DATAGEN_CONFIG: `host3r datagen sequence` (24 frames, 320x240), the peer on its rgb/ and
-   mask/, `host3r eval run --sequence SEQ --est PEER`; checks that the report's detection rate
-   is COLMAP's registered fraction (COLMAP may register nothing on these plain renders).
+6. With DATAGEN_CONFIG (CTest passes configs/demo/sequence_showme.yaml, bench/e2e's SHOWMe-like
+   appearance: printed-packaging textures, skin texture): `host3r datagen sequence` (24 frames,
+   640x360), the plain peer on its rgb/ and mask/, `host3r eval run --sequence SEQ --est PEER`;
+   checks that the report's detection rate is COLMAP's registered fraction, and that COLMAP
+   registers at least a quarter of the frames (12 of 24 when written) with a mean RRE under
+   5 deg on them: the product textures give SIFT what a real video gives it.
 """
 import json
 import os
@@ -179,7 +182,7 @@ def main():
     if len(sys.argv) > 3:
         seq, peer2, out2 = (os.path.join(work, d) for d in ("seq", "peer_seq", "eval_seq"))
         subprocess.run([host3r, "datagen", "sequence", "--config", sys.argv[3], "--out", seq, "--set",
-                        "sequence.frames=24", "--set", "sequence.resolution=[320,240]"], check=True,
+                        "sequence.frames=24", "--set", "sequence.resolution=[640,360]"], check=True,
                        stdout=subprocess.DEVNULL)
         subprocess.run([host3r, "eval", "--log-level", "warn", "colmap", "--frames", os.path.join(seq, "rgb"),
                         "--masks", os.path.join(seq, "mask"), "--out", peer2], check=True)
@@ -192,6 +195,12 @@ def main():
             peer_info["num_registered"], peer_info["num_frames"], det))
         if abs(det - expected) > 1e-9 or peer_info["num_frames"] != 24:
             print("FAIL: detection %.3f, expected %.3f" % (det, expected))
+            return 1
+        rre = json.load(open(os.path.join(out2, "results.json")))["pose"]["aggregate"]["rre_mean_deg"]
+        print("datagen sequence: mean RRE %.2f deg on the registered frames" % rre)
+        if peer_info["num_registered"] < 6 or not rre < 5.0:
+            print("FAIL: on the product-textured sequence COLMAP registered %d/24 frames (>= 6 expected), "
+                  "mean RRE %.2f deg (< 5 expected)" % (peer_info["num_registered"], rre))
             return 1
     return 0
 
