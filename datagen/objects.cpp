@@ -378,7 +378,7 @@ core::TextureImage make_product_texture(core::Rng& rng, int size) {
     const int kind = static_cast<int>(rng.uniform_int(0, 2));
     if (kind == 0) {
       // Barcode: bars of 1-4 units, digits below.
-      const int unit = std::max(1, body_bit), h = std::max(4, (y1 - y) / 3);
+      const int unit = body_bit, h = std::max(4, (y1 - y) / 3);
       int x = px0;
       const int xend = px0 + (px1 - px0) / 2;
       for (bool bar = true; x < xend; bar = !bar) {
@@ -393,10 +393,9 @@ core::TextureImage make_product_texture(core::Rng& rng, int size) {
       const int row_h = 10 * body_bit;
       const int rows = static_cast<int>(rng.uniform_int(3, 6));
       for (int k = 0; k < rows && y + row_h < y1 - rule * 2; ++k, y += row_h) {
-        const int yy = y;
-        fill_rect(t, px0, yy, px1, yy + std::max(1, body_bit / 2), ink);
-        text_line(px0 + body_bit, (px0 + px1) / 2, yy + 2 * body_bit, body_bit, ink);
-        text_line((px0 + px1) / 2 + 4 * body_bit, px1, yy + 2 * body_bit, body_bit, ink);
+        fill_rect(t, px0, y, px1, y + std::max(1, body_bit / 2), ink);
+        text_line(px0 + body_bit, (px0 + px1) / 2, y + 2 * body_bit, body_bit, ink);
+        text_line((px0 + px1) / 2 + 4 * body_bit, px1, y + 2 * body_bit, body_bit, ink);
       }
     } else {
       // A coloured badge with one word in it.

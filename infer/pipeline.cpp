@@ -101,17 +101,17 @@ bool estimate_focals(Run& run) {
     dirs.emplace_back(f, f + 1);
     dirs.emplace_back(f + 1, f);
   }
-  // Each frame's focal estimates from its adjacent pairs, in the order (f, f - 1), (f, f + 1).
-  std::vector<std::map<int, double>> per_frame(static_cast<size_t>(n));
+  // Each frame's focal estimates from its adjacent pairs (their median is the frame's focal).
+  std::vector<std::vector<double>> per_frame(static_cast<size_t>(n));
   core::Progress progress("adjacent pairs", static_cast<int64_t>(dirs.size()), run.progress);
   for (size_t b = 0; b < dirs.size(); b += options.batch_size) {
     const std::vector<Directed> batch(dirs.begin() + b, dirs.begin() + std::min(dirs.size(), b + options.batch_size));
     std::vector<PairPointmaps> out = run.source.predict(batch);
     for (size_t k = 0; k < batch.size(); ++k) {
-      const auto [f, g] = batch[k];
+      const int f = batch[k].first;
       if (options.known_focal <= 0.0) {
         const FocalEstimate e = estimate_focal_weiszfeld(out[k].pts_a, result.principal_point, run.source.focal_mask(f));
-        if (e.ok() && std::isfinite(e.focal)) per_frame[size_t(f)][g] = e.focal;
+        if (e.ok() && std::isfinite(e.focal)) per_frame[size_t(f)].push_back(e.focal);
       }
       if (run.source.keep_predictions()) run.adjacent.emplace(batch[k], std::move(out[k]));
     }
@@ -125,9 +125,7 @@ bool estimate_focals(Run& run) {
       all.push_back(options.known_focal);
       continue;
     }
-    std::vector<double> est;
-    for (int g : {f - 1, f + 1})
-      if (auto it = per_frame[size_t(f)].find(g); it != per_frame[size_t(f)].end()) est.push_back(it->second);
+    std::vector<double> est = std::move(per_frame[size_t(f)]);
     if (n == 1) {
       const PairPointmaps self = std::move(run.source.predict({{0, 0}}).front());
       const FocalEstimate e = estimate_focal_weiszfeld(self.pts_a, result.principal_point, run.source.focal_mask(0));

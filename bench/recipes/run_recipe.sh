@@ -142,11 +142,11 @@ row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": 
        "relative_pose": relative_pose,
        "all": {k: a.get(k, 0) for k in keys}, "le60": {k: b.get(k, 0) for k in keys}}
 if int(tuning) > 0:
-    agg = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["aggregate"]
+    pose = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]
+    agg = pose["aggregate"]
     row["tuning"] = {"rre_mean_deg": agg["rre_mean_deg"], "at30_percent": agg["score_at_30deg_30cm_percent"],
                      "detection_percent": agg["detection_rate_percent"], "config": tuning_config,
-                     "per_sequence_rre_deg": [s.get("rre_mean_deg") for s in
-                                              json.load(open(os.path.join(d, "eval", "results.json")))["pose"]["sequences"]]}
+                     "per_sequence_rre_deg": [s.get("rre_mean_deg") for s in pose["sequences"]]}
 with open(os.path.join(out, "rows.jsonl"), "a") as fh:
     fh.write(json.dumps(row) + "\n")
 bound = "" if int(last) >= int(steps) or int(last) == 0 else " (time bound)"
