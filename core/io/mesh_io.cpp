@@ -3,6 +3,8 @@
 // triangle_mesh.h calls cross() but includes only Eigen/Core; the definition lives here.
 #include <Eigen/Geometry>
 
+#include <assimp/DefaultIOSystem.h>
+#include <assimp/IOStream.hpp>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -233,6 +235,8 @@ void check_declared_sizes(const fs::path& path, const std::string& file) {
   char magic[5] = {};
   in.read(magic, 5);
   const std::string ext = lower_extension(path);
+  const bool ply_magic = size >= 3 && std::tolower(magic[0]) == 'p' && std::tolower(magic[1]) == 'l' &&
+                         std::tolower(magic[2]) == 'y';
   if (size >= 12 && std::memcmp(magic, "glTF", 4) == 0) {
     // Binary glTF: 12-byte header (magic, version, total length), then chunks (length, type, data).
     const uint32_t version = *read_u32(4), length = *read_u32(8);
@@ -254,12 +258,68 @@ void check_declared_sizes(const fs::path& path, const std::string& file) {
     if (84 + 50 * triangles > size)
       throw_input_error("{}: binary STL declares {} triangles ({} bytes), the file has {}", file, triangles,
                         84 + 50 * triangles, size);
-  } else if (ext == ".ply" && std::memcmp(magic, "ply", 3) == 0) {
+  } else if (ext == ".ply" || ply_magic) {
+    // assimp takes the magic in any case ("pLy") and, without an end_header, loops for ever
+    // (a 47-byte file hung host3r), so every file it may read as PLY has its header checked.
+    if (!ply_magic) throw_input_error("{}: not a PLY file (it does not start with 'ply')", file);
     check_ply_counts(in, size, file);
   } else if (ext == ".off") {
     check_off(path, size, file);
   }
 }
+
+// Bounded reading for assimp: its streaming readers (PLY, OBJ) loop on some truncated inputs,
+// re-seeking and re-reading the end of the file for ever, and that cannot be stopped from
+// outside the importer. Every stream it opens charges each Read and Seek (kReadCallCost plus the
+// bytes read) against one budget per load: kReadFactor times the file's size plus kReadSlack,
+// far above what a real import reads (each byte once or twice). Past it, the stream throws;
+// assimp's importer boundary turns that into a failed import with the message.
+constexpr uint64_t kReadFactor = 64, kReadSlack = uint64_t(64) << 20, kReadCallCost = 64;
+
+class BudgetIOStream final : public Assimp::IOStream {
+ public:
+  BudgetIOStream(Assimp::IOStream* inner, uint64_t& left, uint64_t budget)
+      : inner_(inner), left_(left), budget_(budget) {}
+  ~BudgetIOStream() override { delete inner_; }
+  size_t Read(void* buffer, size_t size, size_t count) override {
+    const size_t n = inner_->Read(buffer, size, count);
+    charge(kReadCallCost + uint64_t(n) * size);
+    return n;
+  }
+  size_t Write(const void* buffer, size_t size, size_t count) override { return inner_->Write(buffer, size, count); }
+  aiReturn Seek(size_t offset, aiOrigin origin) override {
+    charge(kReadCallCost);
+    return inner_->Seek(offset, origin);
+  }
+  size_t Tell() const override { return inner_->Tell(); }
+  size_t FileSize() const override { return inner_->FileSize(); }
+  void Flush() override { inner_->Flush(); }
+
+ private:
+  void charge(uint64_t cost) {
+    if (cost > left_)
+      throw std::runtime_error(fmt::format("the importer read past its budget of {} bytes (a loop on malformed "
+                                           "input?)", budget_));
+    left_ -= cost;
+  }
+
+  Assimp::IOStream* inner_;
+  uint64_t& left_;
+  uint64_t budget_;
+};
+
+class BudgetIOSystem final : public Assimp::DefaultIOSystem {
+ public:
+  explicit BudgetIOSystem(uint64_t budget) : left_(budget), budget_(budget) {}
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    Assimp::IOStream* inner = Assimp::DefaultIOSystem::Open(file, mode);
+    return inner == nullptr ? nullptr : new BudgetIOStream(inner, left_, budget_);
+  }
+  void Close(Assimp::IOStream* stream) override { delete stream; }
+
+ private:
+  uint64_t left_, budget_;
+};
 
 }  // namespace
 
@@ -295,11 +355,17 @@ void validate_mesh(const TriangleMesh& mesh, const std::string& what) {
   }
 }
 
-TriangleMesh load_mesh(const fs::path& path) {
+TriangleMesh load_mesh(const fs::path& path, uint64_t read_budget) {
   const std::string file = path.string();
   if (!fs::exists(path)) throw_input_error("{}: mesh file does not exist", file);
   check_declared_sizes(path, file);
   Assimp::Importer importer;
+  if (read_budget == 0) {
+    std::error_code ec;
+    const uint64_t size = fs::file_size(path, ec);
+    read_budget = kReadFactor * (ec ? 0 : size) + kReadSlack;
+  }
+  importer.SetIOHandler(new BudgetIOSystem(read_budget));  // the importer owns it
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                          aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;

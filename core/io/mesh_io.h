@@ -10,7 +10,10 @@
 // embedded textures are decoded, external ones are resolved relative to the mesh file; a
 // texture file that is named but missing is an InputError naming it.
 // Degenerate input (unreadable, no triangles, NaN/inf vertices, zero extent) throws
-// core::InputError naming the file.
+// core::InputError naming the file. Sizes that headers declare are checked against the file
+// before assimp allocates them, and assimp's reading is bounded: read_budget bytes in all (each
+// read or seek also costs 64; 0 means 64 x the file's size + 64 MB, far above a real import),
+// past which the load fails instead of looping on malformed input.
 //
 // save_mesh writes by extension, atomically:
 //  .ply  binary little endian: float x,y,z [nx,ny,nz] [uchar red,green,blue] [float s,t],
@@ -23,7 +26,7 @@
 
 namespace host3r::core {
 
-TriangleMesh load_mesh(const fs::path& path);
+TriangleMesh load_mesh(const fs::path& path, uint64_t read_budget = 0);
 void save_mesh(const fs::path& path, const TriangleMesh& mesh);
 
 // The InputError checks load_mesh applies (faces present, indices in range, finite vertices,

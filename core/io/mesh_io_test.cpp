@@ -168,6 +168,16 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   write_file_atomic(dir / "many.ply", ply_header + std::string(64, '\0'));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "many.ply"); },
                                  {"many.ply", "declares 1000000000000 vertex elements"}));
+  // assimp reads the PLY magic in any case and looped for ever on this header without an end.
+  write_file_atomic(dir / "case.ply", std::string("pLy\nformat ascii 1.\r`len0\nelement vertex 3\nprop"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "case.ply"); }, {"case.ply", "no end_header"}));
+  // The read budget: a real file loads within its default and fails cleanly past a small one.
+  save_mesh(dir / "budget.ply", textured_cube());
+  EXPECT_EQ(load_mesh(dir / "budget.ply").faces.size(), textured_cube().faces.size());
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "budget.ply", 200); },
+                                 {"budget.ply", "read past its budget of 200 bytes"}));
+  write_file_atomic(dir / "obj.ply", std::string("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "obj.ply"); }, {"obj.ply", "not a PLY file"}));
   // OFF faces are checked against the vertices (assimp 5.2 read out of range and crashed).
   write_file_atomic(dir / "index.off", std::string("OFF\n1 1 0\n0 0 0\n3 0 1 2\n"));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "index.off"); },

@@ -146,6 +146,8 @@ def main():
     put("mesh", "off", b"\4OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
     put("mesh", "ply_1e12", b"\1ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n"
                             b"property float x\nproperty float y\nproperty float z\nend_header\n" + b"\0" * 24)
+    # CI's fuzzing found it: assimp reads the magic in any case and looped on a header with no end.
+    put("mesh", "ply_magic_case_hang", b"\1pLy\nformat ascii 1.\r`len0\nelement vertex 3\nprop")
 
 
 if __name__ == "__main__":
