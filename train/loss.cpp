@@ -19,7 +19,7 @@ Tensor avg_distance(const Tensor& p1, const Tensor& p2, const Tensor& count) {
 
 LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, const Tensor& pts2, const Tensor& conf2,
                                       const Tensor& gt1, const Tensor& gt2, const Tensor& mask1, const Tensor& mask2,
-                                      float alpha, const LossDenominators* denominators) {
+                                      float alpha, const LossDenominators* denominators, float cross_view_weight) {
   HOST3R_CHECK(pts1.ndim() == 4 && pts1.size(3) == 3 && pts2.ndim() == 4 && pts2.size(3) == 3);
   HOST3R_CHECK(mask1.ndim() == 3 && mask2.ndim() == 3);
   const Tensor zero = Tensor::zeros({1});
@@ -43,7 +43,7 @@ LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, c
   const double n1 = denominators ? denominators->view1 : double(out.valid1);
   const double n2 = denominators ? denominators->view2 : double(out.valid2);
   const Tensor t1 = term(c1, l1, n1), t2 = term(c2, l2, n2);
-  out.loss = nn::add(t1, t2);
+  out.loss = cross_view_weight == 1.0f ? nn::add(t1, t2) : nn::add(t1, nn::mul(t2, cross_view_weight));
   out.value = out.loss.item();
   out.term1 = t1.item();
   out.term2 = t2.item();

@@ -5,7 +5,7 @@
 //   per sample b: z_b = sum_{V_1 u V_2} |x| / (n_1 + n_2), separately for prediction and GT;
 //   l_i = | x_hat_i / z_hat_b - x_i / z_b |  (Euclidean);
 //   term_v = sum_{b, i in V_v} (C_i l_i - alpha log C_i) / sum_b |V_v|,  C = 1 + exp(raw);
-//   loss = term_1 + term_2.
+//   loss = term_1 + w term_2  (w: cross_view_weight, 1 = DUSt3R's loss).
 // Masked-out pixels never enter the graph (their predictions are replaced by constants with
 // `where`), so they get exactly zero gradient even when their values are inf or NaN.
 #include <cstdint>
@@ -35,13 +35,14 @@ struct LossDenominators {
 LossOutput confidence_regression_loss(const nn::Tensor& pts1, const nn::Tensor& conf1, const nn::Tensor& pts2,
                                       const nn::Tensor& conf2, const nn::Tensor& gt1, const nn::Tensor& gt2,
                                       const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha,
-                                      const LossDenominators* denominators = nullptr);
+                                      const LossDenominators* denominators = nullptr, float cross_view_weight = 1.0f);
 
 inline LossOutput confidence_regression_loss(const nn::PairOutput& out, const nn::Tensor& gt1, const nn::Tensor& gt2,
                                              const nn::Tensor& mask1, const nn::Tensor& mask2, float alpha,
-                                             const LossDenominators* denominators = nullptr) {
+                                             const LossDenominators* denominators = nullptr,
+                                             float cross_view_weight = 1.0f) {
   return confidence_regression_loss(out.view1.pts3d, out.view1.conf, out.view2.pts3d, out.view2.conf, gt1, gt2, mask1,
-                                    mask2, alpha, denominators);
+                                    mask2, alpha, denominators, cross_view_weight);
 }
 
 }  // namespace host3r::train

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "core/util/rng.h"
 
@@ -37,6 +38,35 @@ TEST(ConfidenceRegressionLoss, HandComputedExample) {
   EXPECT_NEAR(out.regression2, 1.8027756377319946, 1e-6);
   EXPECT_EQ(out.valid1, 1);
   EXPECT_EQ(out.valid2, 1);
+}
+
+// optim.cross_view_weight: loss = term1 + w term2 on the same example; view 2's confidence enters
+// term2 only, so its gradient scales by w exactly, and view 1's confidence gradient is unchanged.
+TEST(ConfidenceRegressionLoss, CrossViewWeightScalesTheSecondTerm) {
+  const Tensor p1 = Tensor::from_vector({1, 1, 2, 3}, {2, 0, 0, 7, -3, 9});
+  const Tensor p2 = Tensor::from_vector({1, 1, 2, 3}, {0, 2, 0, 1, 0, 1});
+  Tensor c1 = Tensor::from_vector({1, 1, 2}, {2, 5}), c2 = Tensor::from_vector({1, 1, 2}, {2, 100});
+  const Tensor g1 = Tensor::from_vector({1, 1, 2, 3}, {1, 0, 0, 4, 4, 4});
+  const Tensor g2 = Tensor::from_vector({1, 1, 2, 3}, {0, 0, 3, 1, 1, 1});
+  const Tensor m1 = Tensor::from_vector({1, 1, 2}, {1, 0}), m2 = Tensor::from_vector({1, 1, 2}, {1, 0});
+  std::vector<float> gc1[2], gc2[2];
+  for (const float w : {1.0f, 2.5f}) {
+    c1.set_requires_grad();
+    c2.set_requires_grad();
+    const LossOutput out = confidence_regression_loss(p1, c1, p2, c2, g1, g2, m1, m2, 0.2f, nullptr, w);
+    EXPECT_NEAR(out.term1, 0.8613705638880109, 1e-6);
+    EXPECT_NEAR(out.term2, 3.4669218393759783, 1e-6);  // the terms are reported unweighted
+    EXPECT_NEAR(out.value, 0.8613705638880109 + w * 3.4669218393759783, 1e-5);
+    out.loss.backward();
+    gc1[w != 1.0f] = c1.grad().to_vector();
+    gc2[w != 1.0f] = c2.grad().to_vector();
+    c1 = Tensor::from_vector({1, 1, 2}, {2, 5});
+    c2 = Tensor::from_vector({1, 1, 2}, {2, 100});
+  }
+  // d term2 / d C (pixel 0) = l2 - alpha / C = 1.8027756 - 0.1.
+  EXPECT_NEAR(gc2[0][0], 1.7027756377319946, 1e-6);
+  EXPECT_NEAR(gc2[1][0], 2.5 * 1.7027756377319946, 1e-5);
+  EXPECT_FLOAT_EQ(gc1[1][0], gc1[0][0]);
 }
 
 TEST(ConfidenceRegressionLoss, MaskedPixelsGetExactlyZeroGradient) {

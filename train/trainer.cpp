@@ -272,7 +272,8 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
     supervised += counts[0] + counts[1];
     const LossDenominators denominators{counts[0], counts[1]};
     const nn::PairOutput o = net.forward(b.img1, b.img2);
-    const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators);
+    const LossOutput l = confidence_regression_loss(o, b.gt1, b.gt2, b.mask1, b.mask2, alpha, &denominators,
+                                                    float(oo.cross_view_weight));
     nn::Tensor total = l.loss;
     double value = l.value;
     if (matching) {

@@ -359,6 +359,22 @@ TEST_F(TrainerTest, GemmBackendKey) {
   }
 }
 
+// optim.cross_view_weight: saved with the run, changes the trained weights, bad values refused.
+TEST_F(TrainerTest, CrossViewWeightKey) {
+  TrainConfig c = config();
+  c.optim.steps = 2;
+  run_training(c, inputs("cross_w1"));
+  c.optim.cross_view_weight = 3.0;
+  run_training(c, inputs("cross_w3"));
+  EXPECT_DOUBLE_EQ(core::load_config<TrainConfig>(root_ / "cross_w3" / "train_config.yaml").optim.cross_view_weight,
+                   3.0);
+  EXPECT_NE(bytes(root_ / "cross_w1" / "model.safetensors"), bytes(root_ / "cross_w3" / "model.safetensors"));
+  for (const double bad : {0.0, -1.0, std::nan("")}) {
+    c.optim.cross_view_weight = bad;
+    EXPECT_TRUE(core::testing::throws_input_error([&] { c.optim.check(); }, {"optim.cross_view_weight"}));
+  }
+}
+
 TEST_F(TrainerTest, CheckpointWithoutDigestsStillResumes) {
   TrainConfig c = config();
   c.optim.steps = 3;
@@ -469,8 +485,11 @@ TEST(TrainConfigs, ShippedConfigsLoadAndMatchTheirModels) {
     if (e.path().extension() != ".yaml") continue;
     const TrainConfig c = core::load_config<TrainConfig>(e.path());
     const nn::PointmapNetConfig m = core::load_config<nn::PointmapNetConfig>(root / c.model);
-    for (const auto& r : c.data.resolutions)
-      if (m.resize == nn::ResizeMode::kLongSide) EXPECT_EQ(std::max(r[0], r[1]), m.image_size) << e.path();
+    for (const auto& r : c.data.resolutions) {
+      if (m.resize == nn::ResizeMode::kLongSide) {
+        EXPECT_EQ(std::max(r[0], r[1]), m.image_size) << e.path();
+      }
+    }
     ++n;
   }
   EXPECT_GE(n, 4);
