@@ -7,8 +7,8 @@
 # to corpus/<target> so the replay tests (ctest -L fuzz) keep it fixed. Prints one row per
 # target: runs, seconds, coverage, findings; exits 1 on any finding.
 #   tests/fuzz/run.sh [--seconds S] [--targets "a b ..."] [--out DIR] [--jobs J] [--seed N] [--no-fork]
-# --jobs runs J targets at once (default 1); --seed fixes libFuzzer's seed (default 0: random),
-# so a run is a time-bounded prefix of one input sequence; --no-fork stops each target at its
+# --jobs runs J targets at once (default 1); --seed fixes libFuzzer's seed (default 0: random;
+# fixed, runs are alike but not identical across processes); --no-fork stops each target at its
 # first finding instead of going on in fork mode (what scripts/test uses in CI).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
