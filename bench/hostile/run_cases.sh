@@ -73,8 +73,9 @@ if [ -f "$f/overflow.h5" ]; then
   case_ h5-2GB-unallocated "$f/unallocated.h5" inspect --stats "$f/unallocated.h5"
 fi
 # Inputs the fuzz targets found (tests/fuzz/corpus): assimp's OFF reader, libhdf5's global heap,
-# OpenEXR's header attributes.
+# OpenEXR's header attributes, assimp's PLY header loop.
 tail -c +2 tests/fuzz/corpus/mesh/off_index_crash >"$f/index.off"
+tail -c +2 tests/fuzz/corpus/mesh/ply_magic_case_hang >"$f/case_magic.ply"
 cp tests/fuzz/corpus/exr/attribute_size_1_9e9 "$f/big_attribute.exr"
 cp tests/fuzz/corpus/hdf5/global_heap_crash_1 "$f/heap_crash.h5"
 cp tests/fuzz/corpus/hdf5/global_heap_hang "$f/heap_hang.h5"
@@ -82,6 +83,7 @@ case_ off-index-past-vertices "$f/index.off" inspect "$f/index.off"
 case_ h5-global-heap-crash "$f/heap_crash.h5" inspect "$f/heap_crash.h5"
 case_ h5-global-heap-hang "$f/heap_hang.h5" inspect "$f/heap_hang.h5"
 case_ exr-1.9GB-attribute "$f/big_attribute.exr" inspect "$f/big_attribute.exr"
+case_ ply-header-loop "$f/case_magic.ply" inspect "$f/case_magic.ply"
 echo
 echo "$failed case(s) not ended as they must; logs in $out"
 [ "$failed" = 0 ]
