@@ -268,12 +268,12 @@ void check_declared_sizes(const fs::path& path, const std::string& file) {
   }
 }
 
-// Bounded reading for assimp: its streaming readers (PLY, OBJ) loop on some truncated inputs,
-// re-seeking and re-reading the end of the file for ever, and that cannot be stopped from
-// outside the importer. Every stream it opens charges each Read and Seek (kReadCallCost plus the
-// bytes read) against one budget per load: kReadFactor times the file's size plus kReadSlack,
-// far above what a real import reads (each byte once or twice). Past it, the stream throws;
-// assimp's importer boundary turns that into a failed import with the message.
+// Bounded reading for assimp: its streaming PLY reader looped on a truncated header, re-seeking
+// and re-reading the end of the file for ever, and nothing outside the importer can stop it.
+// Every stream the importer opens charges each Read and Seek (kReadCallCost plus the bytes read)
+// against one budget per load (load_mesh's read_budget; by default kReadFactor times the file's
+// size plus kReadSlack, far above what a real import reads: each byte once or twice). Past it,
+// the stream throws; assimp's importer boundary turns that into a failed import with the message.
 constexpr uint64_t kReadFactor = 64, kReadSlack = uint64_t(64) << 20, kReadCallCost = 64;
 
 class BudgetIOStream final : public Assimp::IOStream {
