@@ -43,7 +43,7 @@ LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, c
   const double n1 = denominators ? denominators->view1 : double(out.valid1);
   const double n2 = denominators ? denominators->view2 : double(out.valid2);
   const Tensor t1 = term(c1, l1, n1), t2 = term(c2, l2, n2);
-  out.loss = cross_view_weight == 1.0f ? nn::add(t1, t2) : nn::add(t1, nn::mul(t2, cross_view_weight));
+  out.loss = nn::add(t1, nn::mul(t2, cross_view_weight));  // x * 1 is exact: w = 1 is the plain sum
   out.value = out.loss.item();
   out.term1 = t1.item();
   out.term2 = t2.item();
