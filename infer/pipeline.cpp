@@ -8,6 +8,7 @@
 #include "infer/focal.h"
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <map>
 
@@ -311,7 +312,7 @@ void depth_maps(Run& run) {
   const int n = run.n, w = run.source.width(), h = run.source.height();
   StageTimer t{run.result.timings, "depth"};
   // A source that does not keep its predictions (keep_predictions) predicts the two directions
-  // of the frame's adjacent pair again here.
+  // of the frame's adjacent pairs again here, each once: frame f + 1 reuses f's pair with it.
   PointmapsByPair again;
   const auto find = [&](Directed d) -> const PairPointmaps* {
     if (auto it = run.adjacent.find(d); it != run.adjacent.end()) return &it->second;
@@ -322,7 +323,9 @@ void depth_maps(Run& run) {
   for (int f = 0; f < n; ++f) {
     FrameResult& fr = result.frames[f];
     if (!fr.cam_from_world) continue;
-    again.clear();
+    // Pairs of frames both before f are not needed again.
+    for (auto it = again.begin(); it != again.end();)
+      it = std::max(it->first.first, it->first.second) < f ? again.erase(it) : std::next(it);
     for (int g : {f + 1, f - 1}) {
       if (g < 0 || g >= n || !result.frames[g].cam_from_world) continue;
       const PairPointmaps* it = find({f, g});
