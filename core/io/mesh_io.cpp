@@ -217,8 +217,8 @@ void check_off(const fs::path& path, uint64_t size, const std::string& file) {
 // Sizes that binary mesh formats declare up front, checked against the file's size before
 // assimp sees the file: assimp allocates (and clears) what a header declares, so a 24-byte GLB
 // declaring a 4 GB chunk, or an STL / PLY declaring 10^9 triangles, would take gigabytes
-// before it found the data missing.
-void check_declared_sizes(const fs::path& path, const std::string& file) {
+// before it found the data missing. Returns the file's size.
+uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw_input_error("{}: is not a regular file (expected a mesh file)", file);
   const uint64_t size = fs::file_size(path, ec);
@@ -266,6 +266,7 @@ void check_declared_sizes(const fs::path& path, const std::string& file) {
   } else if (ext == ".off") {
     check_off(path, size, file);
   }
+  return size;
 }
 
 // Bounded reading for assimp: its streaming PLY reader looped on a truncated header, re-seeking
@@ -358,13 +359,9 @@ void validate_mesh(const TriangleMesh& mesh, const std::string& what) {
 TriangleMesh load_mesh(const fs::path& path, uint64_t read_budget) {
   const std::string file = path.string();
   if (!fs::exists(path)) throw_input_error("{}: mesh file does not exist", file);
-  check_declared_sizes(path, file);
+  const uint64_t size = check_declared_sizes(path, file);
   Assimp::Importer importer;
-  if (read_budget == 0) {
-    std::error_code ec;
-    const uint64_t size = fs::file_size(path, ec);
-    read_budget = kReadFactor * (ec ? 0 : size) + kReadSlack;
-  }
+  if (read_budget == 0) read_budget = kReadFactor * size + kReadSlack;
   importer.SetIOHandler(new BudgetIOSystem(read_budget));  // the importer owns it
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
