@@ -53,6 +53,10 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--encoder-reuse", c.encoder_reuse,
                  "encode each frame once and reuse it in every pair (true) or encode per pair (false; same bits)")
       ->capture_default_str();
+  app.add_option("--gemm", c.gemm,
+                 "network GEMMs: auto (HOST3R_GEMM, else float32 avx512 where the CPU has it) | avx512 | "
+                 "avx512_bf16 (bfloat16 inputs, float32 accumulation: ~0.65x the time of a ViT-L pair) | openblas")
+      ->capture_default_str();
   app.add_option("--conf-threshold", c.options.pnp.confidence_threshold, "PnP uses pixels with confidence above this")
       ->capture_default_str();
   app.add_option("--conf-quantile", c.options.pnp.confidence_quantile,

@@ -11,6 +11,7 @@
 #include "core/io/pose_file.h"
 #include "infer/frame_source.h"
 #include "infer/infer_outputs.h"
+#include "nn/autograd/gemm.h"
 #include "nn/model/preprocess.h"
 #include "nn/model/weight_io.h"
 
@@ -263,6 +264,7 @@ json infer_json(const InferCommand& command, const InferOptions& options, const 
         {"direction", edge_direction_name(options.direction)},
         {"relative_pose", relative_pose_name(options.relative_pose)},
         {"encoder_reuse", command.encoder_reuse},
+        {"gemm", nn::gemm_backend_name(nn::gemm_backend())},
         {"shared_focal", options.shared_focal},
         {"focal_px", command.focal_px},
         {"known_focal_network_px", options.known_focal},
@@ -310,6 +312,9 @@ InferResult run_infer_command(const InferCommand& command) {
   parse_pair_selection(pairs, options.pairs, options.pair_k);
   options.check();
   check_command(command);
+  // The backend for the whole command, restored at exit (the process may run further work).
+  std::optional<nn::ScopedGemmBackend> gemm;
+  if (command.gemm != "auto") gemm.emplace(nn::parse_gemm_backend(command.gemm, "--gemm"));
   std::vector<std::pair<std::string, double>> timings;
   core::Timer t;
   std::vector<InputFrame> frames = load_frames(command.frames, command.masks, command.num_frames);

@@ -53,6 +53,9 @@ struct InferCommand {
   double focal_px = 0.0;  // > 0: the camera's known focal in pixels of the input frames (no
                           // estimation; carried through the crop and resize to the network input)
   bool encoder_reuse = true;  // network mode: each frame encoded once (infer/pointmap_source.h)
+  // GEMM backend of the network (nn/autograd/gemm.h): auto (HOST3R_GEMM, else float32 AVX-512) |
+  // avx512 | avx512_bf16 (inputs rounded to bfloat16, float32 accumulation) | openblas.
+  std::string gemm = "auto";
   InferOptions options;
 };
 

@@ -13,6 +13,7 @@
 #include "infer/frame_source.h"
 #include "infer/pipeline.h"
 #include "infer/pointmap_source.h"
+#include "nn/autograd/gemm.h"
 #include "nn/model/preprocess.h"
 #include "infer/testing/synthetic_scene.h"
 #include "nn/model/weight_io.h"
@@ -311,6 +312,28 @@ TEST(InferCommand, NetworkPlumbingTinyRandomModel) {
   c.focal_px = 0.0;
   c.crop = "box";
   EXPECT_THROW(run_infer_command(c), core::InputError);
+  c.crop = "hand-object";
+  // --gemm: the backend of the whole command, recorded in infer.json and restored afterwards.
+  const nn::GemmBackend before = nn::gemm_backend();
+  EXPECT_EQ(json::parse(core::read_file_text(tmp / "out" / "infer.json"))["options"]["gemm"],
+            nn::gemm_backend_name(before));
+  c.gemm = "openblas";
+  run_infer_command(c);
+  EXPECT_EQ(json::parse(core::read_file_text(tmp / "out" / "infer.json"))["options"]["gemm"], "openblas");
+  EXPECT_EQ(nn::gemm_backend(), before);
+  if (nn::gemm_backend_supported(nn::GemmBackend::kAvx512Bf16)) {
+    c.gemm = "avx512_bf16";
+    run_infer_command(c);
+    EXPECT_EQ(json::parse(core::read_file_text(tmp / "out" / "infer.json"))["options"]["gemm"], "avx512_bf16");
+    EXPECT_EQ(nn::gemm_backend(), before);
+  }
+  c.gemm = "fp16";
+  try {
+    run_infer_command(c);
+    ADD_FAILURE() << "--gemm fp16 accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--gemm"), std::string::npos) << e.what();
+  }
 }
 
 // Ground-truth pointmaps, except that every forward direction (a < b) has view b's points

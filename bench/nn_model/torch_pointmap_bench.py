@@ -29,6 +29,9 @@ def main():
     ap.add_argument("--iters", type=int, default=3)
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--threads", type=int, default=os.cpu_count())
+    ap.add_argument("--profile", type=int, default=0,
+                    help="1: after the timed passes, one more forward under torch.autograd.profiler; "
+                         "its operators by self CPU time to stderr")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     torch.manual_seed(0)
@@ -65,6 +68,10 @@ def main():
         if it >= a.warmup:
             times.append(time.perf_counter() - t0)
     times.sort()
+    if a.profile and a.mode == "forward":
+        with torch.no_grad(), torch.autograd.profiler.profile() as prof:
+            net.forward(img1, img2)
+        print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=20), file=sys.stderr)
     print(json.dumps({"impl": "torch " + torch.__version__, "mode": a.mode, "size": [a.width, a.height],
                       "batch": a.batch, "threads": a.threads, "median_s": times[len(times) // 2], "times_s": times,
                       "peak_rss_mb": peak_mb(), "peak_over_setup_mb": peak_mb() - setup,

@@ -23,6 +23,7 @@
 #include "core/io/config.h"
 #include "core/util/rng.h"
 #include "core/util/timer.h"
+#include "nn/autograd/gemm.h"
 #include "nn/autograd/threads.h"
 #include "nn/model/pointmap_net.h"
 #include "train/loss.h"
@@ -134,6 +135,7 @@ int main(int argc, char** argv) {
                             {"size", {data_options.resolutions[0][0], data_options.resolutions[0][1]}},
                             {"batch", items},
                             {"threads", threads},
+                            {"gemm", nn::gemm_backend_name(nn::gemm_backend())},
                             {"parameters", net.num_parameters()},
                             {"median_step_s", median},
                             {"pairs_per_s", items / median},
