@@ -60,6 +60,9 @@ int cmd_recon(int argc, char** argv) {
   app.add_option("--pose-translation-lr", n.pose_translation_lr,
                  "neural: translation-correction learning rate (box half sizes)")
       ->capture_default_str();
+  app.add_option("--anneal-iterations", n.anneal_iterations,
+                 "neural: coarse-to-fine positional encoding (BARF) over the first N steps; 0 = off")
+      ->capture_default_str();
   bool no_pose_refinement = false;
   app.add_flag("--no-pose-refinement", no_pose_refinement, "neural: keep the input poses fixed");
   app.add_option("--mesh-resolution", n.mesh_resolution, "neural: grid of the extracted surface")->capture_default_str();

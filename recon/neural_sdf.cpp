@@ -45,18 +45,41 @@ struct Model {
 
 int encoding_size(int frequencies) { return 3 + 6 * frequencies; }
 
-// Rows [u, sin(2^k pi u), cos(2^k pi u)] per point.
-std::vector<float> encode(const std::vector<Eigen::Vector3f>& u, int frequencies) {
-  const int e = encoding_size(frequencies);
-  std::vector<float> out(u.size() * e);
+// The positional encoding's bands with their weights: band k (sin and cos of 2^k pi u) scaled
+// by weight[k]. BARF's coarse-to-fine schedule (Lin et al., ICCV 2021): with alpha in [0, L],
+// weight[k] = (1 - cos(pi clamp(alpha - k, 0, 1))) / 2, so bands switch on one after another;
+// alpha = L is the plain encoding.
+struct Encoding {
+  int frequencies = 0;
+  std::vector<float> weight;
+  int size() const { return encoding_size(frequencies); }
+};
+
+Encoding encoding_at(int frequencies, double alpha) {
+  Encoding e;
+  e.frequencies = frequencies;
+  for (int k = 0; k < frequencies; ++k)
+    e.weight.push_back(float(0.5 * (1.0 - std::cos(M_PI * std::clamp(alpha - k, 0.0, 1.0)))));
+  return e;
+}
+
+// alpha of iteration `it`: 0 at the start, L after `anneal` iterations (0: L from the start).
+double anneal_alpha(int frequencies, int anneal, int it) {
+  return anneal <= 0 ? double(frequencies) : double(frequencies) * std::clamp(double(it) / anneal, 0.0, 1.0);
+}
+
+// Rows [u, w_k sin(2^k pi u), w_k cos(2^k pi u)] per point.
+std::vector<float> encode(const std::vector<Eigen::Vector3f>& u, const Encoding& e) {
+  const int n = e.size();
+  std::vector<float> out(u.size() * n);
   for (size_t i = 0; i < u.size(); ++i) {
-    float* row = out.data() + i * e;
+    float* row = out.data() + i * n;
     for (int d = 0; d < 3; ++d) row[d] = u[i][d];
-    for (int k = 0; k < frequencies; ++k) {
-      const float f = float(M_PI) * float(1 << k);
+    for (int k = 0; k < e.frequencies; ++k) {
+      const float f = float(M_PI) * float(1 << k), w = e.weight[k];
       for (int d = 0; d < 3; ++d) {
-        row[3 + 6 * k + d] = std::sin(f * u[i][d]);
-        row[3 + 6 * k + 3 + d] = std::cos(f * u[i][d]);
+        row[3 + 6 * k + d] = w * std::sin(f * u[i][d]);
+        row[3 + 6 * k + 3 + d] = w * std::cos(f * u[i][d]);
       }
     }
   }
@@ -64,12 +87,13 @@ std::vector<float> encode(const std::vector<Eigen::Vector3f>& u, int frequencies
 }
 
 // d loss / d u of one point from d loss / d encoding row.
-Eigen::Vector3f encoding_backward(const Eigen::Vector3f& u, const float* g, int frequencies) {
+Eigen::Vector3f encoding_backward(const Eigen::Vector3f& u, const float* g, const Encoding& e) {
   Eigen::Vector3f du(g[0], g[1], g[2]);
-  for (int k = 0; k < frequencies; ++k) {
-    const float f = float(M_PI) * float(1 << k);
+  for (int k = 0; k < e.frequencies; ++k) {
+    const float f = float(M_PI) * float(1 << k), w = e.weight[k];
+    if (w == 0.0f) continue;
     for (int d = 0; d < 3; ++d)
-      du[d] += f * (g[3 + 6 * k + d] * std::cos(f * u[d]) - g[3 + 6 * k + 3 + d] * std::sin(f * u[d]));
+      du[d] += w * f * (g[3 + 6 * k + d] * std::cos(f * u[d]) - g[3 + 6 * k + 3 + d] * std::sin(f * u[d]));
   }
   return du;
 }
@@ -86,14 +110,14 @@ Tensor color_forward(const Model& m, const Tensor& feat, const Tensor& dirs) {
 }
 
 // SDF values (units of h) of normalised points, without graph.
-std::vector<float> sdf_values(const Model& m, const std::vector<Eigen::Vector3f>& u, int frequencies) {
+std::vector<float> sdf_values(const Model& m, const std::vector<Eigen::Vector3f>& u, const Encoding& e) {
   nn::NoGradGuard guard;
   std::vector<float> out;
   out.reserve(u.size());
   const size_t chunk = 32768;
   for (size_t s = 0; s < u.size(); s += chunk) {
     const std::vector<Eigen::Vector3f> part(u.begin() + s, u.begin() + std::min(u.size(), s + chunk));
-    const Tensor enc = Tensor::from_vector({int64_t(part.size()), encoding_size(frequencies)}, encode(part, frequencies));
+    const Tensor enc = Tensor::from_vector({int64_t(part.size()), e.size()}, encode(part, e));
     const Tensor y = nn::contiguous(nn::slice(sdf_forward(m, enc), 1, 0, 1));
     const auto v = y.to_vector();
     out.insert(out.end(), v.begin(), v.end());
@@ -102,13 +126,13 @@ std::vector<float> sdf_values(const Model& m, const std::vector<Eigen::Vector3f>
 }
 
 // Eikonal loss (|grad f| - 1)^2 by forward differences at the given normalised points.
-Tensor eikonal_loss(const Model& m, const std::vector<Eigen::Vector3f>& pts, float step, int frequencies) {
+Tensor eikonal_loss(const Model& m, const std::vector<Eigen::Vector3f>& pts, float step, const Encoding& e) {
   std::vector<Eigen::Vector3f> all;
   all.reserve(pts.size() * 4);
   for (int k = 0; k < 4; ++k)
     for (const auto& p : pts) all.push_back(k == 0 ? p : Eigen::Vector3f(p + step * Eigen::Vector3f::Unit(k - 1)));
   const int64_t n = int64_t(pts.size());
-  const Tensor enc = Tensor::from_vector({4 * n, encoding_size(frequencies)}, encode(all, frequencies));
+  const Tensor enc = Tensor::from_vector({4 * n, e.size()}, encode(all, e));
   const Tensor f = nn::reshape(nn::contiguous(nn::slice(sdf_forward(m, enc), 1, 0, 1)), {4, n});
   const Tensor f0 = nn::select(f, 0, 0);
   Tensor sq;
@@ -181,8 +205,8 @@ std::vector<Eigen::Vector3f> random_box_points(core::Rng& r, int n) {
 // Stage 1: the SDF fitted to the initial field (inside its band the value, beyond it only the
 // sign), with the eikonal term; returns the last fit loss.
 double pretrain_to_field(Model& model, nn::AdamW& adam, const VoxelGrid& init, const Eigen::Vector3d& centre,
-                         double half, const NeuralOptions& o, core::Rng r) {
-  const int freq = o.frequencies, enc_size = encoding_size(freq);
+                         double half, const NeuralOptions& o, const Encoding& e, core::Rng r) {
+  const int enc_size = e.size();
   const float fd = float(o.fd_step);
   double fit_loss = 0.0;
   const float band = float(o.init_band);
@@ -199,11 +223,11 @@ double pretrain_to_field(Model& model, nn::AdamW& adam, const VoxelGrid& init, c
       hi.push_back(t <= -band ? -band : (t >= band ? 1e6f : t));
     }
     const int64_t n = int64_t(pts.size());
-    const Tensor enc = Tensor::from_vector({n, enc_size}, encode(pts, freq));
+    const Tensor enc = Tensor::from_vector({n, enc_size}, encode(pts, e));
     const Tensor f = nn::reshape(nn::contiguous(nn::slice(sdf_forward(model, enc), 1, 0, 1)), {n});
     const Tensor lo_t = Tensor::from_vector({n}, lo), hi_t = Tensor::from_vector({n}, hi);
     const Tensor fit = nn::mean(nn::add(nn::relu(nn::sub(lo_t, f)), nn::relu(nn::sub(f, hi_t))));
-    const Tensor loss = nn::add(fit, nn::mul(eikonal_loss(model, random_box_points(r, o.eikonal_points), fd, freq),
+    const Tensor loss = nn::add(fit, nn::mul(eikonal_loss(model, random_box_points(r, o.eikonal_points), fd, e),
                                              float(o.eikonal_weight)));
     adam.zero_grad();
     loss.backward();
@@ -249,8 +273,8 @@ std::vector<FrameData> frame_windows(const ReconInput& input) {
 // components below min_component_fraction dropped, colours from the frames at the refined poses.
 core::TriangleMesh extract_mesh(const Model& model, const ReconInput& input,
                                 const std::vector<core::Rigid3d>& world_from_cam, const Eigen::Vector3d& centre,
-                                double half, const NeuralOptions& o) {
-  const int nf = static_cast<int>(input.frames.size()), freq = o.frequencies;
+                                double half, const NeuralOptions& o, const Encoding& e) {
+  const int nf = static_cast<int>(input.frames.size());
   core::TriangleMesh mesh;
   const int n = o.mesh_resolution;
   VoxelGrid grid(Eigen::Vector3i::Constant(n + 1), centre - Eigen::Vector3d::Constant(half), 2 * half / n, 0.0f);
@@ -259,7 +283,7 @@ core::TriangleMesh extract_mesh(const Model& model, const ReconInput& input,
     for (int j = 0; j <= n; ++j)
       for (int i = 0; i <= n; ++i)
         gp[grid.index(i, j, k)] = ((grid.point(i, j, k) - centre) / half).cast<float>();
-  const std::vector<float> f = sdf_values(model, gp, freq);
+  const std::vector<float> f = sdf_values(model, gp, e);
   for (size_t i = 0; i < f.size(); ++i) grid.values[i] = float(f[i] * half);
   mesh = keep_large_components(marching_cubes(grid, 0.0f), o.min_component_fraction);
   if (mesh.faces.empty()) core::throw_input_error("{}: the neural SDF has no surface in the box", input.dir.string());
@@ -328,7 +352,7 @@ RayBatch draw_rays(const ReconInput& input, const std::vector<FrameData>& fd_fra
 
 // Sample depths per ray (B x S, each row sorted): sc stratified coarse samples, then sf
 // importance samples drawn from the coarse pass's weights (no graph).
-std::vector<double> sample_depths(const Model& model, const RayBatch& rays, int sc, int sf, int freq, float s_now,
+std::vector<double> sample_depths(const Model& model, const RayBatch& rays, int sc, int sf, const Encoding& e, float s_now,
                                   core::Rng& train_rng) {
   const int B = static_cast<int>(rays.ray_frame.size()), S = sc + sf;
   const auto& ray_o = rays.ray_o;
@@ -345,7 +369,7 @@ std::vector<double> sample_depths(const Model& model, const RayBatch& rays, int 
         tc[size_t(b) * sc + j] = t;
         pts[size_t(b) * sc + j] = (ray_o[b] + t * ray_d[b]).cast<float>();
       }
-    const std::vector<float> f = sdf_values(model, pts, freq);
+    const std::vector<float> f = sdf_values(model, pts, e);
     for (int b = 0; b < B; ++b) {
       std::vector<double> w(sc - 1), cdf(sc, 0.0);
       double trans = 1;
@@ -378,9 +402,10 @@ std::vector<Eigen::Matrix<double, 6, 1>> pose_gradients(const Tensor& enc, const
                                                         const std::vector<FrameData>& fd_frames,
                                                         const std::vector<Eigen::Matrix3d>& rphi,
                                                         const std::vector<Eigen::Vector3f>& pts,
-                                                        const std::vector<double>& ts, int S, int freq, double half) {
+                                                        const std::vector<double>& ts, int S, const Encoding& e,
+                                                        double half) {
   const int nf = static_cast<int>(fd_frames.size()), B = static_cast<int>(rays.ray_frame.size());
-  const int enc_size = encoding_size(freq);
+  const int enc_size = e.size();
   const auto& ray_frame = rays.ray_frame;
   const auto& ray_dcam = rays.ray_dcam;
   const std::vector<float> g = enc.grad().to_vector();
@@ -390,7 +415,7 @@ std::vector<Eigen::Matrix<double, 6, 1>> pose_gradients(const Tensor& enc, const
     const Eigen::Matrix3d r0t = fd_frames[i].r0.transpose();
     for (int j = 0; j < S; ++j) {
       const size_t k = size_t(b) * S + j;
-      const Eigen::Vector3d gw = encoding_backward(pts[k], g.data() + k * enc_size, freq).cast<double>() / half;
+      const Eigen::Vector3d gw = encoding_backward(pts[k], g.data() + k * enc_size, e).cast<double>() / half;
       const Eigen::Vector3d gc = r0t * gw;
       const Eigen::Vector3d y = rphi[i] * (ts[k] * half * ray_dcam[b]);
       grad[i].head<3>() += y.cross(gc);
@@ -421,6 +446,7 @@ void NeuralOptions::check() const {
   positive(initial_sharpness, "initial_sharpness");
   positive(mesh_resolution - 7, "mesh_resolution - 7");
   if (frequencies < 0 || frequencies > 12) core::throw_input_error("neural frequencies must be in [0, 12], got {}", frequencies);
+  if (anneal_iterations < 0) core::throw_input_error("neural anneal_iterations must be >= 0, got {}", anneal_iterations);
   if (pretrain_iterations < 0 || pose_warmup < 0 || pose_lr < 0 || pose_translation_lr < 0 || mask_weight < 0 || eikonal_weight < 0 ||
       eikonal_points < 1)
     core::throw_input_error("neural options: pretrain_iterations, pose_warmup, pose_lr, mask_weight, eikonal_weight "
@@ -446,7 +472,9 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
 
   // ---- pretraining to the initial field ----
   core::Timer timer;
-  st.pretrain_loss = pretrain_to_field(model, adam, init, centre, half, o, rng.substream(2));
+  // With annealing the field is pretrained in the encoding of the first iteration (coarse bands only).
+  st.pretrain_loss = pretrain_to_field(model, adam, init, centre, half, o,
+                                       encoding_at(freq, anneal_alpha(freq, o.anneal_iterations, 0)), rng.substream(2));
   st.seconds_pretrain = timer.seconds();
   HOST3R_LOG_INFO("neural: pretrained the SDF to the initial field in {:.1f} s (fit {:.4f})", st.seconds_pretrain,
                   st.pretrain_loss);
@@ -468,8 +496,10 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
 
   timer.reset();
   core::Rng train_rng = rng.substream(3);
+  Encoding e = encoding_at(freq, anneal_alpha(freq, o.anneal_iterations, 0));
   for (int it = 0; it < o.iterations; ++it) {
     const bool pose_step = o.refine_poses && it >= o.pose_warmup;
+    e = encoding_at(freq, anneal_alpha(freq, o.anneal_iterations, it));
     const int B = o.rays;
     std::vector<Eigen::Matrix3d> rphi(nf);
     for (int i = 0; i < nf; ++i) rphi[i] = core::so3::exp(pose[i].head<3>());
@@ -481,7 +511,7 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
     const auto& fg = rays.fg;
     // Coarse pass (no graph), then importance samples.
     const float s_now = std::exp(model.log_s.item());
-    const std::vector<double> ts = sample_depths(model, rays, sc, sf, freq, s_now, train_rng);
+    const std::vector<double> ts = sample_depths(model, rays, sc, sf, e, s_now, train_rng);
     // Fine pass with graph.
     std::vector<Eigen::Vector3f> pts(size_t(B) * S);
     std::vector<float> dirs(size_t(B) * S * 3);
@@ -492,7 +522,7 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
         for (int c = 0; c < 3; ++c) dirs[k * 3 + c] = float(ray_d[b][c]);
       }
     const int64_t np = int64_t(pts.size());
-    Tensor enc = Tensor::from_vector({np, enc_size}, encode(pts, freq));
+    Tensor enc = Tensor::from_vector({np, enc_size}, encode(pts, e));
     if (pose_step) enc.set_requires_grad();
     const Tensor out = sdf_forward(model, enc);
     const Tensor sdf = nn::reshape(nn::contiguous(nn::slice(out, 1, 0, 1)), {B, S});
@@ -523,13 +553,13 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
       // Eikonal points: half uniform in the box, half among this batch's samples (near the surface).
       std::vector<Eigen::Vector3f> ep = random_box_points(train_rng, o.eikonal_points / 2);
       while (int(ep.size()) < o.eikonal_points) ep.push_back(pts[size_t(train_rng.uniform_int(0, np - 1))]);
-      loss = nn::add(loss, nn::mul(eikonal_loss(model, ep, fd, freq), float(o.eikonal_weight)));
+      loss = nn::add(loss, nn::mul(eikonal_loss(model, ep, fd, e), float(o.eikonal_weight)));
     }
     adam.zero_grad();
     loss.backward();
     adam.step();
     if (pose_step) {
-      std::vector<Eigen::Matrix<double, 6, 1>> grad = pose_gradients(enc, rays, fd_frames, rphi, pts, ts, S, freq, half);
+      std::vector<Eigen::Matrix<double, 6, 1>> grad = pose_gradients(enc, rays, fd_frames, rphi, pts, ts, S, e, half);
       for (int i = 0; i < nf; ++i)
         grad[i].head<3>() = core::so3::left_jacobian(pose[i].head<3>()).transpose() * grad[i].head<3>().eval();
       // Cosine decay of the pose steps to 10 %: late steps only polish.
@@ -558,7 +588,7 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
 
   // ---- mesh ----
   timer.reset();
-  result.mesh = extract_mesh(model, input, result.world_from_cam, centre, half, o);
+  result.mesh = extract_mesh(model, input, result.world_from_cam, centre, half, o, e);
   st.seconds_mesh = timer.seconds();
   return result;
 }

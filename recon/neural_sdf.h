@@ -54,6 +54,10 @@ struct NeuralOptions {
   double pose_lr = 1e-3;              // rotation corrections, radians per step (Adam)
   double pose_translation_lr = 3e-4;  // translation corrections, units of the box half size
   int pose_warmup = 50;
+  // BARF's coarse-to-fine positional encoding: the frequency bands switch on one after another
+  // over the first `anneal_iterations` steps (the field is pretrained in the coarsest encoding);
+  // 0 = every band from the start.
+  int anneal_iterations = 0;
   bool refine_poses = true;
   double mask_weight = 0.3;
   double eikonal_weight = 0.1;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/geometry/so3.h"
+#include "core/util/check.h"
 #include "core/util/rng.h"
 #include "eval/pose_metrics.h"
 #include "eval/recon_metrics.h"
@@ -73,6 +74,45 @@ TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
   for (int it = 0; it < opt.iterations; ++it) {
     if (it < opt.pose_warmup) EXPECT_EQ(refined.stats.pose_step_deg[size_t(it)], 0.0) << it;
     else EXPECT_GT(refined.stats.pose_step_deg[size_t(it)], 0.0) << it;
+  }
+}
+
+// BARF's coarse-to-fine encoding (anneal_iterations): the field starts from the coarsest bands
+// and the refinement still reduces the pose error on the same scene; a negative count is an
+// error naming the option.
+TEST(NeuralSdf, AnnealedEncodingRefinesAndBadCountsAreRefused) {
+  testing::SphereScene scene;
+  const ReconInput gt_input = testing::make_sphere_input(scene);
+  ReconInput input = gt_input;
+  core::Rng rng(11, 0);
+  for (auto& f : input.frames) {
+    Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal()), dir(rng.normal(), rng.normal(), rng.normal());
+    const core::Rigid3d delta(core::so3::exp(axis.normalized() * (3.0 * M_PI / 180)), dir.normalized() * 0.005);
+    f.world_from_cam = f.world_from_cam * delta;
+  }
+  TsdfOptions topt;
+  topt.resolution = 48;
+  const VoxelGrid init = tsdf_field(input, topt);
+  Box3d box;
+  box.min = init.origin;
+  box.max = init.origin + init.voxel * (init.dims.cast<double>() - Eigen::Vector3d::Ones());
+  NeuralOptions opt;
+  opt.iterations = 300;
+  opt.anneal_iterations = 150;
+  opt.mesh_resolution = 64;
+  const NeuralResult refined = neural_reconstruction(input, init, box, opt);
+  const auto before = eval::evaluate_poses(frame_poses(gt_input), frame_poses(input));
+  const auto after = eval::evaluate_poses(frame_poses(gt_input), frame_poses(input, &refined.world_from_cam));
+  std::printf("annealed: RRE %.2f -> %.2f deg\n", before.rre_mean_deg, after.rre_mean_deg);
+  EXPECT_LT(after.rre_mean_deg, 0.7 * before.rre_mean_deg);
+  EXPECT_FALSE(refined.mesh.faces.empty());
+  EXPECT_LT(refined.stats.color_loss.back(), refined.stats.color_loss.front());
+  opt.anneal_iterations = -1;
+  try {
+    neural_reconstruction(input, init, box, opt);
+    ADD_FAILURE() << "anneal_iterations -1 accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("anneal_iterations"), std::string::npos) << e.what();
   }
 }
 

@@ -188,6 +188,7 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
               {"pretrain_iterations", n.pretrain_iterations}, {"pretrain_points", n.pretrain_points},
               {"init_band", n.init_band}, {"lr", n.lr}, {"pose_lr", n.pose_lr},
               {"pose_translation_lr", n.pose_translation_lr}, {"pose_warmup", n.pose_warmup},
+              {"anneal_iterations", n.anneal_iterations},
               {"refine_poses", n.refine_poses}, {"mask_weight", n.mask_weight},
               {"eikonal_weight", n.eikonal_weight}, {"eikonal_points", n.eikonal_points}, {"fd_step", n.fd_step},
               {"initial_sharpness", n.initial_sharpness}, {"mesh_resolution", n.mesh_resolution},

@@ -8,6 +8,11 @@
 // recon --pose-results` does), before and after, with the refinement's seconds.
 //   bench_refine --input SEQ [--degrees 2,5,10,15,20] [--gt-mesh SEQ/gt_mesh/ho/homesh.obj]
 //                [--depth-from DIR] [--out ladder.json]
+//                [--method depth|neural [--no-depth] [--iterations N] [--anneal-iterations N]]
+// --method neural refines with the neural stage instead (recon/neural_sdf.h, as `host3r recon
+// --method neural`: the SDF pretrained to the TSDF of the perturbed poses, or with --no-depth to
+// their visual hull, the image-only route); the scores are the same (the F-score still fuses the
+// GT depth in the refined poses, so the two methods' rows compare).
 // --depth-from takes the frames of another folder (e.g. a `host3r infer` output: its crops and
 // the network's depth) in the sequence's GT poses, the depth times one scale for the whole
 // sequence (median GT / network z), so the ladder measures the refinement with network
@@ -31,7 +36,9 @@
 #include "recon/frame_ops.h"
 #include "recon/pose_refine.h"
 #include "recon/recon_input.h"
+#include "recon/neural_sdf.h"
 #include "recon/tsdf.h"
+#include "recon/visual_hull.h"
 
 namespace {
 
@@ -80,6 +87,9 @@ int main(int argc, char** argv) {
   uint64_t seed = 1;
   int samples = 100000;
   recon::PoseRefineOptions o;
+  std::string method = "depth";
+  bool no_depth = false;
+  recon::NeuralOptions neural;
   app.add_option("--input", input_dir, "sequence folder with GT poses and depth")->required();
   app.add_option("--degrees", degrees, "perturbation angles")->delimiter(',')->capture_default_str();
   app.add_option("--translation-mm", translation_mm)->capture_default_str();
@@ -99,6 +109,14 @@ int main(int argc, char** argv) {
   app.add_option("--start-gate", o.start_gate)->capture_default_str();
   app.add_option("--end-gate", o.end_gate)->capture_default_str();
   app.add_option("--points", o.points_per_frame)->capture_default_str();
+  app.add_option("--method", method, "depth (recon/pose_refine.h) | neural (recon/neural_sdf.h)")
+      ->check(CLI::IsMember({"depth", "neural"}))
+      ->capture_default_str();
+  app.add_flag("--no-depth", no_depth, "neural: the frames without depth (visual-hull initialisation)");
+  app.add_option("--iterations", neural.iterations, "neural: steps")->capture_default_str();
+  app.add_option("--anneal-iterations", neural.anneal_iterations, "neural: BARF annealing steps (0 = off)")
+      ->capture_default_str();
+  app.add_option("--pose-lr", neural.pose_lr, "neural: rotation-correction learning rate (rad)")->capture_default_str();
   app.add_option("--out", out, "JSON of the rows");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -148,7 +166,33 @@ int main(int argc, char** argv) {
                        const std::vector<recon::RelativePosePrior>& priors) {
       const Scores before = score(gt, est, gt_mesh ? &*gt_mesh : nullptr, samples);
       recon::PoseRefineReport rep;
-      const auto refined = recon::refine_poses_from_depth(est, o, priors, &rep);
+      std::vector<core::Rigid3d> refined;
+      if (method == "depth") {
+        refined = recon::refine_poses_from_depth(est, o, priors, &rep);
+      } else {
+        // As `host3r recon --method neural` (init auto at resolution 64): TSDF with depth, else
+        // the visual hull of the masks.
+        recon::ReconInput in = est;
+        if (no_depth)
+          for (auto& f : in.frames) f.depth.clear();
+        recon::VoxelGrid field;
+        if (in.has_depth()) {
+          recon::TsdfOptions t;
+          t.resolution = 64;
+          field = recon::tsdf_field(in, t);
+        } else {
+          recon::VisualHullOptions v;
+          v.resolution = 64;
+          v.coarse_resolution = std::min(v.coarse_resolution, v.resolution);
+          field = recon::visual_hull_field(in, v);
+        }
+        recon::Box3d box;
+        box.min = field.origin;
+        box.max = field.origin + field.voxel * (field.dims.cast<double>() - Eigen::Vector3d::Ones());
+        const recon::NeuralResult r = recon::neural_reconstruction(in, field, box, neural);
+        refined = r.world_from_cam;
+        rep.seconds = r.stats.seconds_pretrain + r.stats.seconds_train;
+      }
       recon::ReconInput after_in = est;
       for (size_t i = 0; i < refined.size(); ++i) after_in.frames[i].world_from_cam = refined[i];
       const Scores after = score(gt, after_in, gt_mesh ? &*gt_mesh : nullptr, samples);
@@ -197,7 +241,10 @@ int main(int argc, char** argv) {
     }
     if (!out.empty())
       core::write_file_atomic(out, nlohmann::json{{"input", input_dir.string()}, {"depth_from", depth_from.string()},
-                                                  {"rounds", o.rounds}, {"neighbours", o.neighbours}, {"rows", rows}}
+                                                  {"rounds", o.rounds}, {"neighbours", o.neighbours}, {"method", method},
+                                                  {"no_depth", no_depth}, {"iterations", neural.iterations},
+                                                  {"anneal_iterations", neural.anneal_iterations},
+                                                  {"pose_lr", neural.pose_lr}, {"rows", rows}}
                                        .dump(2));
   } catch (const std::exception& e) {
     fmt::print(stderr, "bench_refine: {}\n", e.what());
