@@ -1,9 +1,10 @@
-# The shipped model's last leg (train/README.md "Train the shipped model"): host3r-tiny at
+# The recipe of the shipped model's r256 legs (train/README.md "Train the shipped model"): host3r-tiny at
 # 256x192 / 192x256 (configs/model/host3r_tiny_r256.yaml, 16x12 patch tokens) on hand-object
 # crops over all relative rotations: the phase-3 recipe of configs/train/host3r_tiny_phase3.yaml
 # with the 256 model and resolutions, lr 5e-5 and a 100-step warm-up, 3,500 steps from
 # r256-c1's weights (`--set init=...`), on data where half the objects wear printed-packaging
-# textures (configs/datagen/mv_obman_cpu_mixed.yaml; validation seed 2 of mv_obman_cpu.yaml).
+# textures (configs/datagen/mv_obman_cpu_mixed.yaml; validation seed 2 of mv_obman_cpu.yaml);
+# then two more legs of this config with --set optim.lr=3e-5 (seed 7) and 2e-5 (seed 8).
 # Validate the shipped model with this config (its resolutions are the model's):
 #   host3r train --eval-only --config configs/train/host3r_tiny_r256.yaml --weights assets/models/host3r-tiny.safetensors --val DIR
 model: configs/model/host3r_tiny_r256.yaml
