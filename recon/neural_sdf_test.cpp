@@ -23,26 +23,37 @@ std::vector<core::FramePose> frame_poses(const ReconInput& in, const std::vector
   return out;
 }
 
-TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
+// The sphere scene with every pose perturbed by 3 deg and 5 mm, and the TSDF of the perturbed
+// poses as the initial field with its box.
+struct PerturbedSphere {
   testing::SphereScene scene;
-  const ReconInput gt_input = testing::make_sphere_input(scene);
-  ReconInput input = gt_input;
-  core::Rng rng(11, 0);
-  for (auto& f : input.frames) {
-    Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal()), dir(rng.normal(), rng.normal(), rng.normal());
-    const core::Rigid3d delta(core::so3::exp(axis.normalized() * (3.0 * M_PI / 180)), dir.normalized() * 0.005);
-    f.world_from_cam = f.world_from_cam * delta;
+  ReconInput gt_input, input;
+  VoxelGrid init;
+  Box3d box;
+  PerturbedSphere() : gt_input(testing::make_sphere_input(scene)), input(gt_input) {
+    core::Rng rng(11, 0);
+    for (auto& f : input.frames) {
+      Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal()), dir(rng.normal(), rng.normal(), rng.normal());
+      const core::Rigid3d delta(core::so3::exp(axis.normalized() * (3.0 * M_PI / 180)), dir.normalized() * 0.005);
+      f.world_from_cam = f.world_from_cam * delta;
+    }
+    TsdfOptions topt;
+    topt.resolution = 48;
+    init = tsdf_field(input, topt);
+    box.min = init.origin;
+    box.max = init.origin + init.voxel * (init.dims.cast<double>() - Eigen::Vector3d::Ones());
   }
+};
+
+TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
+  const PerturbedSphere sp;
+  const testing::SphereScene& scene = sp.scene;
+  const ReconInput& gt_input = sp.gt_input;
+  const ReconInput& input = sp.input;
   const auto gt_poses = frame_poses(gt_input);
   const auto before = eval::evaluate_poses(gt_poses, frame_poses(input));
-
-  TsdfOptions topt;
-  topt.resolution = 48;
-  TsdfStats tst;
-  const VoxelGrid init = tsdf_field(input, topt, &tst);
-  Box3d box;
-  box.min = init.origin;
-  box.max = init.origin + init.voxel * (init.dims.cast<double>() - Eigen::Vector3d::Ones());
+  const VoxelGrid& init = sp.init;
+  const Box3d& box = sp.box;
 
   NeuralOptions opt;
   opt.iterations = 300;
@@ -64,7 +75,7 @@ TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
               before.rre_mean_deg, after.rre_mean_deg, before.rte_mean_m * 1e3, after.rte_mean_m * 1e3,
               f_fixed.fscore_percent, f_refined.fscore_percent, refined.stats.seconds_train);
   EXPECT_LT(after.rre_mean_deg, 0.7 * before.rre_mean_deg);
-  // Measured: RRE 3.75 -> 1.72 deg, RTE 5.64 -> 5.35 mm, F-score 43.6 % -> 70.2 %. A camera
+  // Measured: RRE 3.75 -> 1.61 deg, RTE 5.64 -> 5.36 mm, F-score 47.9 % -> 69.5 %. A camera
   // translation is nearly a rotation about the sphere, so the translation gain is small.
   EXPECT_LT(after.rte_mean_m, before.rte_mean_m);
   EXPECT_GT(f_refined.fscore_percent, f_fixed.fscore_percent);
@@ -81,21 +92,11 @@ TEST(NeuralSdf, PoseRefinementReducesErrorAndImprovesFscore) {
 // and the refinement still reduces the pose error on the same scene; a negative count is an
 // error naming the option.
 TEST(NeuralSdf, AnnealedEncodingRefinesAndBadCountsAreRefused) {
-  testing::SphereScene scene;
-  const ReconInput gt_input = testing::make_sphere_input(scene);
-  ReconInput input = gt_input;
-  core::Rng rng(11, 0);
-  for (auto& f : input.frames) {
-    Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal()), dir(rng.normal(), rng.normal(), rng.normal());
-    const core::Rigid3d delta(core::so3::exp(axis.normalized() * (3.0 * M_PI / 180)), dir.normalized() * 0.005);
-    f.world_from_cam = f.world_from_cam * delta;
-  }
-  TsdfOptions topt;
-  topt.resolution = 48;
-  const VoxelGrid init = tsdf_field(input, topt);
-  Box3d box;
-  box.min = init.origin;
-  box.max = init.origin + init.voxel * (init.dims.cast<double>() - Eigen::Vector3d::Ones());
+  const PerturbedSphere sp;
+  const ReconInput& gt_input = sp.gt_input;
+  const ReconInput& input = sp.input;
+  const VoxelGrid& init = sp.init;
+  const Box3d& box = sp.box;
   NeuralOptions opt;
   opt.iterations = 300;
   opt.anneal_iterations = 150;

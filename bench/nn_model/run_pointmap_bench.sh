@@ -20,12 +20,7 @@ bin="$build/bench/nn_model/bench_nn_model"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 coretype_env="${OPENBLAS_CORETYPE-}"
-default_backends=openblas
-grep -qw avx512f /proc/cpuinfo && default_backends=avx512
-grep -qw avx512_bf16 /proc/cpuinfo && default_backends="$default_backends avx512_bf16"
-backends="${HOST3R_BENCH_GEMM:-$default_backends}"
-torch_env=(OMP_WAIT_POLICY=passive MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=4294967296
-           MALLOC_TOP_PAD_=268435456 OMP_NUM_THREADS="$threads")
+. "$here/../tools/side_by_side_env.sh"
 compare_list="$(echo "$backends openblas" | tr ' ' '\n' | awk '!seen[$0]++' | paste -sd,)"
 compared=0
 for m in set unset; do
@@ -46,33 +41,4 @@ for m in set unset; do
       --table "$out/table.json" --mode "$mode" --threads "$threads" "$@" >> "$out/torch_$m.json"
   done
 done
-/usr/bin/python3 - "$out" $backends <<'PY'
-import json, os, sys
-d, backends = sys.argv[1], sys.argv[2:]
-def merged(path):
-    runs = [json.loads(line) for line in open(path) if line.strip().startswith("{")]
-    out = dict(runs[0])
-    for k in ("median_s", "peak_rss_mb", "peak_over_setup_mb"):
-        out[k] = sorted(r[k] for r in runs)[len(runs) // 2]
-    out["round_medians_s"] = [r["median_s"] for r in runs]
-    return out
-print(f"{'OPENBLAS_CORETYPE':<18}{'impl':<26}{'median s':>10}{'/ torch':>9}{'peak RSS MB':>13}{'over setup MB':>15}")
-rows = []
-for m in ("set", "unset"):
-    p = os.path.join(d, f"torch_{m}.json")
-    if not os.path.exists(p):
-        continue
-    ref = merged(p)
-    ours = [merged(os.path.join(d, f"host3r_{m}_{g}.json")) for g in backends]
-    for r in ours + [ref]:
-        name = r["impl"] + (" " + r["gemm"] if "gemm" in r else "")
-        print(f"{r['openblas_coretype']:<18}{name:<26}{r['median_s']:>10.3f}{r['median_s'] / ref['median_s']:>9.2f}"
-              f"{r['peak_rss_mb']:>13.0f}{r['peak_over_setup_mb']:>15.0f}")
-        rows.append(r)
-for r in rows:
-    for k, v in r.get("compare", {}).items():
-        worst = max(x["max_rel"] for x in v.values())
-        print(f"outputs {k}: max relative difference {worst:.2e} ("
-              + ", ".join(f"{f} {x['max_rel']:.1e}" for f, x in v.items()) + ")")
-print(json.dumps(rows))
-PY
+/usr/bin/python3 "$here/../tools/side_by_side.py" "$out" $backends --time-key median_s --columns peak_rss_mb,peak_over_setup_mb

@@ -17,12 +17,7 @@ bin="$build/bench/train/bench_train"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 coretype_env="${OPENBLAS_CORETYPE-}"
-default_backends=openblas
-grep -qw avx512f /proc/cpuinfo && default_backends=avx512
-grep -qw avx512_bf16 /proc/cpuinfo && default_backends="$default_backends avx512_bf16"
-backends="${HOST3R_BENCH_GEMM:-$default_backends}"
-torch_env=(OMP_WAIT_POLICY=passive MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=4294967296
-           MALLOC_TOP_PAD_=268435456 OMP_NUM_THREADS="$threads")
+. "$here/../tools/side_by_side_env.sh"
 torch_args=()
 for ((i = 1; i <= $#; i++)); do
   case "${!i}" in
@@ -46,27 +41,4 @@ for m in set unset; do
       --dump "$out/batch" --threads "$threads" "${torch_args[@]}" >> "$out/torch_$m.json"
   done
 done
-/usr/bin/python3 - "$out" $backends <<'PY'
-import json, os, sys
-d, backends = sys.argv[1], sys.argv[2:]
-def merged(path):
-    runs = [json.loads(line) for line in open(path) if line.strip().startswith("{")]
-    out = dict(runs[0])
-    out["median_step_s"] = sorted(r["median_step_s"] for r in runs)[len(runs) // 2]
-    out["pairs_per_s"] = out["batch"] / out["median_step_s"]
-    out["round_medians_s"] = [r["median_step_s"] for r in runs]
-    return out
-print(f"{'OPENBLAS_CORETYPE':<18}{'impl':<26}{'step s':>9}{'pairs/s':>9}{'/ torch':>9}")
-rows = []
-for m in ("set", "unset"):
-    p = os.path.join(d, f"torch_{m}.json")
-    if not os.path.exists(p):
-        continue
-    ref = merged(p)
-    for r in [merged(os.path.join(d, f"host3r_{m}_{g}.json")) for g in backends] + [ref]:
-        name = r["impl"] + (" " + r["gemm"] if "gemm" in r else "")
-        print(f"{r['openblas_coretype']:<18}{name:<26}{r['median_step_s']:>9.3f}{r['pairs_per_s']:>9.1f}"
-              f"{r['median_step_s'] / ref['median_step_s']:>9.2f}")
-        rows.append(r)
-print(json.dumps(rows))
-PY
+/usr/bin/python3 "$here/../tools/side_by_side.py" "$out" $backends --time-key median_step_s --pairs-per-s
