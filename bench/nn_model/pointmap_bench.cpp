@@ -10,7 +10,9 @@
 // --profile 1 prints to stderr the time per op kind (train: forward and backward, the optimiser
 // step and the unattributed rest, averaged over the timed iterations; forward: one extra pass
 // after the timed ones, run with the autograd graph recorded because ops time themselves where
-// they record, so its total is a little above the no-graph median) and the GEMM share: calls,
+// they record; every saved activation gets fresh pages, so that pass takes ~3x the no-graph
+// median for ViT-L and raises the reported peak RSS: time and memory rows are the runs without
+// --profile; bench/nn_model/README.md has the perf command) and the GEMM share: calls,
 // GFLOP and GFLOP/s of the GEMMs issued outside the thread pool's jobs (attention's are inside).
 // --compare B1,B2,... (forward mode): after the timed passes, one forward per listed GEMM backend
 // on the same inputs; the JSON line gets each one's largest difference from B1's outputs
