@@ -50,22 +50,21 @@ int encoding_size(int frequencies) { return 3 + 6 * frequencies; }
 // weight[k] = (1 - cos(pi clamp(alpha - k, 0, 1))) / 2, so bands switch on one after another;
 // alpha = L is the plain encoding.
 struct Encoding {
-  int frequencies = 0;
-  std::vector<float> weight;
-  int size() const { return encoding_size(frequencies); }
+  std::vector<float> weight;  // one per frequency band
+  int frequencies() const { return static_cast<int>(weight.size()); }
+  int size() const { return encoding_size(frequencies()); }
 };
 
-Encoding encoding_at(int frequencies, double alpha) {
+// The encoding of iteration `it`: alpha rises from 0 to L = o.frequencies over the first
+// o.anneal_iterations iterations (anneal_iterations 0: alpha = L from the start).
+Encoding encoding_at(const NeuralOptions& o, int it) {
+  const int L = o.frequencies;
+  const double alpha =
+      o.anneal_iterations <= 0 ? double(L) : double(L) * std::clamp(double(it) / o.anneal_iterations, 0.0, 1.0);
   Encoding e;
-  e.frequencies = frequencies;
-  for (int k = 0; k < frequencies; ++k)
+  for (int k = 0; k < L; ++k)
     e.weight.push_back(float(0.5 * (1.0 - std::cos(M_PI * std::clamp(alpha - k, 0.0, 1.0)))));
   return e;
-}
-
-// alpha of iteration `it`: 0 at the start, L after `anneal` iterations (0: L from the start).
-double anneal_alpha(int frequencies, int anneal, int it) {
-  return anneal <= 0 ? double(frequencies) : double(frequencies) * std::clamp(double(it) / anneal, 0.0, 1.0);
 }
 
 // Rows [u, w_k sin(2^k pi u), w_k cos(2^k pi u)] per point.
@@ -75,7 +74,7 @@ std::vector<float> encode(const std::vector<Eigen::Vector3f>& u, const Encoding&
   for (size_t i = 0; i < u.size(); ++i) {
     float* row = out.data() + i * n;
     for (int d = 0; d < 3; ++d) row[d] = u[i][d];
-    for (int k = 0; k < e.frequencies; ++k) {
+    for (int k = 0; k < e.frequencies(); ++k) {
       const float f = float(M_PI) * float(1 << k), w = e.weight[k];
       for (int d = 0; d < 3; ++d) {
         row[3 + 6 * k + d] = w * std::sin(f * u[i][d]);
@@ -89,7 +88,7 @@ std::vector<float> encode(const std::vector<Eigen::Vector3f>& u, const Encoding&
 // d loss / d u of one point from d loss / d encoding row.
 Eigen::Vector3f encoding_backward(const Eigen::Vector3f& u, const float* g, const Encoding& e) {
   Eigen::Vector3f du(g[0], g[1], g[2]);
-  for (int k = 0; k < e.frequencies; ++k) {
+  for (int k = 0; k < e.frequencies(); ++k) {
     const float f = float(M_PI) * float(1 << k), w = e.weight[k];
     if (w == 0.0f) continue;
     for (int d = 0; d < 3; ++d)
@@ -460,7 +459,7 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
   const Eigen::Vector3d centre = box.center();
   const double half = 0.5 * box.extent().maxCoeff();
   const int nf = static_cast<int>(input.frames.size());
-  const int freq = o.frequencies, enc_size = encoding_size(freq);
+  const int enc_size = encoding_size(o.frequencies);
   core::Rng rng(o.seed, 0);
   core::Rng init_rng = rng.substream(1);
 
@@ -473,8 +472,8 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
   // ---- pretraining to the initial field ----
   core::Timer timer;
   // With annealing the field is pretrained in the encoding of the first iteration (coarse bands only).
-  st.pretrain_loss = pretrain_to_field(model, adam, init, centre, half, o,
-                                       encoding_at(freq, anneal_alpha(freq, o.anneal_iterations, 0)), rng.substream(2));
+  Encoding e = encoding_at(o, 0);
+  st.pretrain_loss = pretrain_to_field(model, adam, init, centre, half, o, e, rng.substream(2));
   st.seconds_pretrain = timer.seconds();
   HOST3R_LOG_INFO("neural: pretrained the SDF to the initial field in {:.1f} s (fit {:.4f})", st.seconds_pretrain,
                   st.pretrain_loss);
@@ -496,10 +495,9 @@ NeuralResult neural_reconstruction(const ReconInput& input, const VoxelGrid& ini
 
   timer.reset();
   core::Rng train_rng = rng.substream(3);
-  Encoding e = encoding_at(freq, anneal_alpha(freq, o.anneal_iterations, 0));
   for (int it = 0; it < o.iterations; ++it) {
     const bool pose_step = o.refine_poses && it >= o.pose_warmup;
-    e = encoding_at(freq, anneal_alpha(freq, o.anneal_iterations, it));
+    e = encoding_at(o, it);
     const int B = o.rays;
     std::vector<Eigen::Matrix3d> rphi(nf);
     for (int i = 0; i < nf; ++i) rphi[i] = core::so3::exp(pose[i].head<3>());

@@ -10,8 +10,8 @@
 #include "eval/pose_metrics.h"
 #include "eval/recon_metrics.h"
 #include "recon/neural_sdf.h"
+#include "recon/recon_run.h"
 #include "recon/testing/sphere_scene.h"
-#include "recon/tsdf.h"
 
 namespace host3r::recon {
 namespace {
@@ -37,11 +37,12 @@ struct PerturbedSphere {
       const core::Rigid3d delta(core::so3::exp(axis.normalized() * (3.0 * M_PI / 180)), dir.normalized() * 0.005);
       f.world_from_cam = f.world_from_cam * delta;
     }
-    TsdfOptions topt;
-    topt.resolution = 48;
-    init = tsdf_field(input, topt);
-    box.min = init.origin;
-    box.max = init.origin + init.voxel * (init.dims.cast<double>() - Eigen::Vector3d::Ones());
+    ReconRunOptions start;
+    start.neural_init = "tsdf";
+    start.init_resolution = 48;
+    NeuralInitField f = neural_init_field(input, start);
+    init = std::move(f.field);
+    box = f.box;
   }
 };
 

@@ -39,6 +39,27 @@ std::string recon_method_name(ReconMethod method) {
   return "?";
 }
 
+NeuralInitField neural_init_field(const ReconInput& input, const ReconRunOptions& options) {
+  NeuralInitField out;
+  out.kind = options.neural_init;
+  if (out.kind == "auto") out.kind = input.has_depth() ? "tsdf" : "vh";
+  if (out.kind != "tsdf" && out.kind != "vh")
+    core::throw_input_error("neural init must be auto, tsdf or vh, got '{}'", options.neural_init);
+  if (out.kind == "tsdf") {
+    TsdfOptions o = options.tsdf;
+    o.resolution = options.init_resolution;
+    out.field = tsdf_field(input, o);
+  } else {
+    VisualHullOptions o = options.vh;
+    o.resolution = options.init_resolution;
+    o.coarse_resolution = std::min(o.coarse_resolution, o.resolution);
+    out.field = visual_hull_field(input, o);
+  }
+  out.box.min = out.field.origin;
+  out.box.max = out.field.origin + out.field.voxel * (out.field.dims.cast<double>() - Eigen::Vector3d::Ones());
+  return out;
+}
+
 ReconRunReport run_recon(const ReconRunOptions& options) {
   const core::Timer total;
   core::Timer t;
@@ -145,25 +166,11 @@ ReconRunReport run_recon(const ReconRunOptions& options) {
       break;
     }
     case ReconMethod::kNeural: {
-      std::string init = options.neural_init;
-      if (init == "auto") init = input.has_depth() ? "tsdf" : "vh";
-      if (init != "tsdf" && init != "vh")
-        core::throw_input_error("neural init must be auto, tsdf or vh, got '{}'", options.neural_init);
-      VoxelGrid field;
-      if (init == "tsdf") {
-        TsdfOptions o = options.tsdf;
-        o.resolution = options.init_resolution;
-        field = tsdf_field(input, o);
-      } else {
-        VisualHullOptions o = options.vh;
-        o.resolution = options.init_resolution;
-        o.coarse_resolution = std::min(o.coarse_resolution, o.resolution);
-        field = visual_hull_field(input, o);
-      }
+      const NeuralInitField start = neural_init_field(input, options);
+      const VoxelGrid& field = start.field;
+      const Box3d& box = start.box;
+      const std::string& init = start.kind;
       timings["init_field"] = t.seconds();
-      Box3d box;
-      box.min = field.origin;
-      box.max = field.origin + field.voxel * (field.dims.cast<double>() - Eigen::Vector3d::Ones());
       const NeuralOptions& n = options.neural;
       std::unique_ptr<core::Progress> bar;
       if (options.progress) bar = std::make_unique<core::Progress>("neural", n.iterations);

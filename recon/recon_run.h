@@ -57,4 +57,15 @@ struct ReconRunReport {
 
 ReconRunReport run_recon(const ReconRunOptions& options);
 
+// The field the neural method is pretrained to, as run_recon builds it: options.neural_init
+// ("auto": the TSDF with depth, else the visual hull) at options.init_resolution, the other
+// settings from options.tsdf / options.vh; the box it spans and the kind used ("tsdf" | "vh").
+// Throws InputError for another neural_init.
+struct NeuralInitField {
+  VoxelGrid field;
+  Box3d box;
+  std::string kind;
+};
+NeuralInitField neural_init_field(const ReconInput& input, const ReconRunOptions& options);
+
 }  // namespace host3r::recon

@@ -37,8 +37,8 @@
 #include "recon/pose_refine.h"
 #include "recon/recon_input.h"
 #include "recon/neural_sdf.h"
+#include "recon/recon_run.h"
 #include "recon/tsdf.h"
-#include "recon/visual_hull.h"
 
 namespace {
 
@@ -170,26 +170,13 @@ int main(int argc, char** argv) {
       if (method == "depth") {
         refined = recon::refine_poses_from_depth(est, o, priors, &rep);
       } else {
-        // As `host3r recon --method neural` (init auto at resolution 64): TSDF with depth, else
-        // the visual hull of the masks.
+        // As `host3r recon --method neural` with its defaults (init auto: the TSDF with depth,
+        // else the visual hull of the masks).
         recon::ReconInput in = est;
         if (no_depth)
           for (auto& f : in.frames) f.depth.clear();
-        recon::VoxelGrid field;
-        if (in.has_depth()) {
-          recon::TsdfOptions t;
-          t.resolution = 64;
-          field = recon::tsdf_field(in, t);
-        } else {
-          recon::VisualHullOptions v;
-          v.resolution = 64;
-          v.coarse_resolution = std::min(v.coarse_resolution, v.resolution);
-          field = recon::visual_hull_field(in, v);
-        }
-        recon::Box3d box;
-        box.min = field.origin;
-        box.max = field.origin + field.voxel * (field.dims.cast<double>() - Eigen::Vector3d::Ones());
-        const recon::NeuralResult r = recon::neural_reconstruction(in, field, box, neural);
+        const recon::NeuralInitField start = recon::neural_init_field(in, recon::ReconRunOptions{});
+        const recon::NeuralResult r = recon::neural_reconstruction(in, start.field, start.box, neural);
         refined = r.world_from_cam;
         rep.seconds = r.stats.seconds_pretrain + r.stats.seconds_train;
       }
