@@ -8,7 +8,6 @@
 #include "infer/focal.h"
 
 #include <algorithm>
-#include <iterator>
 #include <cmath>
 #include <map>
 
@@ -324,8 +323,7 @@ void depth_maps(Run& run) {
     FrameResult& fr = result.frames[f];
     if (!fr.cam_from_world) continue;
     // Pairs of frames both before f are not needed again.
-    for (auto it = again.begin(); it != again.end();)
-      it = std::max(it->first.first, it->first.second) < f ? again.erase(it) : std::next(it);
+    std::erase_if(again, [f](const auto& kv) { return std::max(kv.first.first, kv.first.second) < f; });
     for (int g : {f + 1, f - 1}) {
       if (g < 0 || g >= n || !result.frames[g].cam_from_world) continue;
       const PairPointmaps* it = find({f, g});
