@@ -24,6 +24,7 @@ host3r_add_library(nn
     autograd/ops/linear.cpp
     autograd/ops/matmul.cpp
     autograd/ops/pad.cpp
+    autograd/ops/polar.cpp
     autograd/ops/reduce.cpp
     autograd/ops/rope2d.cpp
     autograd/ops/select.cpp
@@ -33,7 +34,7 @@ host3r_add_library(nn
     autograd/ops/views.cpp
     optim/adamw.cpp
   DEPS host3r::core_util
-  PRIVATE_DEPS host3r_openblas Threads::Threads)
+  PRIVATE_DEPS host3r_openblas Threads::Threads Eigen3::Eigen)
 # host3r's own AVX-512 sgemm (autograd/sgemm_avx512.h says why): only that file is compiled with
 # AVX-512 flags; nn::gemm checks the CPU with cpuid before calling it, so the library still runs
 # (on OpenBLAS) on a CPU without AVX-512. OFF builds OpenBLAS-only.
@@ -73,7 +74,7 @@ endif()
 # (Debug) on the shared 2-core machine.
 host3r_add_test(nn_ops
   SOURCES autograd/op_table_test.cpp
-  DEPS host3r::nn
+  DEPS host3r::nn Eigen3::Eigen
   TIMEOUT 120)
 
 # The PyTorch cross-check tool lives under tests/tools (layout in shared/design/ARCHITECTURE.md).

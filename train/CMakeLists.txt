@@ -46,7 +46,7 @@ endif()
 
 host3r_add_test(train_torch
   SOURCES loss_torch_test.cpp
-  DEPS host3r::train nlohmann_json::nlohmann_json
+  DEPS host3r::train nlohmann_json::nlohmann_json Eigen3::Eigen
   LABELS torch)
 if(TARGET test_train_torch)
   target_compile_definitions(test_train_torch PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

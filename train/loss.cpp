@@ -1,5 +1,10 @@
 #include "train/loss.h"
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
 #include "core/util/check.h"
 
 namespace host3r::train {
@@ -49,6 +54,43 @@ LossOutput confidence_regression_loss(const Tensor& pts1, const Tensor& conf1, c
   out.term2 = t2.item();
   out.regression1 = nn::sum(l1.detach()).item() / double(std::max<int64_t>(out.valid1, 1));
   out.regression2 = nn::sum(l2.detach()).item() / double(std::max<int64_t>(out.valid2, 1));
+  return out;
+}
+
+PoseLossOutput relative_rotation_loss(const Tensor& pts2, const Tensor& gt2, const Tensor& mask2, double denominator) {
+  HOST3R_CHECK(pts2.ndim() == 4 && pts2.size(3) == 3 && gt2.shape() == pts2.shape());
+  HOST3R_CHECK(mask2.ndim() == 3 && mask2.size(0) == pts2.size(0));
+  const int64_t B = pts2.size(0);
+  const Tensor zero = Tensor::zeros({1});
+  const Tensor m = nn::unsqueeze(mask2, 3);
+  const Tensor p = nn::where(m, pts2, zero);
+  const Tensor g = nn::where(m, gt2, zero).detach();
+  const Tensor counts = nn::sum(mask2, {1, 2}).contiguous();  // [B]
+  const Tensor n = nn::reshape(nn::clamp_min(counts, 1.0f), {B, 1, 1, 1});
+  const Tensor gc = nn::where(m, nn::sub(g, nn::div(nn::sum(g, {1, 2}, true), n)), zero);
+  // M_b = sum_i p_i gc_i^T (gc is centred, so p needs no centring); no GEMM, so float32
+  // under every GEMM backend.
+  const Tensor cross = nn::sum(nn::mul(nn::unsqueeze(p, 4), nn::unsqueeze(gc, 3)), {1, 2});  // [B, 3, 3]
+  const Tensor r = nn::polar_rotation(cross);
+  const Tensor eye = Tensor::from_vector({3, 3}, {1, 0, 0, 0, 1, 0, 0, 0, 1});
+  const Tensor d = nn::sub(r, eye);
+  const Tensor chordal = nn::sum(nn::mul(d, d), {1, 2});  // [B]
+  std::vector<float> keep(static_cast<size_t>(B));
+  const float* pc = counts.data();
+  PoseLossOutput out;
+  for (int64_t b = 0; b < B; ++b) {
+    keep[size_t(b)] = pc[b] >= float(kMinPosePixels) ? 1.0f : 0.0f;
+    out.items += int64_t(keep[size_t(b)]);
+  }
+  const Tensor kept = nn::mul(chordal, Tensor::from_vector({B}, keep));
+  out.loss = nn::mul(nn::sum(kept), float(1.0 / (denominator > 0 ? denominator : double(std::max<int64_t>(B, 1)))));
+  out.value = out.loss.item();
+  const Tensor cd = kept.detach().contiguous();
+  double angles = 0;
+  for (int64_t b = 0; b < B; ++b)
+    if (keep[size_t(b)] > 0)
+      angles += std::acos(std::clamp(1.0 - double(cd.data()[b]) / 4.0, -1.0, 1.0)) * 180.0 / std::numbers::pi;
+  out.mean_angle_deg = out.items > 0 ? angles / double(out.items) : 0.0;
   return out;
 }
 

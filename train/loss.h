@@ -45,4 +45,24 @@ inline LossOutput confidence_regression_loss(const nn::PairOutput& out, const nn
                                     mask2, alpha, denominators, cross_view_weight);
 }
 
+// The relative-rotation term (optim.pose_weight), against the shrinkage of the rotations that
+// infer reads from a pair. Per batch item b: R_b is the rotation that best aligns view 2's GT
+// points (in view 1's frame) with its predicted ones, over view 2's valid pixels (Kabsch:
+// both sets centred, unweighted; scale-free, so the two sets' normalisations do not matter);
+// term_b = ||R_b - I||_F^2 = 4 (1 - cos theta_b), theta_b the angle of R_b. When view 2's own-frame
+// geometry is right, theta_b is the error of the relative rotation that the 3-D alignment route
+// (infer --relative-pose procrustes) takes from the pair. loss = sum_b term_b / denominator
+// (default: the batch size; data-parallel training passes the global batch size, so that the
+// ranks' losses add up). Items with fewer than kMinPosePixels valid pixels of view 2 contribute 0.
+inline constexpr int64_t kMinPosePixels = 16;
+struct PoseLossOutput {
+  nn::Tensor loss;            // scalar, differentiable
+  double value = 0;           // loss.item()
+  double mean_angle_deg = 0;  // mean theta_b over the items that count
+  int64_t items = 0;          // items with >= kMinPosePixels valid pixels
+};
+// pts2 [B, H, W, 3] (view 2, predicted in view 1's frame), gt2 the same in GT, mask2 [B, H, W].
+PoseLossOutput relative_rotation_loss(const nn::Tensor& pts2, const nn::Tensor& gt2, const nn::Tensor& mask2,
+                                      double denominator = 0);
+
 }  // namespace host3r::train

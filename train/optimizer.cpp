@@ -23,6 +23,8 @@ void OptimOptions::check() const {
   if (!(alpha > 0)) core::throw_input_error("optim.alpha must be > 0, got {}", alpha);
   if (!(cross_view_weight > 0) || !std::isfinite(cross_view_weight))
     core::throw_input_error("optim.cross_view_weight must be finite and > 0, got {}", cross_view_weight);
+  if (!(pose_weight >= 0) || !std::isfinite(pose_weight))
+    core::throw_input_error("optim.pose_weight must be finite and >= 0, got {}", pose_weight);
   if (!(matching_weight >= 0)) core::throw_input_error("optim.matching_weight must be >= 0, got {}", matching_weight);
   if (!(matching_temperature > 0))
     core::throw_input_error("optim.matching_temperature must be > 0, got {}", matching_temperature);

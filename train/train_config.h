@@ -98,6 +98,9 @@ struct OptimOptions {
   // Weight of view 2's term (its points in view 1's frame: the half of the loss that carries
   // the relative pose); 1 = DUSt3R's loss. Validation always reports the unweighted loss.
   double cross_view_weight = 1.0;
+  // Weight of the relative-rotation term (train/loss.h relative_rotation_loss: ||R - I||^2 of
+  // the Kabsch rotation between view 2's GT and predicted points); 0 = off (DUSt3R's loss).
+  double pose_weight = 0.0;
   std::vector<std::string> freeze;  // parameter-name prefixes kept fixed, e.g. "enc_", "patch_embed"
   int max_bad_steps = 10;      // consecutive non-finite steps before the run stops
   // Matching head only (train/matching_loss.h): total = regression + matching_weight * matching.
@@ -120,6 +123,7 @@ struct OptimOptions {
     v("clip_grad_norm", clip_grad_norm, "global gradient-norm clip, 0 = off");
     v("alpha", alpha, "loss: C*l - alpha*log C");
     v("cross_view_weight", cross_view_weight, "loss: weight of view 2's term (points in view 1's frame); 1 = DUSt3R");
+    v("pose_weight", pose_weight, "loss: weight of the relative-rotation term ||R - I||^2 of view 2; 0 = off");
     v("freeze", freeze, "parameter-name prefixes to freeze");
     v("max_bad_steps", max_bad_steps, "consecutive non-finite steps before stopping");
     v("matching_weight", matching_weight, "weight of the matching head's InfoNCE loss (matching head only)");

@@ -252,6 +252,7 @@ struct StepGradients {
   bool finite = true;
   double loss = 0, regression = 0, grad_norm = NAN;
   double matching = 0, match_accuracy = 0;  // InfoNCE (no confidence) and accuracy, matching head only
+  double pose_angle_deg = 0;                // relative-rotation term's mean angle (optim.pose_weight > 0)
   double supervised_pixels = 0;  // valid GT pixels of the step, every process and micro-batch
 };
 
@@ -260,7 +261,7 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
                                    float alpha, int64_t step, const std::vector<nn::Tensor>& trainable) {
   opt.zero_grad();
   bool finite = true;
-  double step_loss = 0, step_reg = 0, step_match = 0, step_acc = 0, supervised = 0;
+  double step_loss = 0, step_reg = 0, step_match = 0, step_acc = 0, step_pose = 0, supervised = 0;
   const bool matching = trains_matching(net.config(), oo);
   const MatchingLossOptions match_options{float(oo.matching_temperature), float(oo.matching_alpha)};
   for (int m = 0; m < oo.accumulation; ++m) {
@@ -287,6 +288,13 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
       step_match += ml.infonce / oo.accumulation;
       step_acc += ml.accuracy / oo.accumulation;
     }
+    if (oo.pose_weight > 0) {
+      const PoseLossOutput pl = relative_rotation_loss(o.view2.pts3d, b.gt2, b.mask2,
+                                                       double(b.img1.size(0)) * double(comm.size()));
+      total = nn::add(total, nn::mul(pl.loss, float(oo.pose_weight)));
+      value += oo.pose_weight * pl.value;
+      step_pose += pl.mean_angle_deg / oo.accumulation;
+    }
     if (!std::isfinite(value)) {
       finite = false;
       continue;
@@ -295,14 +303,15 @@ StepGradients accumulate_gradients(const nn::PointmapNet& net, TrainOptimizer& o
     step_reg += 0.5 * (l.regression1 + l.regression2) / oo.accumulation;
     if (finite) nn::mul(total, 1.0f / float(oo.accumulation)).backward();
   }
-  double shared[5] = {finite ? 0.0 : 1.0, step_loss, step_reg, step_match, step_acc};
-  comm.allreduce_sum(shared, 5);
+  double shared[6] = {finite ? 0.0 : 1.0, step_loss, step_reg, step_match, step_acc, step_pose};
+  comm.allreduce_sum(shared, 6);
   StepGradients g;
   g.finite = shared[0] == 0.0;
   g.loss = shared[1];
   g.regression = shared[2] / comm.size();
   g.matching = shared[3] / comm.size();
   g.match_accuracy = shared[4] / comm.size();
+  g.pose_angle_deg = shared[5] / comm.size();
   g.supervised_pixels = supervised;
   if (g.finite) comm.allreduce_sum_grads(trainable);
   g.grad_norm = g.finite ? opt.grad_norm() : NAN;
@@ -402,7 +411,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   const std::vector<nn::Tensor> trainable = opt.params();
   const int64_t items_per_step = int64_t(items) * oo.accumulation * comm.size();
   core::Progress progress("train", std::max<int64_t>(oo.steps - state.step, 0), core::ProgressOptions{30.0, stderr, root});
-  double acc_loss = 0, acc_reg = 0, acc_gn = 0, acc_match = 0, acc_macc = 0;
+  double acc_loss = 0, acc_reg = 0, acc_gn = 0, acc_match = 0, acc_macc = 0, acc_pose = 0;
   int acc_n = 0;
   core::Timer interval;
   int64_t interval_items = 0;
@@ -449,6 +458,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
       acc_gn += gn;
       acc_match += grads.matching;
       acc_macc += grads.match_accuracy;
+      acc_pose += grads.pose_angle_deg;
       ++acc_n;
     }
     state.step = step + 1;
@@ -458,9 +468,11 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
       const double eta = rate > 0 ? double((oo.steps - state.step) * items_per_step) / rate : 0;
       const std::string match_text =
           matching ? fmt::format(" match {:.3f} acc {:.2f}", acc_match / acc_n, acc_macc / acc_n) : "";
+      const std::string pose_text = oo.pose_weight > 0 ? fmt::format(" pose {:.1f} deg", acc_pose / acc_n) : "";
       if (root)
-        HOST3R_LOG_INFO("train: step {}/{} loss {:.4f} regr {:.4f}{} lr {:.3g} |g| {:.3g} {:.2f} pairs/s ETA {}",
-                      state.step, oo.steps, acc_loss / acc_n, acc_reg / acc_n, match_text, learning_rate(oo, step),
+        HOST3R_LOG_INFO("train: step {}/{} loss {:.4f} regr {:.4f}{}{} lr {:.3g} |g| {:.3g} {:.2f} pairs/s ETA {}",
+                      state.step, oo.steps, acc_loss / acc_n, acc_reg / acc_n, match_text, pose_text,
+                      learning_rate(oo, step),
                       acc_gn / acc_n, rate, core::format_duration(eta));
       nlohmann::json record = {{"type", "train"},
                                {"step", state.step},
@@ -475,9 +487,10 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
         record["matching"] = acc_match / acc_n;
         record["match_accuracy"] = acc_macc / acc_n;
       }
+      if (oo.pose_weight > 0) record["pose_angle_deg"] = acc_pose / acc_n;
       write_record(record);
       summary.final_loss = acc_loss / acc_n;
-      acc_loss = acc_reg = acc_gn = acc_match = acc_macc = 0;
+      acc_loss = acc_reg = acc_gn = acc_match = acc_macc = acc_pose = 0;
       acc_n = 0;
       interval.reset();
       interval_items = 0;

@@ -375,6 +375,43 @@ TEST_F(TrainerTest, CrossViewWeightKey) {
   }
 }
 
+// optim.pose_weight: saved with the run, logged, changes the trained weights, a killed run
+// resumes to byte-identical weights, bad values refused; 0 (the default) is DUSt3R's loss.
+TEST_F(TrainerTest, PoseWeightKeyTrainsLogsAndResumes) {
+  TrainConfig c = config();
+  c.optim.pose_weight = 0.5;
+  const TrainSummary whole = run_training(c, inputs("pose_whole"));
+  EXPECT_EQ(whole.last_step, 6);
+  EXPECT_DOUBLE_EQ(core::load_config<TrainConfig>(root_ / "pose_whole" / "train_config.yaml").optim.pose_weight, 0.5);
+  std::istringstream log(bytes(root_ / "pose_whole" / "log.jsonl"));
+  std::string line;
+  int with_pose = 0;
+  while (std::getline(log, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    if (j["type"] == "train" && j.contains("pose_angle_deg")) {
+      ++with_pose;
+      EXPECT_GT(j["pose_angle_deg"].get<double>(), 0.0);
+      EXPECT_LE(j["pose_angle_deg"].get<double>(), 180.0);
+    }
+  }
+  EXPECT_EQ(with_pose, 6);
+  run_training(config(), inputs("pose_off"));
+  EXPECT_NE(bytes(root_ / "pose_whole" / "model.safetensors"), bytes(root_ / "pose_off" / "model.safetensors"));
+
+  TrainInputs killed = inputs("pose_killed");
+  killed.after_step = [](int64_t step) { return step < 4; };
+  run_training(c, killed);
+  TrainInputs resumed = inputs("pose_killed");
+  resumed.resume = true;
+  EXPECT_EQ(run_training(c, resumed).last_step, 6);
+  EXPECT_EQ(bytes(root_ / "pose_whole" / "checkpoints" / "step_00000006" / "model.safetensors"),
+            bytes(root_ / "pose_killed" / "checkpoints" / "step_00000006" / "model.safetensors"));
+  for (const double bad : {-0.1, std::nan(""), HUGE_VAL}) {
+    c.optim.pose_weight = bad;
+    EXPECT_TRUE(core::testing::throws_input_error([&] { c.optim.check(); }, {"optim.pose_weight"}));
+  }
+}
+
 TEST_F(TrainerTest, CheckpointWithoutDigestsStillResumes) {
   TrainConfig c = config();
   c.optim.steps = 3;

@@ -13,7 +13,7 @@ constexpr std::array kOpNames = {
     "matmul", "linear",  "reshape",    "permute",   "slice",   "expand",    "contiguous",
     "concat", "pad",     "layer_norm", "softmax",   "attention", "rope2d",  "conv2d",
     "conv_transpose2d",  "upsample_bilinear", "where", "masked_select",
-    "index_rows",
+    "index_rows",       "polar_rotation",
     "checkpoint",
 };
 static_assert(kOpNames.size() == static_cast<std::size_t>(OpKind::kCount),

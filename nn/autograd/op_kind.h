@@ -48,6 +48,7 @@ enum class OpKind : int32_t {
   kWhere,
   kMaskedSelect,
   kIndexRows,
+  kPolarRotation,
   kCheckpoint,
   kCount
 };

@@ -22,6 +22,7 @@
 // central differences of the float32 forward (avx512): finite differences of a bfloat16 forward
 // would measure the input rounding (a step of 2 eps moves by up to 2u |x| after rounding), not
 // the backward. grad_tol_bf16 is then the bf16 GEMM error of the backward's dot products.
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -480,6 +481,30 @@ double gelu_ref(double x) { return 0.5 * x * (1.0 + std::erf(x / std::sqrt(2.0))
 
 using RefFn = std::function<Ref(const std::vector<Host>&)>;
 
+// Nearest rotation of each 3x3 block of (x + c) by Horn's closed form (unit quaternion = top
+// eigenvector of the symmetric 4x4 matrix built from the block), a different algorithm from the
+// op's SVD. For M = sum y x^T, S = M^T is Horn's sum x y^T and R maximises tr(R^T M).
+Ref polar_ref(const Host& x, const Eigen::Matrix3d& c) {
+  Ref r{x.shape, {}, {}};
+  for (size_t b = 0; b + 9 <= x.v.size(); b += 9) {
+    Eigen::Matrix3d m;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) m(i, j) = x.v[b + 3 * i + j] + c(i, j);
+    const Eigen::Matrix3d s = m.transpose();
+    Eigen::Matrix4d n;
+    n << s(0, 0) + s(1, 1) + s(2, 2), s(1, 2) - s(2, 1), s(2, 0) - s(0, 2), s(0, 1) - s(1, 0),
+        s(1, 2) - s(2, 1), s(0, 0) - s(1, 1) - s(2, 2), s(0, 1) + s(1, 0), s(2, 0) + s(0, 2),
+        s(2, 0) - s(0, 2), s(0, 1) + s(1, 0), -s(0, 0) + s(1, 1) - s(2, 2), s(1, 2) + s(2, 1),
+        s(0, 1) - s(1, 0), s(2, 0) + s(0, 2), s(1, 2) + s(2, 1), -s(0, 0) - s(1, 1) + s(2, 2);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(n);
+    const Eigen::Vector4d q = es.eigenvectors().col(3);
+    const Eigen::Matrix3d rot = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized().toRotationMatrix();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r.value.push_back(rot(i, j));
+  }
+  return r;
+}
+
 struct OpCase {
   OpKind kind;
   std::string name;  // unique; the test's name
@@ -817,6 +842,32 @@ std::vector<OpCase> op_table() {
                [](V x) { return index_rows(x[0], {3, 1}); }, rows_ref({3, 1}), 0.0});
   t.push_back({OpKind::kIndexRows, "index_rows_none", {uniform({4, 3})},
                [](V x) { return index_rows(x[0], {}); }, rows_ref({}), 0.0});
+
+
+  // ---- small linear algebra ----
+  // polar_rotation of x + c: c keeps the blocks away from the matrices whose nearest rotation is
+  // not unique (there the gradient is unbounded); the second case's c has a negative determinant
+  // (the reflection-corrected branch). x + c is rounded to float32 (u |x + c| <= 4u per entry),
+  // which moves R by at most that over the smallest gap s_i + s_j (>= 1 here), and R is rounded
+  // once more from double: 16u relative to 1 + |R_ij|.
+  {
+    const Eigen::Matrix3d c1 = Eigen::Vector3d(3.0, 2.0, 1.5).asDiagonal();
+    const Eigen::Matrix3d c2 = Eigen::Vector3d(3.0, 2.0, -1.0).asDiagonal();
+    auto shifted = [](const Tensor& x, const Eigen::Matrix3d& c) {
+      std::vector<float> cv(9);
+      for (int i = 0; i < 9; ++i) cv[size_t(i)] = float(c(i / 3, i % 3));
+      return add(x, Tensor::from_vector({3, 3}, cv));
+    };
+    t.push_back({OpKind::kPolarRotation, "polar_rotation", {uniform({2, 3, 3, 3})},
+                 [c1, shifted](V x) { return polar_rotation(shifted(x[0], c1)); },
+                 [c1](Hs x) { return polar_ref(x[0], c1); }, 16 * kU32, -1.0, 1e-3f, 1e-3f});
+    t.push_back({OpKind::kPolarRotation, "polar_rotation_reflection", {uniform({5, 3, 3}, -0.3f, 0.3f)},
+                 [c2, shifted](V x) { return polar_rotation(shifted(x[0], c2)); },
+                 [c2](Hs x) { return polar_ref(x[0], c2); }, 16 * kU32, -1.0, 1e-3f, 1e-3f});
+    t.push_back({OpKind::kPolarRotation, "polar_rotation_empty", {uniform({0, 3, 3})},
+                 [](V x) { return polar_rotation(x[0]); }, [](Hs x) { return polar_ref(x[0], Eigen::Matrix3d::Zero()); },
+                 0.0});
+  }
 
   // ---- activation recomputation ----
   t.push_back({OpKind::kCheckpoint, "checkpoint", {uniform({7, 13}, -2.0f, 2.0f), uniform({7, 13})},

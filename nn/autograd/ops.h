@@ -122,6 +122,14 @@ Tensor conv_transpose2d(const Tensor& x, const Tensor& weight, const Tensor& bia
 // both align_corners settings, no antialiasing).
 Tensor upsample_bilinear(const Tensor& x, int64_t out_h, int64_t out_w, bool align_corners);
 
+// ---- small linear algebra ----
+// The rotation nearest to each 3x3 matrix m [..., 3, 3] in the Frobenius norm (the rotation factor
+// of its polar decomposition, reflection corrected: the Kabsch / Umeyama solution when m is the
+// cross-covariance sum_i y_i x_i^T of centred point sets, i.e. R maximises tr(R^T m)). Computed in
+// double through a 3x3 SVD; differentiable where the nearest rotation is unique (the backward
+// clamps the singular-value gaps that vanish where it is not).
+Tensor polar_rotation(const Tensor& m);
+
 // ---- selection ----
 // cond != 0 ? a : b, broadcasting all three; no gradient flows to cond.
 Tensor where(const Tensor& cond, const Tensor& a, const Tensor& b);
