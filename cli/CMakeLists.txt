@@ -28,8 +28,8 @@ target_link_libraries(host3r PRIVATE host3r::core_util host3r::core_io host3r::r
                       CLI11::CLI11 Eigen3::Eigen OpenMP::OpenMP_CXX)
 
 if(HOST3R_BUILD_TESTS AND NOT HOST3R_UNIT_TESTS_ONLY)
-  add_test(NAME cli_help COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r>
-           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
+  add_test(NAME cli_help COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
+           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
   set_tests_properties(cli_help PROPERTIES LABELS "cli")
   add_test(NAME render_cli COMMAND ${CMAKE_COMMAND} -DHOST3R=$<TARGET_FILE:host3r> -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render_test.cmake)

@@ -16,5 +16,10 @@ expect_run(ARGS info --json RC 0 STDOUT "\"version\": ")
 expect_run(ARGS inspect --help RC 0 STDOUT "--stats")
 expect_run(ARGS inspect /nonexistent/a.npy RC 1 STDERR "/nonexistent/a.npy: file does not exist")
 expect_run(ARGS convert --help RC 0 STDOUT "--config")
+# A deeper decoder from the shipped model (the same function: nn/model test GrowDecoder).
+expect_run(ARGS convert --grow-decoder 8 ${SOURCE_DIR}/assets/models/host3r-tiny.safetensors
+           ${WORK_DIR}/grown_dec8.safetensors RC 0 STDOUT "decoder 4 -> 8 blocks per view")
+expect_run(ARGS convert --grow-decoder 2 ${SOURCE_DIR}/assets/models/host3r-tiny.safetensors
+           ${WORK_DIR}/grown_dec2.safetensors RC 1 STDERR "cannot be shallower")
 expect_run(ARGS recon --help RC 0 STDOUT "--method")
 expect_run(ARGS recon --input /nonexistent/seq --out /nonexistent/out RC 1 STDERR "/nonexistent/seq: reconstruction input folder does not exist")

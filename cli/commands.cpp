@@ -22,7 +22,9 @@ constexpr std::array kCommands = {
             "the refined poses.json).",
             cmd_recon},
     Command{"convert", "Convert a DUSt3R .pth checkpoint to safetensors (optionally checked against a model config)",
-            "Input: a PyTorch .pth checkpoint (torch zip, state dict under 'model').", cmd_convert},
+            "Input: a PyTorch .pth checkpoint (torch zip, state dict under 'model'). --grow-decoder D: a model "
+            "file with D decoder blocks per view computing the input's function (a deeper start for training).",
+            cmd_convert},
     Command{"train", "Train the pointmap network on Multi-View ObMan shards (resume, validation), or --eval-only a model",
             "Recipes and numbers: train/README.md.", cmd_train},
     Command{"infer", "Global hand-object poses from frames: pairwise pointmaps, PnP, Shonan + translation averaging",

@@ -1,5 +1,6 @@
 host3r_add_library(nn_model
   SOURCES
+    grow.cpp
     pointmap_config.cpp
     pointmap_net.cpp
     preprocess.cpp

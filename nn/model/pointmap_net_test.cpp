@@ -14,6 +14,7 @@
 #include "core/util/rng.h"
 #include "nn/autograd/buffer_pool.h"
 #include "nn/autograd/graph.h"
+#include "nn/model/grow.h"
 #include "nn/model/preprocess.h"
 #include "nn/model/weight_io.h"
 
@@ -440,6 +441,63 @@ TEST(Preprocess, ResizeKeepsAnEdgeSharpWhereItShould) {
   EXPECT_EQ(r.at(2, 1), 0);
   EXPECT_EQ(r.at(29, 2), 200);
   EXPECT_GT(r.at(16, 0), r.at(15, 0));
+}
+
+
+// grow_decoder: the grown model computes the same function (bit-identical outputs: the new blocks
+// add exact zeros), the layout keeps the head's levels, new blocks learn (their zeroed residual
+// outputs get gradients), and a depth whose levels cannot hold the original blocks is refused.
+TEST(GrowDecoder, SameFunctionKeptLevelsAndTrainableNewBlocks) {
+  for (const auto& [name, depth] : std::vector<std::pair<std::string, int64_t>>{{"tiny", 4}, {"host3r_tiny", 8}}) {
+    PointmapNet net(load(name));
+    core::Rng rng(3);
+    net.init_vit(rng);
+    for (const WeightSpec& w : net.table())  // init_vit zeroes biases; give every tensor values
+      if (w.name.find("bias") != std::string::npos) {
+        const Tensor& t = net.param(w.name);
+        for (int64_t i = 0; i < t.numel(); ++i) t.data()[i] = float(rng.uniform(-0.1, 0.1));
+      }
+    const PointmapNet grown = grow_decoder(net, depth);
+    EXPECT_EQ(grown.config().dec_depth, depth);
+    const Tensor a = Tensor::uniform({1, 3, 48, 64}, rng, -1.0f, 1.0f), b = Tensor::uniform({1, 3, 48, 64}, rng, -1.0f, 1.0f);
+    const PairOutput x = net.infer(a, b), y = grown.infer(a, b);
+    EXPECT_EQ(x.view1.pts3d.to_vector(), y.view1.pts3d.to_vector()) << name;
+    EXPECT_EQ(x.view2.pts3d.to_vector(), y.view2.pts3d.to_vector()) << name;
+    EXPECT_EQ(x.view2.conf.to_vector(), y.view2.conf.to_vector()) << name;
+    // Every hooked level of the grown model is the original's level.
+    PairTrace tx, ty;
+    net.forward(a, b, &tx);
+    grown.forward(a, b, &ty);
+    const auto hx = net.config().dpt_hooks(), hy = grown.config().dpt_hooks();
+    for (int k = 1; k < 3; ++k)
+      EXPECT_EQ(tx.dec2[size_t(hx[k] - 1)].to_vector(), ty.dec2[size_t(hy[k] - 1)].to_vector()) << name << " hook " << k;
+  }
+  // host3r_tiny 4 -> 8: originals 0 1 | 2 | 3, identities after each.
+  const std::vector<GrownBlock> l = grown_decoder_layout(load("host3r_tiny"), 8);
+  std::vector<int64_t> src;
+  std::vector<bool> id;
+  for (const GrownBlock& g : l) {
+    src.push_back(g.source);
+    id.push_back(g.identity);
+  }
+  EXPECT_EQ(src, (std::vector<int64_t>{0, 1, 1, 1, 2, 2, 3, 3}));
+  EXPECT_EQ(id, (std::vector<bool>{false, false, true, true, false, true, false, true}));
+  // New blocks get gradients through their zeroed output projections.
+  PointmapNet net(load("tiny"));
+  core::Rng rng(5);
+  net.init_vit(rng);
+  PointmapNet grown = grow_decoder(net, 4);
+  grown.set_requires_grad(true);
+  const Tensor a = Tensor::uniform({1, 3, 32, 48}, rng, -1.0f, 1.0f);
+  const PairOutput o = grown.forward(a, a);
+  sum(add(o.view1.pts3d, o.view2.pts3d)).backward();
+  double g = 0;
+  for (const float v : grown.param("dec_blocks2.1.mlp.fc2.weight").grad().to_vector()) g += std::abs(v);
+  EXPECT_GT(g, 0.0);
+  EXPECT_EQ(grown.param("dec_blocks2.1.mlp.fc2.weight").to_vector(),
+            std::vector<float>(size_t(grown.param("dec_blocks2.1.mlp.fc2.weight").numel()), 0.0f));
+  // A shallower depth is refused.
+  EXPECT_TRUE(core::testing::throws_input_error([&] { grown_decoder_layout(load("host3r_tiny"), 2); }, {"shallower"}));
 }
 
 }  // namespace
