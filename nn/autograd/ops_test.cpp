@@ -332,5 +332,33 @@ TEST(Select, WhereAndMaskedSelect) {
   }, {rand({2, 3}, 52)});
 }
 
+
+// polar_rotation: a rotation (orthonormal, det +1) for a matrix with a negative determinant, the
+// identity for a symmetric positive-definite one, and non-finite input gives non-finite output
+// (which the trainer's guard skips) instead of a hang or a finite-looking rotation.
+TEST(LinearAlgebra, PolarRotationProperCasesAndNonFiniteInput) {
+  const Tensor spd = Tensor::from_vector({3, 3}, {2, 0.5f, 0, 0.5f, 3, 0.1f, 0, 0.1f, 1});
+  const std::vector<float> r = polar_rotation(spd).to_vector();
+  const std::vector<float> eye = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(r[size_t(i)], eye[size_t(i)], 1e-6f);
+  const std::vector<float> f = polar_rotation(Tensor::from_vector({3, 3}, {0.3f, 2, 0.1f, 1, -0.2f, 0.4f, 0.2f, 0.1f, 3}))
+                                   .to_vector();
+  const double det = double(f[0]) * (f[4] * f[8] - f[5] * f[7]) - double(f[1]) * (f[3] * f[8] - f[5] * f[6]) +
+                     double(f[2]) * (f[3] * f[7] - f[4] * f[6]);
+  EXPECT_NEAR(det, 1.0, 1e-5);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double dot = 0;
+      for (int k = 0; k < 3; ++k) dot += double(f[size_t(3 * i + k)]) * f[size_t(3 * j + k)];
+      EXPECT_NEAR(dot, i == j ? 1.0 : 0.0, 1e-5);
+    }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  bool any_nan = false;
+  for (const float v : polar_rotation(Tensor::from_vector({3, 3}, {1, 0, 0, 0, nan, 0, 0, 0, 1})).to_vector())
+    any_nan = any_nan || std::isnan(v);
+  EXPECT_TRUE(any_nan);
+  EXPECT_THROW(polar_rotation(Tensor::zeros({3, 4})), ShapeError);
+}
+
 }  // namespace
 }  // namespace host3r::nn

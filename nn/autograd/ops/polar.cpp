@@ -9,7 +9,8 @@
 // (dL/dX)_ij = (G~_ij - G~_ji) / (s'_i + s'_j) (zero diagonal), dL/dM = U' (dL/dX) V^T.
 // s'_i + s'_j is 0 only where the nearest rotation is not unique (e.g. rank <= 1, or a
 // reflection whose two smallest singular values are equal); the sum is then clamped to
-// kMinGap times the largest singular value, so the gradient stays finite there.
+// kMinGap times the largest singular value, so the gradient stays finite there. A matrix with a
+// NaN or inf entry gives NaN (result and gradient), which the trainer's non-finite guard skips.
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
@@ -28,12 +29,19 @@ constexpr double kMinGap = 1e-9;
 struct Factors {
   Eigen::Matrix3d u, v;  // u = U D (det(u v^T) = +1)
   Eigen::Vector3d s;     // signed singular values s'
+  bool finite = true;    // false: the input had a NaN or inf (result and gradient NaN)
 };
 
 Factors factor(const float* m) {
   Eigen::Matrix3d a;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) a(i, j) = double(m[3 * i + j]);
+  if (!a.allFinite()) {
+    // Eigen's SVD returns finite-looking factors for a NaN input: say it instead.
+    Factors f;
+    f.finite = false;
+    return f;
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(a, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Factors f{svd.matrixU(), svd.matrixV(), svd.singularValues()};
   if ((f.u * f.v.transpose()).determinant() < 0) {
@@ -56,7 +64,8 @@ Tensor polar_rotation(const Tensor& m) {
   float* pr = r.data();
   for (int64_t b = 0; b < count; ++b) {
     Factors& f = factors[size_t(b)] = factor(pm + 9 * b);
-    const Eigen::Matrix3d rot = f.u * f.v.transpose();
+    const Eigen::Matrix3d rot =
+        f.finite ? Eigen::Matrix3d(f.u * f.v.transpose()) : Eigen::Matrix3d::Constant(std::nan(""));
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) pr[9 * b + 3 * i + j] = float(rot(i, j));
   }
@@ -69,6 +78,10 @@ Tensor polar_rotation(const Tensor& m) {
       float* po = gm.data();
       for (size_t b = 0; b < factors.size(); ++b) {
         const Factors& f = factors[b];
+        if (!f.finite) {
+          std::fill(po + 9 * b, po + 9 * b + 9, std::nanf(""));
+          continue;
+        }
         Eigen::Matrix3d gr;
         for (int i = 0; i < 3; ++i)
           for (int j = 0; j < 3; ++j) gr(i, j) = double(pg[9 * b + 3 * i + j]);
