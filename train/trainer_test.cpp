@@ -61,6 +61,17 @@ class TrainerTest : public ::testing::Test {
     return in;
   }
   static std::string bytes(const fs::path& p) { return core::read_file_text(p); }
+  // The values of `key` in the train records of a run's log.jsonl that have it.
+  static std::vector<double> train_record_values(const fs::path& run, const std::string& key) {
+    std::istringstream log(bytes(run / "log.jsonl"));
+    std::string line;
+    std::vector<double> out;
+    while (std::getline(log, line)) {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      if (j["type"] == "train" && j.contains(key)) out.push_back(j[key].get<double>());
+    }
+    return out;
+  }
   static fs::path root_;
 };
 fs::path TrainerTest::root_;
@@ -153,17 +164,9 @@ TEST_F(TrainerTest, MatchingHeadTrainsLogsResumesAndStartsFromAModelWithoutHead)
   EXPECT_DOUBLE_EQ(saved.optim.matching_temperature, 0.1);
   EXPECT_DOUBLE_EQ(saved.optim.matching_alpha, 2.0);
   EXPECT_EQ(model_config_from_file(root_ / "match_whole" / "model.safetensors").desc_dim, 8);
-  std::istringstream log(bytes(root_ / "match_whole" / "log.jsonl"));
-  std::string line;
-  int with_matching = 0;
-  while (std::getline(log, line)) {
-    const nlohmann::json j = nlohmann::json::parse(line);
-    if (j["type"] == "train" && j.contains("matching")) {
-      ++with_matching;
-      EXPECT_GT(j["matching"].get<double>(), 0.0);
-    }
-  }
-  EXPECT_EQ(with_matching, 6);
+  const std::vector<double> matching = train_record_values(root_ / "match_whole", "matching");
+  EXPECT_EQ(matching.size(), 6u);
+  for (const double v : matching) EXPECT_GT(v, 0.0);
 
   TrainInputs killed = inputs("match_killed");
   killed.after_step = [](int64_t step) { return step < 4; };
@@ -383,18 +386,12 @@ TEST_F(TrainerTest, PoseWeightKeyTrainsLogsAndResumes) {
   const TrainSummary whole = run_training(c, inputs("pose_whole"));
   EXPECT_EQ(whole.last_step, 6);
   EXPECT_DOUBLE_EQ(core::load_config<TrainConfig>(root_ / "pose_whole" / "train_config.yaml").optim.pose_weight, 0.5);
-  std::istringstream log(bytes(root_ / "pose_whole" / "log.jsonl"));
-  std::string line;
-  int with_pose = 0;
-  while (std::getline(log, line)) {
-    const nlohmann::json j = nlohmann::json::parse(line);
-    if (j["type"] == "train" && j.contains("pose_angle_deg")) {
-      ++with_pose;
-      EXPECT_GT(j["pose_angle_deg"].get<double>(), 0.0);
-      EXPECT_LE(j["pose_angle_deg"].get<double>(), 180.0);
-    }
+  const std::vector<double> angles = train_record_values(root_ / "pose_whole", "pose_angle_deg");
+  EXPECT_EQ(angles.size(), 6u);
+  for (const double v : angles) {
+    EXPECT_GT(v, 0.0);
+    EXPECT_LE(v, 180.0);
   }
-  EXPECT_EQ(with_pose, 6);
   run_training(config(), inputs("pose_off"));
   EXPECT_NE(bytes(root_ / "pose_whole" / "model.safetensors"), bytes(root_ / "pose_off" / "model.safetensors"));
 
