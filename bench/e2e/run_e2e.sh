@@ -4,6 +4,10 @@
 #   host3r          the shipped model (host3r infer --weights), then host3r recon
 #   host3r-focal    the shipped model with the camera's focal known (host3r infer --focal fx)
 #   host3r-gt-pm    the same pipeline on pointmaps from GT depth (upper bound of the geometry)
+#   host3r-refined  with --refine MODE: the host3r row's poses refined before the reconstruction
+#                   (depth: host3r recon --refine-poses depth on the network's depth; neural: host3r
+#                   recon --method neural, which refines the poses photometrically), evaluated with
+#                   the refined poses (recon/poses.json)
 #   colmap          Debian's COLMAP 3.8 on the CPU (host3r eval colmap), poses only; with
 #                   --colmap-expert every setting an expert would try (host3r eval colmap
 #                   --expert), the reconstruction that registers most frames kept
@@ -19,6 +23,7 @@
 #                        [--keep-peer] (COLMAP results already in OUT are kept, not run again)
 #                        [--gt-pairs P] (--pairs of the GT-pointmap row; default: infer's, the
 #                                     complete graph, 0.3 s a pair at 1280x720: window:5 there)
+#                        [--refine depth|neural] (adds the host3r-refined row)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 host3r=build/default/cli/host3r
@@ -35,6 +40,7 @@ colmap_args=()
 colmap_budget=1200
 keep_peer=0
 gt_pairs=()
+refine=none
 command_line="$*"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -52,11 +58,16 @@ while [ $# -gt 0 ]; do
     --colmap-budget) colmap_budget=$2; shift 2 ;;
     --keep-peer) keep_peer=1; shift ;;
     --gt-pairs) gt_pairs=(--pairs "$2"); shift 2 ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    --refine) refine=$2; shift 2 ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     *) echo "run_e2e.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
 [ ${#colmap_args[@]} -gt 0 ] && colmap_args+=(--budget "$colmap_budget")
+case "$refine" in
+  none|depth|neural) ;;
+  *) echo "run_e2e.sh: --refine must be depth or neural, got '$refine'" >&2; exit 2 ;;
+esac
 for f in "$host3r" "$weights" "$config"; do
   [ -e "$f" ] || { echo "run_e2e.sh: '$f' not found" >&2; exit 1; }
 done
@@ -93,6 +104,13 @@ for ((i = 0; i < k; i++)); do
   # A reconstruction that cannot run (too few posed frames) is a result (no mesh), not an error.
   run_stage "$name" recon "$host3r" recon --input "$out/host3r/$name/infer" --method "$method" \
     --out "$out/host3r/$name/recon" || echo "== $name: recon failed (counted as no mesh)"
+  if [ "$refine" = depth ]; then
+    run_stage "$name" recon-refined "$host3r" recon --input "$out/host3r/$name/infer" --method "$method" \
+      --refine-poses depth --out "$out/host3r-refined/$name/recon" || echo "== $name: refined recon failed (counted as no mesh)"
+  elif [ "$refine" = neural ]; then
+    run_stage "$name" recon-refined "$host3r" recon --input "$out/host3r/$name/infer" --method neural \
+      --out "$out/host3r-refined/$name/recon" || echo "== $name: refined recon failed (counted as no mesh)"
+  fi
   fx=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["fx"])' "$s/intrinsics.json")
   run_stage "$name" infer-focal "$host3r" infer --frames "$s/rgb" --masks "$s/mask" --weights "$weights" \
     --num-frames "$frames" --focal "$fx" "${pairs[@]}" --out "$out/host3r-focal/$name/infer"
@@ -122,6 +140,10 @@ evaluate() {
     case "$row" in
       colmap)
         if [ -f "$out/colmap/$name/poses.json" ]; then args+=(--est "$out/colmap/$name/poses.json"); else args+=(--est -); fi ;;
+      host3r-refined)
+        # Refinement that did not run leaves the network's poses.
+        if [ -f "$out/$row/$name/recon/poses.json" ]; then args+=(--est "$out/$row/$name/recon/poses.json");
+        else args+=(--est "$out/host3r/$name/infer"); fi ;;
       *) args+=(--est "$out/$row/$name/infer") ;;
     esac
     if [ "$mesh" = 1 ] && [ -f "$out/$row/$name/recon/mesh.ply" ]; then
@@ -135,6 +157,8 @@ evaluate() {
 evaluate host3r "host3r (shipped model, $method)" 1
 evaluate host3r-focal "host3r (shipped model, known focal, $method)" 1
 evaluate host3r-gt-pm "host3r (GT pointmaps, $method)" 1
+[ "$refine" = depth ] && evaluate host3r-refined "host3r (shipped model, poses refined from depth, $method)" 1
+[ "$refine" = neural ] && evaluate host3r-refined "host3r (shipped model, neural recon with pose refinement)" 1
 colmap_label="COLMAP 3.8 (CPU)"
 [ ${#colmap_args[@]} -gt 0 ] && colmap_label="COLMAP 3.8 (CPU, expert settings)"
 [ "$colmap" = 1 ] && evaluate colmap "$colmap_label" 0
@@ -145,7 +169,10 @@ res=$(awk '/resolution:/ { gsub(/[^0-9,]/, ""); sub(",", "x"); print; exit }' "$
   echo
   echo "Command: \`bench/e2e/run_e2e.sh $command_line\` ($(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg))"
   rows=()
-  for row in host3r host3r-focal host3r-gt-pm colmap; do [ -f "$out/eval/$row/report.md" ] && rows+=("$out/eval/$row/report.md"); done
+  row_names=(host3r host3r-focal host3r-gt-pm)
+  [ "$refine" != none ] && row_names+=(host3r-refined)
+  row_names+=(colmap)
+  for row in "${row_names[@]}"; do [ -f "$out/eval/$row/report.md" ] && rows+=("$out/eval/$row/report.md"); done
   # table N of report FILE: its header, the paper's reference rows (first report only), this run's row.
   table() {
     local n=$1; shift
@@ -203,7 +230,7 @@ PY
   echo
   echo "| stage | wall s | peak MB |"
   echo "|---|---:|---:|"
-  for stage in datagen infer recon infer-focal recon-focal infer-gt-pm recon-gt-pm colmap; do
+  for stage in datagen infer recon recon-refined infer-focal recon-focal infer-gt-pm recon-gt-pm colmap; do
     # median of column 3 (wall) and 4 (peak) over the sequences; POSIX awk (no asort).
     w=$(awk -F'\t' -v s="$stage" 'NR > 1 && $2 == s { print $3 }' "$stages" | sort -g |
         awk '{ v[NR] = $1 } END { if (NR) print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }')
