@@ -4,7 +4,8 @@
 # with the 256 model and resolutions, lr 5e-5 and a 100-step warm-up, 3,500 steps from
 # r256-c1's weights (`--set init=...`), on data where half the objects wear printed-packaging
 # textures (configs/datagen/mv_obman_cpu_mixed.yaml; validation seed 2 of mv_obman_cpu.yaml);
-# then two more legs of this config with --set optim.lr=3e-5 (seed 7) and 2e-5 (seed 8).
+# then two more legs of this config with --set optim.lr=3e-5 (seed 7) and 2e-5 (seed 8), and one
+# more at 2e-5 (seed 9) with --set optim.pose_weight=0.1 (the relative-rotation term).
 # Validate the shipped model with this config (its resolutions are the model's):
 #   host3r train --eval-only --config configs/train/host3r_tiny_r256.yaml --weights assets/models/host3r-tiny.safetensors --val DIR
 model: configs/model/host3r_tiny_r256.yaml
