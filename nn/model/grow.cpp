@@ -47,9 +47,10 @@ std::vector<GrownBlock> grown_decoder_layout(const PointmapNetConfig& from, int6
     for (int64_t i = 0; i < new_n; ++i) {
       const bool identity = i >= old_n;
       // New blocks copy the block before them (the stretch's last original, or the one before
-      // the stretch when it holds none); a model without blocks before has block 0.
+      // the stretch when it holds none); a model without blocks before has block 0. Every source
+      // is below old_levels[k] <= from.dec_depth.
       const int64_t src = identity ? std::max<int64_t>(old_levels[k - 1] + old_n - 1, 0) : old_levels[k - 1] + i;
-      layout.push_back({std::min<int64_t>(src, from.dec_depth - 1), identity});
+      layout.push_back({src, identity});
     }
   }
   HOST3R_CHECK(int64_t(layout.size()) == dec_depth);
