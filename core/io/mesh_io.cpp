@@ -186,7 +186,9 @@ void check_off(const fs::path& path, uint64_t size, const std::string& file) {
     return std::stoull(w);
   };
   std::vector<std::string> words;
-  if (!next(words) || words[0].find("OFF") == std::string::npos)
+  std::string keyword = next(words) ? words[0] : std::string();
+  std::transform(keyword.begin(), keyword.end(), keyword.begin(), [](unsigned char c) { return char(std::toupper(c)); });
+  if (keyword.find("OFF") == std::string::npos)
     throw_input_error("{}: not an OFF file (no OFF keyword on the first line)", file);
   if (words.size() > 1 && words[1] == "BINARY") throw_input_error("{}: binary OFF is not supported", file);
   words.erase(words.begin());
@@ -235,14 +237,31 @@ uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
   char magic[5] = {};
   in.read(magic, 5);
   const std::string ext = lower_extension(path);
-  const bool ply_magic = size >= 3 && std::tolower(magic[0]) == 'p' && std::tolower(magic[1]) == 'l' &&
-                         std::tolower(magic[2]) == 'y';
+  const auto starts_with = [&](const char* word) {  // case-insensitive, as assimp's content detection
+    for (int i = 0; i < 3; ++i)
+      if (uint64_t(i) >= size || std::tolower(static_cast<unsigned char>(magic[i])) != word[i]) return false;
+    return true;
+  };
+  const bool ply_magic = starts_with("ply"), off_magic = starts_with("off");
+  // When the importer the extension names declines a file, assimp offers it to every importer that
+  // recognises its content: a .glb holding OFF text reached assimp's OFF reader unchecked (and
+  // crashed it). So a .glb must be binary glTF, and text that starts like OFF is checked as OFF
+  // whatever its extension (unless it is an exactly sized binary STL, whose header is free text).
+  bool binary_stl = false;
+  if (ext == ".glb" && (size < 12 || std::memcmp(magic, "glTF", 4) != 0))
+    throw_input_error("{}: not a binary glTF file (it does not start with 'glTF')", file);
   if (size >= 12 && std::memcmp(magic, "glTF", 4) == 0) {
     // Binary glTF: 12-byte header (magic, version, total length), then chunks (length, type, data).
     const uint32_t version = *read_u32(4), length = *read_u32(8);
     if (length > size)
       throw_input_error("{}: binary glTF header declares {} bytes, the file has {}", file, length, size);
+    // assimp reads the first chunk (and allocates what it declares) whatever the total length says:
+    // a header declaring 8 bytes in all, then a 4 GB JSON chunk, took 4 GB. So a binary glTF must
+    // have room for at least one chunk (v2) or its content header (v1), and those are checked too.
     if (version == 2) {
+      if (length < 20)
+        throw_input_error("{}: binary glTF header declares {} bytes in all, fewer than its 12-byte header and one "
+                          "8-byte chunk header", file, length);
       uint64_t at = 12;
       for (int chunk = 0; at < length; ++chunk) {
         const auto chunk_length = read_u32(at);
@@ -251,6 +270,12 @@ uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
                             at, chunk_length ? std::to_string(*chunk_length) : std::string("(truncated)"), length);
         at += 8 + uint64_t(*chunk_length);
       }
+    } else if (version == 1) {
+      // glTF 1 binary: the header goes on with the JSON content's length and format (20 bytes).
+      const auto content_length = read_u32(12);
+      if (length < 20 || !content_length || 20 + uint64_t(*content_length) > length)
+        throw_input_error("{}: binary glTF (version 1) declares {} bytes of content in a file of {} bytes", file,
+                          content_length ? std::to_string(*content_length) : std::string("(truncated)"), length);
     }
   } else if (ext == ".stl" && size >= 84 && std::memcmp(magic, "solid", 5) != 0) {
     // Binary STL: 80-byte header, triangle count, 50 bytes per triangle.
@@ -258,14 +283,14 @@ uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
     if (84 + 50 * triangles > size)
       throw_input_error("{}: binary STL declares {} triangles ({} bytes), the file has {}", file, triangles,
                         84 + 50 * triangles, size);
+    binary_stl = 84 + 50 * triangles == size;
   } else if (ext == ".ply" || ply_magic) {
     // assimp takes the magic in any case ("pLy") and, without an end_header, loops for ever
     // (a 47-byte file hung host3r), so every file it may read as PLY has its header checked.
     if (!ply_magic) throw_input_error("{}: not a PLY file (it does not start with 'ply')", file);
     check_ply_counts(in, size, file);
-  } else if (ext == ".off") {
-    check_off(path, size, file);
   }
+  if ((ext == ".off" || off_magic) && !binary_stl && !ply_magic) check_off(path, size, file);
   return size;
 }
 

@@ -157,6 +157,21 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   testing::write_bytes(dir / "length.glb", long_glb);
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "length.glb"); },
                                  {"length.glb", "declares 1073741824 bytes, the file has 12"}));
+  // A total length short of the first chunk does not hide it (assimp reads it regardless).
+  std::vector<uint8_t> short_glb = glb;
+  short_glb[8] = 8;
+  testing::write_bytes(dir / "short.glb", short_glb);
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "short.glb"); },
+                                 {"short.glb", "declares 8 bytes in all, fewer than its 12-byte header"}));
+  std::vector<uint8_t> v1_glb(glb.begin(), glb.begin() + 4);
+  u32(v1_glb, 1);
+  u32(v1_glb, 24);
+  u32(v1_glb, 0xfffffff0u);  // content length: 4 GB
+  u32(v1_glb, 0);
+  u32(v1_glb, 0);
+  testing::write_bytes(dir / "v1.glb", v1_glb);
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "v1.glb"); },
+                                 {"v1.glb", "(version 1) declares 4294967280 bytes of content in a file of 24"}));
   std::vector<uint8_t> stl(80, 'x');
   u32(stl, 1000000000u);
   stl.resize(84 + 50, 0);
@@ -187,6 +202,16 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   write_file_atomic(dir / "counts.off", std::string("OFF\n4 2 0\n0 0 0\n1 0 0\n"));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "counts.off"); },
                                  {"counts.off", "declares 4 vertices and 2 faces, more than its 22 bytes"}));
+  // assimp offers a file its extension's importer declines to every importer that recognises the
+  // content: OFF text under another extension is checked as OFF (a .glb holding one crashed
+  // assimp's OFF reader), and a .glb must be binary glTF.
+  for (const char* name : {"index.stl", "index.obj", "index.dat"}) {
+    write_file_atomic(dir / name, std::string("off\n1 1 0\n0 0 0\n3 0 1 2\n"));
+    EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / name); },
+                                   {name, ":4:", "face 0 uses vertex 1, the file has 1 vertices"}));
+  }
+  write_file_atomic(dir / "off.glb", std::string("OFF\n1 1 0\n0 0 0\n3 0 1 2\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "off.glb"); }, {"off.glb", "not a binary glTF file"}));
   fs::create_directories(dir / "folder.obj");
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "folder.obj"); }, {"folder.obj", "not a regular file"}));
   // The checks pass real files of every format they look at.
@@ -202,10 +227,15 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   one.push_back(0);
   testing::write_bytes(dir / "one.stl", one);
   EXPECT_EQ(load_mesh(dir / "one.stl").faces.size(), 1u);
+  std::memcpy(one.data(), "off the shelf", 13);  // a binary STL's header is free text
+  testing::write_bytes(dir / "off_header.stl", one);
+  EXPECT_EQ(load_mesh(dir / "off_header.stl").faces.size(), 1u);
   write_file_atomic(dir / "tetra.off",
                     std::string("OFF # a comment\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n"
                                 "3 1 2 3 255 0 0\n"));
   EXPECT_EQ(load_mesh(dir / "tetra.off").faces.size(), 4u);
+  fs::copy_file(dir / "tetra.off", dir / "tetra.txt");  // found by its content
+  EXPECT_EQ(load_mesh(dir / "tetra.txt").faces.size(), 4u);
   const TriangleMesh cube = textured_cube();
   save_mesh(dir / "cube.ply", cube);
   EXPECT_EQ(load_mesh(dir / "cube.ply").faces.size(), cube.faces.size());
