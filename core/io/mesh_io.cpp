@@ -248,8 +248,10 @@ uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
   // crashed it). So a .glb must be binary glTF, and text that starts like OFF is checked as OFF
   // whatever its extension (unless it is an exactly sized binary STL, whose header is free text).
   bool binary_stl = false;
-  if (ext == ".glb" && (size < 12 || std::memcmp(magic, "glTF", 4) != 0))
+  if (ext == ".glb" && (size < 4 || std::memcmp(magic, "glTF", 4) != 0))
     throw_input_error("{}: not a binary glTF file (it does not start with 'glTF')", file);
+  if (ext == ".glb" && size < 12)
+    throw_input_error("{}: binary glTF file of {} bytes, shorter than its 12-byte header", file, size);
   if (size >= 12 && std::memcmp(magic, "glTF", 4) == 0) {
     // Binary glTF: 12-byte header (magic, version, total length), then chunks (length, type, data).
     const uint32_t version = *read_u32(4), length = *read_u32(8);

@@ -212,6 +212,8 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   }
   write_file_atomic(dir / "off.glb", std::string("OFF\n1 1 0\n0 0 0\n3 0 1 2\n"));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "off.glb"); }, {"off.glb", "not a binary glTF file"}));
+  write_file_atomic(dir / "cut.glb", std::string("glTF\2"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "cut.glb"); }, {"cut.glb", "of 5 bytes, shorter than its 12-byte header"}));
   fs::create_directories(dir / "folder.obj");
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "folder.obj"); }, {"folder.obj", "not a regular file"}));
   // The checks pass real files of every format they look at.
