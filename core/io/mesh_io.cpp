@@ -243,16 +243,17 @@ uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
     return true;
   };
   const bool ply_magic = starts_with("ply"), off_magic = starts_with("off");
+  const bool gltf_magic = size >= 4 && std::memcmp(magic, "glTF", 4) == 0;
   // When the importer the extension names declines a file, assimp offers it to every importer that
   // recognises its content: a .glb holding OFF text reached assimp's OFF reader unchecked (and
   // crashed it). So a .glb must be binary glTF, and text that starts like OFF is checked as OFF
   // whatever its extension (unless it is an exactly sized binary STL, whose header is free text).
   bool binary_stl = false;
-  if (ext == ".glb" && (size < 4 || std::memcmp(magic, "glTF", 4) != 0))
+  if (ext == ".glb" && !gltf_magic)
     throw_input_error("{}: not a binary glTF file (it does not start with 'glTF')", file);
   if (ext == ".glb" && size < 12)
     throw_input_error("{}: binary glTF file of {} bytes, shorter than its 12-byte header", file, size);
-  if (size >= 12 && std::memcmp(magic, "glTF", 4) == 0) {
+  if (size >= 12 && gltf_magic) {
     // Binary glTF: 12-byte header (magic, version, total length), then chunks (length, type, data).
     const uint32_t version = *read_u32(4), length = *read_u32(8);
     if (length > size)

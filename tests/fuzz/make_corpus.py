@@ -150,9 +150,10 @@ def main():
     put("mesh", "ply_magic_case_hang", b"\1pLy\nformat ascii 1.\r`len0\nelement vertex 3\nprop")
     # CI's fuzzing found it: OFF text in a .glb; the glTF importer declines it, assimp's content
     # detection hands it to the OFF reader, which crashed on the garbled face line.
-    # The same run, next: a glTF header declaring 8 bytes in all hid its 4 GB JSON chunk from the check.
-    put("mesh", "glb_short_length_oom", b"\3glTF" + struct.pack("<III", 2, 8, 0xFFFFFFF0) + b"JSON" + struct.pack("<I", 0))
     put("mesh", "glb_off_crash", b"\3OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n" + b"\xff" * 16 + b"3 0 13 1 0\n0 \n 020 \n")
+    # Found next by the CI-mode run here: a glTF header declaring 8 bytes in all hid its 4 GB JSON
+    # chunk from the check.
+    put("mesh", "glb_short_length_oom", b"\3glTF" + struct.pack("<III", 2, 8, 0xFFFFFFF0) + b"JSON" + struct.pack("<I", 0))
 
 
 if __name__ == "__main__":
