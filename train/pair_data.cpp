@@ -49,6 +49,18 @@ void DataOptions::check() const {
   if (rotation_bins < 1 || occlusion_bins < 1)
     core::throw_input_error("data.rotation_bins and data.occlusion_bins must be >= 1, got {} and {}", rotation_bins,
                             occlusion_bins);
+  if (!rotation_bin_weights.empty()) {
+    if (int(rotation_bin_weights.size()) != rotation_bins)
+      core::throw_input_error("data.rotation_bin_weights must have one weight per rotation bin ({}), got {}",
+                              rotation_bins, rotation_bin_weights.size());
+    double sum = 0.0;
+    for (double w : rotation_bin_weights) {
+      if (!(w >= 0.0 && std::isfinite(w)))
+        core::throw_input_error("data.rotation_bin_weights must be finite and >= 0, got {}", w);
+      sum += w;
+    }
+    if (!(sum > 0.0)) core::throw_input_error("data.rotation_bin_weights must not all be 0");
+  }
   for (double x : {brightness, contrast, saturation})
     if (!(x >= 0.0 && x < 1.0)) core::throw_input_error("data: colour jitter factors must be in [0, 1), got {}", x);
   if (!(hue >= 0.0 && hue <= 0.5)) core::throw_input_error("data.hue must be in [0, 0.5], got {}", hue);
@@ -340,6 +352,19 @@ PairSampler::PairSampler(const SceneIndex& index, const DataOptions& options) : 
     }
     for (size_t c = 0; c < st.cells.size(); ++c)
       if (!st.cells[c].empty()) st.nonempty.push_back(int(c));
+    if (!options_.rotation_bin_weights.empty()) {
+      st.bin_cells.resize(size_t(rb));
+      for (int c : st.nonempty) st.bin_cells[size_t(c / ob)].push_back(c);
+      double total = 0.0;
+      for (int r = 0; r < rb; ++r) {
+        if (!st.bin_cells[size_t(r)].empty()) total += options_.rotation_bin_weights[size_t(r)];
+        st.bin_cdf.push_back(total);
+      }
+      if (!(total > 0.0) && !st.nonempty.empty())
+        core::throw_input_error("{}: data.rotation_bin_weights gives weight 0 to every rotation bin that has pairs at "
+                                "{}x{}",
+                                index_.shard_paths().front().parent_path().string(), tw, th);
+    }
   }
 }
 
@@ -451,8 +476,18 @@ PairSample PairSampler::draw(core::Rng& rng, size_t resolution, bool augment) co
     core::throw_input_error("{}: no scene fits the training size {}x{} (landscape sizes need scenes with width >= "
                             "height, portrait sizes height >= width)",
                             index_.shard_paths().front().parent_path().string(), res[0], res[1]);
+  // Weighted bins: the rotation bin once, the cells (and redraws) inside it.
+  const std::vector<int>* cells = &st.nonempty;
+  if (!st.bin_cdf.empty()) {
+    const double u = rng.uniform() * st.bin_cdf.back();
+    // The first bin whose running sum exceeds u: bins without pairs or weight add nothing, so
+    // they are never it (u < the total).
+    const size_t bin = size_t(std::upper_bound(st.bin_cdf.begin(), st.bin_cdf.end(), u) - st.bin_cdf.begin());
+    HOST3R_CHECK(bin < st.bin_cells.size() && !st.bin_cells[bin].empty());
+    cells = &st.bin_cells[bin];
+  }
   for (int attempt = 0;; ++attempt) {
-    const int cell = st.nonempty[size_t(rng.uniform_int(0, int64_t(st.nonempty.size()) - 1))];
+    const int cell = (*cells)[size_t(rng.uniform_int(0, int64_t(cells->size()) - 1))];
     const auto& ids = st.cells[size_t(cell)];
     const Candidate& c = candidates_[ids[size_t(rng.uniform_int(0, int64_t(ids.size()) - 1))]];
     int a = c.a, b = c.b;

@@ -151,6 +151,10 @@ class PairSampler {
   struct Stratum {
     std::vector<std::vector<uint32_t>> cells;  // candidate ids per (rotation, occlusion) cell
     std::vector<int> nonempty;
+    // data.rotation_bin_weights only: the non-empty cells of each rotation bin and the running
+    // sum of the weights of the bins that have any.
+    std::vector<std::vector<int>> bin_cells;
+    std::vector<double> bin_cdf;
   };
   const SceneIndex& index_;
   DataOptions options_;

@@ -13,6 +13,7 @@
 #include <fstream>
 
 #include "core/io/image.h"
+#include "core/io/io_test_util.h"
 #include "core/util/check.h"
 #include "datagen/mv_shard.h"
 #include "train/testing/synthetic_shards.h"
@@ -224,6 +225,79 @@ TEST_F(PairDataTest, MaxRotationLimitsTheDrawnPairs) {
   EXPECT_LE(largest, 40.0 + 1e-9);
   o.max_rotation_deg = 0.0;
   EXPECT_THROW(PairSampler(index, o), core::InputError);
+}
+
+// data.rotation_bin_weights: each bin's share of the drawn pairs is its weight's share, the
+// co-visibility redraws stay in the drawn bin, and bad weights are refused by name.
+TEST_F(PairDataTest, RotationBinWeightsSetEachBinsShare) {
+  const SceneIndex index(dir_);
+  DataOptions o = options();
+  o.rotation_bins = 6;
+  o.occlusion_bins = 1;
+  const auto bin_of = [&](const PairSample& p) {
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(p.cam1_from_cam2.topLeftCorner<3, 3>()));
+    return std::min(int(aa.angle() * 180.0 / M_PI / o.max_rotation_deg * o.rotation_bins), o.rotation_bins - 1);
+  };
+  // The bins the synthetic scenes' pairs fall in (every candidate pair, both orders agree).
+  std::vector<int> count(size_t(o.rotation_bins), 0);
+  {
+    const PairSampler uniform(index, o);
+    for (int64_t s = 0; s < int64_t(index.scenes().size()); ++s)
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) ++count[size_t(bin_of(uniform.make_pair(s, a, b, 0, nullptr)))];
+  }
+  std::vector<int> filled;
+  for (int r = 0; r < o.rotation_bins; ++r)
+    if (count[size_t(r)] > 0) filled.push_back(r);
+  ASSERT_GE(filled.size(), 2u) << "the synthetic scenes need pairs in two rotation bins";
+  const int b1 = filled.front(), b2 = filled.back();
+
+  o.rotation_bin_weights.assign(size_t(o.rotation_bins), 0.0);
+  o.rotation_bin_weights[size_t(b1)] = 3.0;
+  o.rotation_bin_weights[size_t(b2)] = 1.0;
+  const PairSampler weighted(index, o);
+  core::Rng rng(21);
+  int in_b1 = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const int bin = bin_of(weighted.draw(rng, 0, false));
+    ASSERT_TRUE(bin == b1 || bin == b2) << "a pair of bin " << bin << " was drawn";
+    in_b1 += bin == b1;
+  }
+  // 3:1 -> 0.75; the binomial's standard deviation at n = 400 is 0.022.
+  EXPECT_NEAR(double(in_b1) / n, 0.75, 0.07);
+
+  // Every pair refused for co-visibility until the last draw: the redraws stay in the one bin
+  // with weight.
+  o.min_covisibility = 1.0;
+  o.max_pair_draws = 4;
+  o.rotation_bin_weights.assign(size_t(o.rotation_bins), 0.0);
+  o.rotation_bin_weights[size_t(b2)] = 1.0;
+  const PairSampler refused(index, o);
+  for (int k = 0; k < 40; ++k) ASSERT_EQ(bin_of(refused.draw(rng, 0, false)), b2);
+
+  // Bad weights, by name; weight only on bins without pairs, naming the data.
+  const auto refuses = [&](std::vector<double> w, std::vector<std::string> words) {
+    DataOptions bad = options();
+    bad.rotation_bins = 6;
+    bad.rotation_bin_weights = std::move(w);
+    EXPECT_TRUE(core::testing::throws_input_error([&] { bad.check(); }, words));
+  };
+  refuses({1, 1, 1}, {"data.rotation_bin_weights", "6", "3"});
+  refuses({1, 1, 1, 1, 1, -1}, {"data.rotation_bin_weights", ">= 0"});
+  refuses({1, 1, 1, 1, 1, std::nan("")}, {"data.rotation_bin_weights", "finite"});
+  refuses({0, 0, 0, 0, 0, 0}, {"data.rotation_bin_weights", "all be 0"});
+  if (int(filled.size()) < o.rotation_bins) {
+    int empty_bin = 0;
+    while (count[size_t(empty_bin)] > 0) ++empty_bin;
+    DataOptions none = options();
+    none.rotation_bins = 6;
+    none.occlusion_bins = 1;
+    none.rotation_bin_weights.assign(6, 0.0);
+    none.rotation_bin_weights[size_t(empty_bin)] = 1.0;
+    EXPECT_TRUE(core::testing::throws_input_error([&] { PairSampler(index, none); },
+                                                  {"data.rotation_bin_weights", dir_.filename().string()}));
+  }
 }
 
 TEST_F(PairDataTest, ItemsDependOnlyOnSeedStepAndIndex) {

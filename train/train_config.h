@@ -38,6 +38,13 @@ struct DataOptions {
   // drawn from a uniformly chosen non-empty (rotation, occlusion) cell.
   int rotation_bins = 6;
   int occlusion_bins = 3;
+  // Share of drawn pairs per rotation bin (one relative weight >= 0 per bin, bins with no
+  // candidate pair get none). Empty: the uniform cell rule above, where a pair refused for low
+  // co-visibility is redrawn from any cell (so far bins, refused more often, end up rarer than
+  // 1 / rotation_bins). Given: the bin is drawn by these weights, the occlusion cell uniformly
+  // among the bin's non-empty ones, and redraws stay in the drawn bin, so each bin's share of
+  // the pairs is its weight's share.
+  std::vector<double> rotation_bin_weights;
   // Colour jitter per view: factors drawn uniformly from [1 - x, 1 + x]; hue shift in turns.
   double brightness = 0.25;
   double contrast = 0.25;
@@ -68,6 +75,8 @@ struct DataOptions {
     v("max_rotation_deg", max_rotation_deg, "largest relative rotation of a drawn pair, degrees");
     v("rotation_bins", rotation_bins, "relative-rotation strata over 0-max_rotation_deg");
     v("occlusion_bins", occlusion_bins, "object-visibility strata over [0, 1]");
+    v("rotation_bin_weights", rotation_bin_weights,
+      "relative share of drawn pairs per rotation bin (empty = uniform over cells, redraws anywhere)");
     v("brightness", brightness, "colour jitter: brightness factor range +-");
     v("contrast", contrast, "colour jitter: contrast factor range +-");
     v("saturation", saturation, "colour jitter: saturation factor range +-");

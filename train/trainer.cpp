@@ -167,7 +167,11 @@ History load_history(const fs::path& log, int64_t step) {
 std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConfig& config,
                                         std::unique_ptr<SceneIndex>& index, bool verify_checksums) {
   index = std::make_unique<SceneIndex>(val_dir, verify_checksums);
-  const PairSampler sampler(*index, config.data);
+  // Validation pairs follow the default stratification whatever a recipe's training share of
+  // rotations (data.rotation_bin_weights), so that every recipe is measured on the same pairs.
+  DataOptions data = config.data;
+  data.rotation_bin_weights.clear();
+  const PairSampler sampler(*index, data);
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }
 

@@ -489,6 +489,14 @@ TEST_F(TrainerTest, ValidationReportsPoseMetrics) {
   EXPECT_EQ(r.pairs, 2);
   EXPECT_DOUBLE_EQ(r.loss, s.validation->loss);
   EXPECT_TRUE(fs::exists(in.out_dir / "curves_val.svg"));
+  // A recipe's training share of rotations does not move the validation pairs.
+  TrainConfig w = c;
+  w.data.rotation_bin_weights.assign(size_t(w.data.rotation_bins), 0.0);
+  w.data.rotation_bin_weights.back() = 1.0;
+  w.data.rotation_bin_weights.front() = 1.0;
+  const ValidationResult rw = evaluate_model(in.out_dir / "model.safetensors", root_ / "val", w);
+  EXPECT_DOUBLE_EQ(rw.loss, r.loss);
+  EXPECT_DOUBLE_EQ(rw.rotation_median_deg, r.rotation_median_deg);
 }
 
 TEST_F(TrainerTest, FrozenPrefixesKeepTheirInitialWeights) {

@@ -106,7 +106,7 @@ fi
 
 echo "== $name: held-out pairs"
 "$host3r" train --eval-only --config "$config" "${sets[@]}" --weights "$model" --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
-"$host3r" train --eval-only --config "$config" "${sets[@]}" --set data.max_rotation_deg=60 --set data.rotation_bins=4 \
+"$host3r" train --eval-only --config "$config" "${sets[@]}" --set data.max_rotation_deg=60 --set data.rotation_bins=4 --set 'data.rotation_bin_weights=[]' \
   --weights "$model" --val "$val" 2>"$dir/val_60.err" | tail -n 1 > "$dir/val_60.json"
 
 seq_args=()
