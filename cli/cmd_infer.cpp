@@ -49,6 +49,11 @@ int cmd_infer(int argc, char** argv) {
                  "head's reciprocal matches with each view's own pointmap; models with a matching head)")
       ->check(CLI::IsMember({"pnp", "procrustes", "matches"}))
       ->capture_default_str();
+  app.add_option("--rotation-gain", c.options.rotation_gain,
+                 "each directed pair's rotation angle times this, about the hand-object's centre, before the "
+                 "edge is measured (the correction of a network that shrinks its rotations; 1 = off)")
+      ->check(CLI::Range(0.25, 4.0))
+      ->capture_default_str();
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--encoder-reuse", c.encoder_reuse,
                  "encode each frame once and reuse it in every pair (true) or encode per pair (false; same bits)")

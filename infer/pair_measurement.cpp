@@ -3,6 +3,7 @@
 #include "infer/procrustes.h"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/util/check.h"
 
@@ -29,7 +30,27 @@ double mean_over_mask(const std::vector<float>& conf, const std::vector<uint8_t>
   }
   return n > 0 ? s / n : 0.0;
 }
+// d.centre_in_a: the mean of the finite points of `pts` (camera a) inside the mask.
+void set_centre(DirectedPnp& d, const core::Pointmap& pts, const std::vector<uint8_t>& mask) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int64_t n = 0;
+  for (size_t p = 0; p < pts.num_pixels(); ++p) {
+    if (!mask.empty() && !mask[p]) continue;
+    const Eigen::Vector3d x(pts.xyz[3 * p], pts.xyz[3 * p + 1], pts.xyz[3 * p + 2]);
+    if (!x.allFinite()) continue;
+    sum += x;
+    ++n;
+  }
+  d.has_centre = n > 0;
+  d.centre_in_a = n > 0 ? Eigen::Vector3d(sum / double(n)) : Eigen::Vector3d::Zero();
+}
 }  // namespace
+
+core::Rigid3d gain_rotation(const core::Rigid3d& b_from_a, const Eigen::Vector3d& centre_a, double gain) {
+  const Eigen::AngleAxisd aa(b_from_a.rotation);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(gain * aa.angle(), aa.axis()).toRotationMatrix();
+  return {r, b_from_a.rotation * centre_a + b_from_a.translation - r * centre_a};
+}
 
 DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera& camera_b,
                               const std::vector<uint8_t>& mask_a, const std::vector<uint8_t>& mask_b,
@@ -47,6 +68,7 @@ DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera
   d.num_correspondences = r.num_correspondences;
   d.num_inliers = r.num_inliers;
   d.mean_confidence = 0.5 * (mean_over_mask(ab.conf_a, mask_a) + mean_over_mask(ab.conf_b, mask_b));
+  set_centre(d, ab.pts_b_in_a, mask_b);
   return d;
 }
 
@@ -93,12 +115,21 @@ DirectedPnp pose_from_pixel_matches(const PairPointmaps& ab, const PairPointmaps
   d.num_inliers = r.num_inliers;
   d.mean_confidence = 0.5 * (mean_over_mask(ab.conf_a, mask_a) + mean_over_mask(ab.conf_b, mask_b));
   d.pose_from = RelativePose::kMatches;
+  if (!pa.empty()) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector3d& x : pa) sum += x;
+    d.centre_in_a = sum / double(pa.size());
+    d.has_centre = d.centre_in_a.allFinite();
+  }
   return d;
 }
 
 PairMeasurement measure_pair(const DirectedPnp& forward, const DirectedPnp& backward, EdgeDirection direction,
-                             RelativePose from) {
-  auto pose = [from](const DirectedPnp& d) { return from == RelativePose::kPnp ? d.pnp_cam_b_from_cam_a : d.cam_b_from_cam_a; };
+                             RelativePose from, double rotation_gain) {
+  auto pose = [from, rotation_gain](const DirectedPnp& d) {
+    const core::Rigid3d p = from == RelativePose::kPnp ? d.pnp_cam_b_from_cam_a : d.cam_b_from_cam_a;
+    return rotation_gain != 1.0 && d.has_centre ? gain_rotation(p, d.centre_in_a, rotation_gain) : p;
+  };
   PairMeasurement m;
   m.ok = forward.ok || backward.ok;
   m.backward_preferred = backward.ok && (!forward.ok || backward.num_inliers > forward.num_inliers);

@@ -20,6 +20,9 @@
 //     rotations, the mean translation direction at the mean length); otherwise (kBest, or one
 //     direction failed) the direction with more inliers. The pair's statistics come from the
 //     direction with more inliers either way.
+//  4. Optional, before 3 (rotation_gain != 1, `host3r infer --rotation-gain`, the trainer's
+//     run.val_rotation_gain): each direction's rotation angle times the gain about the
+//     hand-object's centre (gain_rotation), for a network that shrinks its rotations.
 #include "core/geometry/camera.h"
 #include "core/geometry/rigid3.h"
 #include "infer/match_pose.h"
@@ -49,7 +52,16 @@ struct DirectedPnp {
   std::string failure;
   RelativePose pose_from = RelativePose::kPnp;  // what gave cam_b_from_cam_a
   std::string procrustes_failure;               // align_direction ran and failed
+  // The pivot of a rotation gain (measure_pair): the mean of view b's points in camera a over
+  // b's mask (kMatches: of view a's matched points), i.e. the hand-object's centre.
+  Eigen::Vector3d centre_in_a = Eigen::Vector3d::Zero();
+  bool has_centre = false;
 };
+
+// b_from_a with its rotation angle times `gain` (same axis), turned about the point centre_a
+// (camera a coordinates), which keeps its image in camera b: t' = R c + t - R' c. The
+// correction of a network that shrinks its relative rotations by a known factor (1 / gain).
+core::Rigid3d gain_rotation(const core::Rigid3d& b_from_a, const Eigen::Vector3d& centre_a, double gain);
 
 // Step 1. masks: H x W, non-zero = in play, or empty (every pixel).
 DirectedPnp measure_direction(const PairPointmaps& ab, const core::PinholeCamera& camera_b,
@@ -81,7 +93,9 @@ struct PairMeasurement {
 };
 // forward = direction (i, j), backward = (j, i). from = kPnp measures with each direction's PnP
 // pose (pnp_cam_b_from_cam_a), kProcrustes with its final pose (cam_b_from_cam_a).
+// rotation_gain != 1 (step 4, before step 3's choice or mean): each direction's pose through
+// gain_rotation about its centre_in_a (a direction without a centre keeps its pose).
 PairMeasurement measure_pair(const DirectedPnp& forward, const DirectedPnp& backward, EdgeDirection direction,
-                             RelativePose from = RelativePose::kProcrustes);
+                             RelativePose from = RelativePose::kProcrustes, double rotation_gain = 1.0);
 
 }  // namespace host3r::infer

@@ -21,6 +21,8 @@ void InferOptions::check() const {
     core::throw_input_error("known_focal: expected a finite focal >= 0 (0 = estimate), got {}", known_focal);
   if (!(relative_confidence >= 0.0 && relative_confidence < 1.0))
     core::throw_input_error("relative_confidence: expected in [0, 1), got {}", relative_confidence);
+  if (!(rotation_gain >= 0.25 && rotation_gain <= 4.0))
+    core::throw_input_error("rotation_gain: expected in [0.25, 4], got {}", rotation_gain);
   pnp.check();
   matching.check();
   match_pose.check();
@@ -232,7 +234,8 @@ void measure_edges(Run& run) {
     rec.chosen_by = why.empty() ? "selection" : why[result.edges.size()];
     rec.forward = pnp[{i, j}];
     rec.backward = pnp[{j, i}];
-    const PairMeasurement m = measure_pair(rec.forward, rec.backward, options.direction);
+    const PairMeasurement m =
+        measure_pair(rec.forward, rec.backward, options.direction, RelativePose::kProcrustes, options.rotation_gain);
     rec.backward_preferred = m.backward_preferred;
     rec.used_mean = m.used_mean;
     const DirectedPnp& d = rec.backward_preferred ? rec.backward : rec.forward;

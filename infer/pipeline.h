@@ -70,6 +70,10 @@ struct InferOptions {
   // See stage 2. kProcrustes, measured on the tuning sequences with the shipped model:
   // RRE 39.0 -> 30.6 deg (seq_2001) and 66.6 -> 39.1 deg (seq_2002) against kPnp.
   RelativePose relative_pose = RelativePose::kProcrustes;
+  // Each directed pair's rotation angle times this, about the hand-object's centre
+  // (infer/pair_measurement.h gain_rotation), before the edge is measured: the correction of a
+  // network whose relative rotations come out shrunk by 1 / gain. 1 = off.
+  double rotation_gain = 1.0;
   int batch_size = 8;          // directed pairs per forward pass
   PnpOptions pnp;
   MatchOptions matching;       // kMatches

@@ -263,6 +263,7 @@ json infer_json(const InferCommand& command, const InferOptions& options, const 
         {"pair_k", options.pair_k},
         {"direction", edge_direction_name(options.direction)},
         {"relative_pose", relative_pose_name(options.relative_pose)},
+        {"rotation_gain", options.rotation_gain},
         {"encoder_reuse", command.encoder_reuse},
         {"gemm", nn::gemm_backend_name(nn::gemm_backend())},
         {"shared_focal", options.shared_focal},

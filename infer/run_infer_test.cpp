@@ -18,6 +18,7 @@
 #include "infer/testing/synthetic_scene.h"
 #include "nn/model/weight_io.h"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -384,6 +385,46 @@ OrbitSphere orbit_sphere(int frames, uint64_t seed, const Eigen::Vector3d& centr
     o.depths.push_back(std::move(d));
   }
   return o;
+}
+
+// --rotation-gain (infer/pair_measurement.h gain_rotation): a pair whose rotation came out at
+// half the angle, turned about the hand-object's centre, is recovered exactly by gain 2, in
+// rotation and translation, through both directions and their mean.
+TEST(PairMeasurementGain, GainTwoUndoesAHalvedRotationAboutTheCentre) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(0.2, 1.0, -0.1).normalized();
+  const Eigen::Vector3d c_a(0.01, -0.02, 0.5), c_b(0.0, 0.01, 0.55);  // the object's centre in camera a / b
+  auto turn = [&](double deg) {
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(deg * M_PI / 180.0, axis).toRotationMatrix();
+    return core::Rigid3d(r, c_b - r * c_a);  // b_from_a, mapping c_a to c_b
+  };
+  const core::Rigid3d truth = turn(70.0), shrunk = turn(35.0);
+  DirectedPnp forward, backward;  // forward (a = i, b = j): cam_j_from_cam_i; backward the reverse
+  forward.ok = backward.ok = true;
+  forward.cam_b_from_cam_a = forward.pnp_cam_b_from_cam_a = shrunk;
+  backward.cam_b_from_cam_a = backward.pnp_cam_b_from_cam_a = shrunk.inverse();
+  forward.centre_in_a = c_a;
+  backward.centre_in_a = c_b;
+  forward.has_centre = backward.has_centre = true;
+  // The pivot keeps its image.
+  EXPECT_LT((gain_rotation(shrunk, c_a, 2.0) * c_a - c_b).norm(), 1e-12);
+  for (const EdgeDirection direction : {EdgeDirection::kMean, EdgeDirection::kBest}) {
+    const PairMeasurement m = measure_pair(forward, backward, direction, RelativePose::kProcrustes, 2.0);
+    ASSERT_TRUE(m.ok);
+    EXPECT_LT(core::rotation_distance(m.cam_i_from_cam_j, truth.inverse()), 1e-9);
+    EXPECT_LT((m.cam_i_from_cam_j.translation - truth.inverse().translation).norm(), 1e-9);
+    const PairMeasurement plain = measure_pair(forward, backward, direction, RelativePose::kProcrustes, 1.0);
+    EXPECT_NEAR(core::rotation_distance(plain.cam_i_from_cam_j, truth.inverse()) * 180.0 / M_PI, 35.0, 1e-6);
+  }
+  // A direction without a centre keeps its pose.
+  forward.has_centre = backward.has_centre = false;
+  const PairMeasurement kept = measure_pair(forward, backward, EdgeDirection::kBest, RelativePose::kProcrustes, 2.0);
+  EXPECT_NEAR(core::rotation_distance(kept.cam_i_from_cam_j, truth.inverse()) * 180.0 / M_PI, 35.0, 1e-6);
+  // Out-of-range gains are refused by name.
+  InferOptions bad;
+  bad.rotation_gain = 0.0;
+  EXPECT_THROW(bad.check(), core::InputError);
+  bad.rotation_gain = std::nan("");
+  EXPECT_THROW(bad.check(), core::InputError);
 }
 
 TEST(InferPipeline, EdgeMeasurementIsTheMeanOfBothDirections) {

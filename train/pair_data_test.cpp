@@ -190,6 +190,12 @@ TEST_F(PairDataTest, ValidationPoseOfExactPointmaps) {
     EXPECT_NEAR(shrunk.rotation_both_angle_deg, 0.5 * exact.gt_rotation_deg, 2.0) << "scene " << k;
     EXPECT_NEAR(shrunk.rotation_both_deg, 0.5 * exact.gt_rotation_deg, 2.0) << "scene " << k;
     EXPECT_NEAR(shrunk.rotation_procrustes_angle_deg, 0.5 * exact.gt_rotation_deg, 0.05) << "scene " << k;
+    // Rotation gain 2 (infer --rotation-gain, run.val_rotation_gain) undoes the halving: same axis,
+    // twice the angle.
+    const PairPoseErrors regained = pair_pose_errors(p, p.pts1.data(), b_in_a_half.data(), conf.data(), q.pts1.data(),
+                                                     a_in_b_half.data(), conf.data(), 2.0);
+    EXPECT_LT(regained.rotation_procrustes_deg, 0.1) << "scene " << k;
+    EXPECT_NEAR(regained.rotation_procrustes_angle_deg, exact.gt_rotation_deg, 0.1) << "scene " << k;
     // One direction off by `delta` (the rotated forward pointmap): the average is delta / 2 off.
     EXPECT_NEAR(off.rotation_procrustes_deg, 0.5 * delta, 1.0) << "scene " << k;
   }

@@ -154,6 +154,9 @@ struct RunOptions {
   // GEMM backend of the run (nn/autograd/gemm.h): auto (HOST3R_GEMM, else float32 AVX-512) |
   // openblas | avx512 | avx512_bf16 (inputs rounded to bfloat16, float32 accumulation).
   std::string gemm = "auto";
+  // Held-out pairs measured as `host3r infer --rotation-gain G` measures a pair (each direction's
+  // rotation angle times G about the hand-object's centre; infer/pair_measurement.h); 1 = off.
+  double val_rotation_gain = 1.0;
 
   template <typename V>
   void visit(V& v) {
@@ -166,6 +169,7 @@ struct RunOptions {
     v("max_minutes", max_minutes, "stop cleanly with a checkpoint after this long (0 = no bound)");
     v("threads", threads, "thread budget (0 = default)");
     v("gemm", gemm, "GEMM backend: auto | openblas | avx512 | avx512_bf16");
+    v("val_rotation_gain", val_rotation_gain, "validation pose as infer --rotation-gain G (1 = off)");
   }
   void check() const;
 };

@@ -41,6 +41,8 @@ void RunOptions::check() const {
   if (!(max_minutes >= 0)) core::throw_input_error("run.max_minutes must be >= 0, got {}", max_minutes);
   if (threads < 0) core::throw_input_error("run.threads must be >= 0, got {}", threads);
   if (gemm != "auto") nn::parse_gemm_backend(gemm, "run.gemm");
+  if (!(val_rotation_gain >= 0.25 && val_rotation_gain <= 4.0))
+    core::throw_input_error("run.val_rotation_gain must be in [0.25, 4], got {}", val_rotation_gain);
 }
 
 namespace {
@@ -388,7 +390,7 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   const float alpha = float(oo.alpha);
   auto do_validation = [&](int64_t step) {
     if (val_pairs.empty() || !root) return;
-    const ValidationResult v = validate(net, val_pairs, alpha);
+    const ValidationResult v = validate(net, val_pairs, alpha, config.run.val_rotation_gain);
     HOST3R_LOG_INFO("train: step {} validation: {} ({:.1f} s)", step, validation_summary(v), v.seconds);
     write_record(val_record(step, v));
     if (state.best_step < 0 || v.loss < state.best_val_loss) {
@@ -528,7 +530,7 @@ ValidationResult evaluate_model(const fs::path& weights, const fs::path& val_dir
   nn::load_weights(net, weights);
   std::unique_ptr<SceneIndex> index;
   const std::vector<PairSample> pairs = load_validation(val_dir, config, index, config.data.verify_checksums);
-  return validate(net, pairs, float(config.optim.alpha));
+  return validate(net, pairs, float(config.optim.alpha), config.run.val_rotation_gain);
 }
 
 }  // namespace host3r::train

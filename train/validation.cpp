@@ -93,7 +93,7 @@ infer::DescriptorMap descriptor_map(const nn::Tensor& desc, const nn::Tensor& co
 }  // namespace
 
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
-                                const float* own_b, const float* a_in_b, const float* conf_a) {
+                                const float* own_b, const float* a_in_b, const float* conf_a, double rotation_gain) {
   const int w = p.width, h = p.height;
   const infer::PairPointmaps ab = directed(own_a, b_in_a, conf_b, w, h), ba = directed(own_b, a_in_b, conf_a, w, h);
   infer::DirectedPnp forward = measure(ab, ba, p.valid1, p.valid2), backward = measure(ba, ab, p.valid2, p.valid1);
@@ -109,17 +109,20 @@ PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const f
     if (angle) *angle = pe.angle;
   };
   if (forward.ok) score(forward.pnp_cam_b_from_cam_a.inverse(), e.rotation_deg, e.translation_deg, nullptr);
-  score(cam_a_from_cam_b(infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kPnp)),
+  score(cam_a_from_cam_b(infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kPnp,
+                                                   rotation_gain)),
         e.rotation_both_deg, e.translation_both_deg, &e.rotation_both_angle_deg);
   infer::align_direction(forward, ab, ba, p.valid2);
   infer::align_direction(backward, ba, ab, p.valid1);
   score(cam_a_from_cam_b(
-            infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kProcrustes)),
+            infer::measure_pair(forward, backward, infer::EdgeDirection::kMean, infer::RelativePose::kProcrustes,
+                                rotation_gain)),
         e.rotation_procrustes_deg, e.translation_procrustes_deg, &e.rotation_procrustes_angle_deg);
   return e;
 }
 
-ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha) {
+ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha,
+                          double rotation_gain) {
   core::Timer timer;
   ValidationResult r;
   std::vector<double> rot, trans, rot_both, trans_both, scale_both, rot_proc, trans_proc, scale_proc;
@@ -166,7 +169,7 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     // Relative pose, both directions: order (A, B) in batch item 0, (B, A) in item 1.
     const nn::Tensor conf2 = out.view2.conf.contiguous();
     const float* c2 = conf2.data();
-    const PairPoseErrors e = pair_pose_errors(p, pr1, pr2, c2, pr1 + 3 * n, pr2 + 3 * n, c2 + n);
+    const PairPoseErrors e = pair_pose_errors(p, pr1, pr2, c2, pr1 + 3 * n, pr2 + 3 * n, c2 + n, rotation_gain);
     if (!e.forward_ok) ++r.pnp_failures;
     rot.push_back(e.rotation_deg);
     trans.push_back(e.translation_deg);

@@ -85,9 +85,12 @@ struct PairPoseErrors {
   double rotation_procrustes_angle_deg = -1;
 };
 PairPoseErrors pair_pose_errors(const PairSample& p, const float* own_a, const float* b_in_a, const float* conf_b,
-                                const float* own_b, const float* a_in_b, const float* conf_a);
+                                const float* own_b, const float* a_in_b, const float* conf_a,
+                                double rotation_gain = 1.0);
 
-ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha);
+// rotation_gain: the pair poses (both routes) as infer::measure_pair's rotation gain makes them.
+ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSample>& pairs, float alpha,
+                          double rotation_gain = 1.0);
 
 std::string validation_summary(const ValidationResult& r);
 // Every field of the result as a JSON object (the log.jsonl "val" record without type and step;
