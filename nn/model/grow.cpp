@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/util/check.h"
+#include "core/util/rng.h"
 
 namespace host3r::nn {
 namespace {
@@ -55,6 +56,25 @@ std::vector<GrownBlock> grown_decoder_layout(const PointmapNetConfig& from, int6
   }
   HOST3R_CHECK(int64_t(layout.size()) == dec_depth);
   return layout;
+}
+
+PointmapNet add_conv_stem(const PointmapNet& net, const std::vector<int64_t>& widths, uint64_t seed) {
+  if (!net.config().conv_stem.empty())
+    core::throw_input_error("add conv stem: the model already has a convolutional stem ({} convolutions)",
+                            net.config().conv_stem.size());
+  PointmapNetConfig c = net.config();
+  c.conv_stem = widths;
+  c.check();
+  PointmapNet out(c);
+  core::Rng rng(seed);
+  out.init_vit(rng);  // the stem's tensors (the 1x1 output at zero); the rest is copied below
+  for (const WeightSpec& w : net.table()) {
+    const Tensor& from = net.param(w.name);
+    const Tensor& to = out.param(w.name);
+    HOST3R_CHECK(from.shape() == to.shape());
+    std::memcpy(to.data(), from.contiguous().data(), sizeof(float) * size_t(to.numel()));
+  }
+  return out;
 }
 
 PointmapNet grow_decoder(const PointmapNet& net, int64_t dec_depth) {

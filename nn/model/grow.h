@@ -25,4 +25,10 @@ std::vector<GrownBlock> grown_decoder_layout(const PointmapNetConfig& from, int6
 // The grown model (its config is net's with dec_depth replaced).
 PointmapNet grow_decoder(const PointmapNet& net, int64_t dec_depth);
 
+// The model with a convolutional stem of these widths (PointmapNetConfig::conv_stem) beside its
+// patch projection, computing the same function: every tensor of net copied, the stem's 3x3
+// convolutions initialised as init_vit does (seeded), its 1x1 output convolution zero. Throws
+// core::InputError when net already has a stem or the widths do not fit its patch size.
+PointmapNet add_conv_stem(const PointmapNet& net, const std::vector<int64_t>& widths, uint64_t seed);
+
 }  // namespace host3r::nn

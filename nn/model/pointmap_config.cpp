@@ -41,6 +41,12 @@ void PointmapNetConfig::check() const {
   if (desc_dim > 0) positive("desc_mlp_ratio", desc_mlp_ratio);
   if (desc_subgrid < 0 || (desc_subgrid > 0 && patch_size % desc_subgrid != 0))
     core::throw_input_error("desc_subgrid must be 0 or divide patch_size {}, got {}", patch_size, desc_subgrid);
+  if (!conv_stem.empty()) {
+    for (int64_t w : conv_stem) positive("conv_stem[i]", w);
+    if (conv_stem.size() >= 63 || (int64_t{1} << conv_stem.size()) != patch_size)
+      core::throw_input_error("conv_stem: 2^(number of entries) must equal patch_size {}, got {} entries",
+                              patch_size, conv_stem.size());
+  }
   if (!(rope_base > 0)) core::throw_input_error("rope_base must be positive, got {}", rope_base);
   if (image_size <= 0 || image_size % patch_size != 0) {
     core::throw_input_error("image_size must be a positive multiple of patch_size {}, got {}", patch_size, image_size);

@@ -5,6 +5,7 @@
 // DPT head) and dust3r_vitl_224_linear (same trunk, linear head).
 #include <array>
 #include <cstdint>
+#include <vector>
 #include <span>
 #include <string_view>
 #include <utility>
@@ -50,6 +51,12 @@ struct PointmapNetConfig {
   // divide patch_size). 0 = patch_size (MASt3R: one descriptor per pixel from the MLP).
   int64_t desc_subgrid = 0;
   int64_t desc_shuffle() const { return desc_subgrid > 0 ? desc_subgrid : patch_size; }
+  // Convolutional stem beside the patch projection (early convolutions, Xiao et al. 2021):
+  // one 3x3 stride-2 convolution + ReLU per entry (its output channels), 2^entries =
+  // patch_size, then a 1x1 convolution to enc_dim whose output is added to the patch
+  // projection's tokens. The 1x1 starts at zero (init_vit, nn/model/grow.h add_conv_stem), so a
+  // model with the stem starts as the same function as without. Empty = none (DUSt3R).
+  std::vector<int64_t> conv_stem;
   // Input pipeline.
   ResizeMode resize = ResizeMode::kLongSide;
   int image_size = 512;
@@ -73,6 +80,7 @@ struct PointmapNetConfig {
     v("desc_conf", desc_conf, "matching head also predicts a descriptor confidence");
     v("desc_mlp_ratio", desc_mlp_ratio, "matching-head MLP hidden width / (enc_dim + dec_dim)");
     v("desc_subgrid", desc_subgrid, "descriptors per token side before bilinear upsampling (0 = patch_size, MASt3R)");
+    v("conv_stem", conv_stem, "3x3 stride-2 conv widths beside the patch projection (2^n = patch_size; [] = none)");
     v("resize", resize, "long_side (512 models) | short_side (224 models)");
     v("image_size", image_size, "target long side (long_side) or crop size (short_side), pixels");
   }

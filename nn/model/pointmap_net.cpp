@@ -102,6 +102,9 @@ std::vector<WeightSpec> weight_table(const PointmapNetConfig& c) {
   const int64_t p = c.patch_size;
   t.push_back({"mask_token", {1, 1, c.dec_dim}});
   add_conv(t, "patch_embed.proj", c.enc_dim, 3, p);
+  for (size_t i = 0; i < c.conv_stem.size(); ++i)
+    add_conv(t, "patch_embed.stem." + std::to_string(i), c.conv_stem[i], i == 0 ? 3 : c.conv_stem[i - 1], 3);
+  if (!c.conv_stem.empty()) add_conv(t, "patch_embed.stem_out", c.enc_dim, c.conv_stem.back(), 1);
   for (int64_t i = 0; i < c.enc_depth; ++i) add_encoder_block(t, idx("enc_blocks", i), c.enc_dim, c.enc_dim * c.mlp_ratio);
   add_norm(t, "enc_norm", c.enc_dim);
   add_linear(t, "decoder_embed", c.dec_dim, c.enc_dim);
@@ -158,11 +161,14 @@ void PointmapNet::init_vit(core::Rng& rng) {
     const Tensor& t = params_.at(w.name);
     const bool is_bias = ends_with(w.name, ".bias");
     const bool is_dpt = w.name.find(".dpt.") != std::string::npos;
+    const bool is_stem = w.name.compare(0, 16, "patch_embed.stem") == 0;
     const bool is_norm = w.name.find("norm") != std::string::npos;  // norm1/2/3, norm_y, enc_norm, dec_norm
-    if (w.name == "mask_token") {
+    if (w.name.compare(0, 20, "patch_embed.stem_out") == 0) {
+      t.fill_(0.0f);  // the stem starts as no change to the tokens
+    } else if (w.name == "mask_token") {
       float* d = t.data();
       for (int64_t i = 0; i < t.numel(); ++i) d[i] = static_cast<float>(rng.normal(0.0, 0.02));
-    } else if (is_dpt) {
+    } else if (is_dpt || is_stem) {
       // fan_in of Conv2d is Cin*k*k; of ConvTranspose2d (weight [Cin, Cout, k, k]) PyTorch uses
       // dim 1 * k * k, i.e. Cout*k*k.
       const Dims& s = is_bias ? params_.at(w.name.substr(0, w.name.size() - 5) + ".weight").shape() : w.shape;
@@ -254,6 +260,15 @@ Tensor PointmapNet::encode(const Tensor& img, int64_t& grid_h, int64_t& grid_w) 
                                  {B, grid_h * grid_w, 3 * ps * ps});
   const Tensor& w = p("patch_embed.proj.weight");
   Tensor x = linear(patches, reshape(w, {config_.enc_dim, 3 * ps * ps}), p("patch_embed.proj.bias"));
+  if (!config_.conv_stem.empty()) {
+    Tensor s = img;
+    for (size_t i = 0; i < config_.conv_stem.size(); ++i) {
+      const std::string name = "patch_embed.stem." + std::to_string(i);
+      s = relu(conv2d(s, p(name + ".weight"), p(name + ".bias"), 2, 1));
+    }
+    s = conv2d(s, p("patch_embed.stem_out.weight"), p("patch_embed.stem_out.bias"), 1, 0);  // [B, C, h, w]
+    x = add(x, transpose(reshape(s, {B, config_.enc_dim, grid_h * grid_w}), 1, 2));
+  }
   const RopePositions pos = RopePositions::grid(grid_h, grid_w);
   const bool ckpt = recompute_ && grad_enabled();
   for (int64_t i = 0; i < config_.enc_depth; ++i) {

@@ -500,5 +500,68 @@ TEST(GrowDecoder, SameFunctionKeptLevelsAndTrainableNewBlocks) {
   EXPECT_TRUE(core::testing::throws_input_error([&] { grown_decoder_layout(load("host3r_tiny"), 2); }, {"shallower"}));
 }
 
+// model key conv_stem / add_conv_stem (host3r convert --add-conv-stem): a stem beside the patch
+// projection that starts as the same function, learns through its zero output convolution, and
+// survives the config round trip; bad widths and a second stem are refused.
+TEST(ConvStem, SameFunctionTrainableAndChecked) {
+  PointmapNet net(load("tiny"));
+  core::Rng rng(7);
+  net.init_vit(rng);
+  for (const WeightSpec& w : net.table())  // init_vit zeroes biases; give every tensor values
+    if (w.name.find("bias") != std::string::npos) {
+      const Tensor& t = net.param(w.name);
+      for (int64_t i = 0; i < t.numel(); ++i) t.data()[i] = float(rng.uniform(-0.1, 0.1));
+    }
+  PointmapNet stem = add_conv_stem(net, {4, 8, 16, 32}, 3);
+  EXPECT_EQ(stem.config().conv_stem, (std::vector<int64_t>{4, 8, 16, 32}));
+  EXPECT_EQ(stem.num_parameters() - net.num_parameters(),
+            (4 * 3 * 9 + 4) + (8 * 4 * 9 + 8) + (16 * 8 * 9 + 16) + (32 * 16 * 9 + 32) + (64 * 32 + 64));
+  const Tensor a = Tensor::uniform({1, 3, 48, 64}, rng, -1.0f, 1.0f), b = Tensor::uniform({1, 3, 48, 64}, rng, -1.0f, 1.0f);
+  const PairOutput x = net.infer(a, b), y = stem.infer(a, b);
+  EXPECT_EQ(x.view1.pts3d.to_vector(), y.view1.pts3d.to_vector());
+  EXPECT_EQ(x.view2.pts3d.to_vector(), y.view2.pts3d.to_vector());
+  EXPECT_EQ(x.view2.conf.to_vector(), y.view2.conf.to_vector());
+
+  // Gradients reach the zero output convolution (and, once it is non-zero, the 3x3 stem).
+  stem.set_requires_grad(true);
+  sum(add(stem.forward(a, b).view1.pts3d, stem.forward(a, b).view2.pts3d)).backward();
+  const Tensor& out_w = stem.param("patch_embed.stem_out.weight");
+  double g = 0;
+  for (const float v : out_w.grad().to_vector()) g += std::abs(v);
+  ASSERT_GT(g, 0.0);
+  {
+    const std::vector<float> grad = out_w.grad().to_vector();
+    for (size_t i = 0; i < grad.size(); ++i) out_w.data()[i] -= 0.1f * grad[i];
+  }
+  for (Tensor t : stem.parameters()) t.zero_grad();  // handles: the parameters themselves
+  const PairOutput moved = stem.forward(a, b);
+  EXPECT_NE(moved.view1.pts3d.to_vector(), x.view1.pts3d.to_vector());
+  sum(moved.view1.pts3d).backward();
+  double g0 = 0;
+  for (const float v : stem.param("patch_embed.stem.0.weight").grad().to_vector()) g0 += std::abs(v);
+  EXPECT_GT(g0, 0.0);
+
+  // Fresh initialisation: the output convolution at zero, the 3x3 convolutions not.
+  PointmapNet fresh(stem.config());
+  core::Rng rng2(1);
+  fresh.init_vit(rng2);
+  for (const float v : fresh.param("patch_embed.stem_out.weight").to_vector()) ASSERT_EQ(v, 0.0f);
+  double s1 = 0;
+  for (const float v : fresh.param("patch_embed.stem.1.weight").to_vector()) s1 += std::abs(v);
+  EXPECT_GT(s1, 0.0);
+
+  // The key round-trips through the YAML the model files carry.
+  const std::string yaml = core::config_to_yaml(stem.config());
+  const core::fs::path file = temp_path("conv_stem.yaml");
+  core::write_file_atomic(file, std::string_view(yaml));
+  EXPECT_EQ(core::load_config<PointmapNetConfig>(file).conv_stem, (std::vector<int64_t>{4, 8, 16, 32}));
+  core::fs::remove(file);
+
+  // 2^3 != patch 16; a width of 0; a model that already has a stem.
+  EXPECT_TRUE(core::testing::throws_input_error([&] { add_conv_stem(net, {4, 8, 16}, 0); }, {"conv_stem", "16"}));
+  EXPECT_TRUE(core::testing::throws_input_error([&] { add_conv_stem(net, {4, 0, 16, 32}, 0); }, {"conv_stem"}));
+  EXPECT_TRUE(core::testing::throws_input_error([&] { add_conv_stem(stem, {4, 8, 16, 32}, 0); }, {"already"}));
+}
+
 }  // namespace
 }  // namespace host3r::nn
