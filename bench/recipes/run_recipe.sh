@@ -15,13 +15,15 @@
 #   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
 #       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--pairs P] [--host3r EXE] [--out DIR]
-#       [--weights MODEL] [--tuning-config FILE]
+#       [--weights MODEL] [--tuning-config FILE] [--rotation-gain G]
 # --weights measures MODEL without training (a reference row, "0" steps): the config and --set
 # values still pick the network's resolutions for the held-out pairs.
 # --tuning K uses tuning seeds 2001..2000+K (default 10; rows before 2026-12-23 used 2).
 # --tuning-config is the tuning sequences' datagen config (default configs/demo/sequence.yaml,
 # 256x192 in the category textures; configs/demo/sequence_showme.yaml: 1280x720, printed-
 # packaging textures, as bench/e2e's SHOWMe-like table); the row names it.
+# --rotation-gain G measures held-out pairs and tuning videos with `infer --rotation-gain G` (each
+# directed pair's rotation angle times G; run.val_rotation_gain for the pairs; default 1 = off).
 # --pairs is the tuning infer's pair selection (default all, the complete graph of the study
 # table's rows; infer's own default is auto = similar:3).
 # --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
@@ -46,6 +48,7 @@ relative_pose=procrustes
 pairs=all
 weights=""
 tuning_config=configs/demo/sequence.yaml
+rotation_gain=1
 sets=()
 command_line="$*"
 while [ $# -gt 0 ]; do
@@ -67,6 +70,7 @@ while [ $# -gt 0 ]; do
     --pairs) pairs=$2; shift 2 ;;
     --weights) weights=$2; shift 2 ;;
     --tuning-config) tuning_config=$2; shift 2 ;;
+    --rotation-gain) rotation_gain=$2; shift 2 ;;
     -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
@@ -105,8 +109,9 @@ else
 fi
 
 echo "== $name: held-out pairs"
-"$host3r" train --eval-only --config "$config" "${sets[@]}" --weights "$model" --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
-"$host3r" train --eval-only --config "$config" "${sets[@]}" --set data.max_rotation_deg=60 --set data.rotation_bins=4 --set 'data.rotation_bin_weights=[]' \
+"$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --weights "$model" \
+  --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
+"$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --set data.max_rotation_deg=60 --set data.rotation_bins=4 --set 'data.rotation_bin_weights=[]' \
   --weights "$model" --val "$val" 2>"$dir/val_60.err" | tail -n 1 > "$dir/val_60.json"
 
 seq_args=()
@@ -121,7 +126,7 @@ for ((i = 0; i < tuning; i++)); do
   fi
   echo "== $name: infer seq_$s"
   "$host3r" infer --frames "$seqdir/rgb" --masks "$seqdir/mask" --weights "$model" --num-frames "$frames" \
-    --relative-pose "$relative_pose" --pairs "$pairs" --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
+    --relative-pose "$relative_pose" --pairs "$pairs" --rotation-gain "$rotation_gain" --out "$dir/infer/seq_$s" > "$dir/infer_$s.log" 2>&1
   seq_args+=(--sequence "$seqdir" --name "seq_$s" --est "$dir/infer/seq_$s")
 done
 if [ "$tuning" -gt 0 ]; then
