@@ -111,7 +111,7 @@ fi
 echo "== $name: held-out pairs"
 "$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --weights "$model" \
   --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
-"$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --set data.max_rotation_deg=60 --set data.rotation_bins=4 --set 'data.rotation_bin_weights=[]' \
+"$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --set 'data.rotation_bin_weights=[]' --set data.max_rotation_deg=60 --set data.rotation_bins=4 \
   --weights "$model" --val "$val" 2>"$dir/val_60.err" | tail -n 1 > "$dir/val_60.json"
 
 seq_args=()
