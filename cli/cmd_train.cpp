@@ -6,13 +6,15 @@
 #include "cli/commands.h"
 #include "cli/subcommands.h"
 #include "core/io/config.h"
+#include "core/util/fs.h"
+#include "train/validation.h"
 #include "train/trainer.h"
 
 namespace host3r::cli {
 
 int cmd_train(int argc, char** argv) {
   CLI::App app{command_description("train"), argv[0]};
-  std::string config_path, data, val, out, weights, model_config;
+  std::string config_path, data, val, out, weights, model_config, pairs_out;
   std::vector<std::string> overrides;
   bool resume = false, eval_only = false;
   double max_minutes = -1;
@@ -27,6 +29,9 @@ int cmd_train(int argc, char** argv) {
   app.add_option("--set", overrides, "override a config key, e.g. --set optim.lr=1e-4 (repeatable)");
   app.add_flag("--eval-only", eval_only, "validate --weights on the held-out shards and print the metrics");
   app.add_option("--weights", weights, "model file for --eval-only")->check(CLI::ExistingFile);
+  app.add_option("--pairs-out", pairs_out,
+                 "with --eval-only: every held-out pair's numbers as JSON lines (scene, views, true rotation, the "
+                 "infer route's rotation error and angle, translation error, GT-match bound, pointmap error)");
   app.add_option("--model-config", model_config, "model config YAML (default: the weights' host3r.model_config)")
       ->check(CLI::ExistingFile);
   HOST3R_PARSE(app, argc, argv);
@@ -44,6 +49,7 @@ int cmd_train(int argc, char** argv) {
       return 2;
     }
     const train::ValidationResult r = train::evaluate_model(weights, dir, config, model_config);
+    if (!pairs_out.empty()) core::write_file_atomic(pairs_out, std::string_view(train::per_pair_jsonl(r)));
     std::printf("%s\n", train::validation_summary(r).c_str());
     std::printf("%s\n", train::validation_json(r).dump().c_str());
     return 0;

@@ -497,6 +497,19 @@ TEST_F(TrainerTest, ValidationReportsPoseMetrics) {
   const ValidationResult rw = evaluate_model(in.out_dir / "model.safetensors", root_ / "val", w);
   EXPECT_DOUBLE_EQ(rw.loss, r.loss);
   EXPECT_DOUBLE_EQ(rw.rotation_median_deg, r.rotation_median_deg);
+  // Per-pair records (--pairs-out): one per pair, their infer-route errors give the median.
+  ASSERT_EQ(r.per_pair.size(), 2u);
+  std::vector<double> errs;
+  for (const auto& p : r.per_pair) {
+    EXPECT_GT(p.true_rotation_deg, 0.0);
+    EXPECT_GT(p.pointmap_error_mm, 0.0);
+    errs.push_back(p.rotation_deg);
+  }
+  EXPECT_NEAR(0.5 * (errs[0] + errs[1]), r.rotation_procrustes_median_deg, 1e-9);
+  const std::string lines = per_pair_jsonl(r);
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 2);
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(lines.substr(0, lines.find('\n')))["rotation_deg"].get<double>(),
+                   r.per_pair[0].rotation_deg);
 }
 
 TEST_F(TrainerTest, FrozenPrefixesKeepTheirInitialWeights) {

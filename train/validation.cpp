@@ -162,9 +162,14 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
       mag += g.norm();
       ++cnt;
     });
+    ValidationResult::Pair record;
+    record.scene = p.scene;
+    record.view1 = p.view1;
+    record.view2 = p.view2;
     if (cnt > 0 && mag > 0) {
       r.pointmap_rel_error += err / mag;
       r.pointmap_error_mm += err / double(cnt) * 1000.0;
+      record.pointmap_error_mm = err / double(cnt) * 1000.0;
     }
     // Relative pose, both directions: order (A, B) in batch item 0, (B, A) in item 1.
     const nn::Tensor conf2 = out.view2.conf.contiguous();
@@ -192,6 +197,12 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
     const infer::DirectedPnp oracle = infer::pose_from_pixel_matches(ab, ba, gt_matches, p.valid1, p.valid2, pose_options);
     rot_gtm.push_back(
         pose_errors(p, oracle.ok ? std::optional(oracle.cam_b_from_cam_a.inverse()) : std::nullopt).rotation);
+    record.true_rotation_deg = e.gt_rotation_deg;
+    record.rotation_deg = e.rotation_procrustes_deg;
+    record.rotation_angle_deg = e.rotation_procrustes_angle_deg;
+    record.translation_deg = e.translation_procrustes_deg;
+    record.gt_matches_rotation_deg = rot_gtm.back();
+    r.per_pair.push_back(record);
     if (out.view1.desc.defined()) {
       const nn::Tensor d1 = out.view1.desc.contiguous(), d2 = out.view2.desc.contiguous();
       const nn::Tensor q1 = out.view1.desc_conf.defined() ? out.view1.desc_conf.contiguous() : nn::Tensor();
@@ -253,6 +264,23 @@ ValidationResult validate(const nn::PointmapNet& net, const std::vector<PairSamp
   }
   r.seconds = timer.seconds();
   return r;
+}
+
+std::string per_pair_jsonl(const ValidationResult& r) {
+  std::string out;
+  for (const ValidationResult::Pair& p : r.per_pair)
+    out += nlohmann::json{{"scene", p.scene},
+                          {"view1", p.view1},
+                          {"view2", p.view2},
+                          {"true_rotation_deg", p.true_rotation_deg},
+                          {"rotation_deg", p.rotation_deg},
+                          {"rotation_angle_deg", p.rotation_angle_deg},
+                          {"translation_deg", p.translation_deg},
+                          {"gt_matches_rotation_deg", p.gt_matches_rotation_deg},
+                          {"pointmap_error_mm", p.pointmap_error_mm}}
+               .dump() +
+           "\n";
+  return out;
 }
 
 nlohmann::json validation_json(const ValidationResult& v) {

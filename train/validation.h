@@ -69,6 +69,18 @@ struct ValidationResult {
   double matches_per_pair = 0;   // mean
   double match_precision = 0;    // mean over pairs
   double seconds = 0;
+  // Every pair's own numbers, in validation order (`host3r train --eval-only --pairs-out`).
+  struct Pair {
+    int64_t scene = 0;
+    int view1 = 0, view2 = 0;
+    double true_rotation_deg = 0;      // angle of the true relative rotation
+    double rotation_deg = 180;         // infer's route (rotation_procrustes_*), 180 = no pose
+    double rotation_angle_deg = -1;    // the estimate's angle (-1 = no pose)
+    double translation_deg = 180;      // translation-direction error of the same route
+    double gt_matches_rotation_deg = 180;
+    double pointmap_error_mm = 0;
+  };
+  std::vector<Pair> per_pair;
 };
 
 // The pose errors of one pair from its two orders' predictions (H x W x 3 point arrays and
@@ -96,5 +108,7 @@ std::string validation_summary(const ValidationResult& r);
 // Every field of the result as a JSON object (the log.jsonl "val" record without type and step;
 // `host3r train --eval-only` prints it).
 nlohmann::json validation_json(const ValidationResult& r);
+// ValidationResult::per_pair as JSON lines, one object per pair (the struct's field names).
+std::string per_pair_jsonl(const ValidationResult& r);
 
 }  // namespace host3r::train
