@@ -157,6 +157,10 @@ struct RunOptions {
   // Held-out pairs measured as `host3r infer --rotation-gain G` measures a pair (each direction's
   // rotation angle times G about the hand-object's centre; infer/pair_measurement.h); 1 = off.
   double val_rotation_gain = 1.0;
+  // The rotation-bin shares of the validation draw (data.rotation_bin_weights' meaning, over
+  // data.rotation_bins); empty = the default stratification, whatever the recipe trains on.
+  // [1, 1, 1, 1, 1, 1] draws as many pairs per 30-deg bin as a turntable's complete graph has.
+  std::vector<double> val_rotation_bin_weights;
 
   template <typename V>
   void visit(V& v) {
@@ -170,6 +174,8 @@ struct RunOptions {
     v("threads", threads, "thread budget (0 = default)");
     v("gemm", gemm, "GEMM backend: auto | openblas | avx512 | avx512_bf16");
     v("val_rotation_gain", val_rotation_gain, "validation pose as infer --rotation-gain G (1 = off)");
+    v("val_rotation_bin_weights", val_rotation_bin_weights,
+      "rotation-bin shares of the validation pairs ([] = the default stratification)");
   }
   void check() const;
 };

@@ -169,10 +169,24 @@ History load_history(const fs::path& log, int64_t step) {
 std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConfig& config,
                                         std::unique_ptr<SceneIndex>& index, bool verify_checksums) {
   index = std::make_unique<SceneIndex>(val_dir, verify_checksums);
-  // Validation pairs follow the default stratification whatever a recipe's training share of
-  // rotations (data.rotation_bin_weights), so that every recipe is measured on the same pairs.
+  // Validation pairs follow the default stratification (or run.val_rotation_bin_weights)
+  // whatever a recipe's training share of rotations (data.rotation_bin_weights), so that every
+  // recipe is measured on the same pairs.
   DataOptions data = config.data;
-  data.rotation_bin_weights.clear();
+  const std::vector<double>& w = config.run.val_rotation_bin_weights;
+  if (!w.empty()) {
+    if (int(w.size()) != data.rotation_bins)
+      core::throw_input_error("run.val_rotation_bin_weights must have one weight per rotation bin ({}), got {}",
+                              data.rotation_bins, w.size());
+    double sum = 0.0;
+    for (double x : w) {
+      if (!(x >= 0.0 && std::isfinite(x)))
+        core::throw_input_error("run.val_rotation_bin_weights must be finite and >= 0, got {}", x);
+      sum += x;
+    }
+    if (!(sum > 0.0)) core::throw_input_error("run.val_rotation_bin_weights must not all be 0");
+  }
+  data.rotation_bin_weights = w;
   const PairSampler sampler(*index, data);
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }

@@ -497,6 +497,27 @@ TEST_F(TrainerTest, ValidationReportsPoseMetrics) {
   const ValidationResult rw = evaluate_model(in.out_dir / "model.safetensors", root_ / "val", w);
   EXPECT_DOUBLE_EQ(rw.loss, r.loss);
   EXPECT_DOUBLE_EQ(rw.rotation_median_deg, r.rotation_median_deg);
+  // run.val_rotation_bin_weights does: only the last bin's pairs, or a refusal by name.
+  TrainConfig far = c;
+  far.run.val_rotation_bin_weights.assign(size_t(far.data.rotation_bins), 0.0);
+  far.run.val_rotation_bin_weights.back() = 1.0;
+  try {  // the synthetic shards may have no pair in the last bin: then the refusal must name the key
+    const ValidationResult rf = evaluate_model(in.out_dir / "model.safetensors", root_ / "val", far);
+    for (const auto& p : rf.per_pair)
+      EXPECT_GE(p.true_rotation_deg, far.data.max_rotation_deg * (far.data.rotation_bins - 1) / far.data.rotation_bins);
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("rotation_bin_weights"), std::string::npos) << e.what();
+  }
+  TrainConfig first = c;
+  first.run.val_rotation_bin_weights.assign(size_t(first.data.rotation_bins), 0.0);
+  first.run.val_rotation_bin_weights.front() = 1.0;
+  const ValidationResult r0 = evaluate_model(in.out_dir / "model.safetensors", root_ / "val", first);
+  for (const auto& p : r0.per_pair)
+    EXPECT_LT(p.true_rotation_deg, first.data.max_rotation_deg / first.data.rotation_bins + 1e-9);
+  first.run.val_rotation_bin_weights = {1.0};
+  EXPECT_TRUE(core::testing::throws_input_error(
+      [&] { evaluate_model(in.out_dir / "model.safetensors", root_ / "val", first); },
+      {"run.val_rotation_bin_weights", "one weight per rotation bin"}));
   // Per-pair records (--pairs-out): one per pair, their infer-route errors give the median.
   ASSERT_EQ(r.per_pair.size(), 2u);
   std::vector<double> errs;
