@@ -28,6 +28,18 @@ std::mutex& hdf5_mutex() {
 }
 }  // namespace
 
+void check_rotation_bin_weights(const std::vector<double>& weights, int rotation_bins, std::string_view key) {
+  if (weights.empty()) return;
+  if (int(weights.size()) != rotation_bins)
+    core::throw_input_error("{} must have one weight per rotation bin ({}), got {}", key, rotation_bins, weights.size());
+  double sum = 0.0;
+  for (double w : weights) {
+    if (!(w >= 0.0 && std::isfinite(w))) core::throw_input_error("{} must be finite and >= 0, got {}", key, w);
+    sum += w;
+  }
+  if (!(sum > 0.0)) core::throw_input_error("{} must not all be 0", key);
+}
+
 void DataOptions::check() const {
   if (resolutions.empty()) core::throw_input_error("data.resolutions: at least one size is needed");
   for (const auto& r : resolutions)
@@ -49,18 +61,7 @@ void DataOptions::check() const {
   if (rotation_bins < 1 || occlusion_bins < 1)
     core::throw_input_error("data.rotation_bins and data.occlusion_bins must be >= 1, got {} and {}", rotation_bins,
                             occlusion_bins);
-  if (!rotation_bin_weights.empty()) {
-    if (int(rotation_bin_weights.size()) != rotation_bins)
-      core::throw_input_error("data.rotation_bin_weights must have one weight per rotation bin ({}), got {}",
-                              rotation_bins, rotation_bin_weights.size());
-    double sum = 0.0;
-    for (double w : rotation_bin_weights) {
-      if (!(w >= 0.0 && std::isfinite(w)))
-        core::throw_input_error("data.rotation_bin_weights must be finite and >= 0, got {}", w);
-      sum += w;
-    }
-    if (!(sum > 0.0)) core::throw_input_error("data.rotation_bin_weights must not all be 0");
-  }
+  check_rotation_bin_weights(rotation_bin_weights, rotation_bins, "data.rotation_bin_weights");
   for (double x : {brightness, contrast, saturation})
     if (!(x >= 0.0 && x < 1.0)) core::throw_input_error("data: colour jitter factors must be in [0, 1), got {}", x);
   if (!(hue >= 0.0 && hue <= 0.5)) core::throw_input_error("data.hue must be in [0, 0.5], got {}", hue);

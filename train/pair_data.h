@@ -31,6 +31,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <string_view>
 #include <vector>
 
 #include "core/geometry/camera.h"
@@ -128,6 +129,10 @@ struct PairSample {
   // The same pair in the other order (view 2 first).
   PairSample swapped() const;
 };
+
+// The checks of a rotation-bin weight list (data.rotation_bin_weights, run.val_rotation_bin_weights):
+// empty, or one finite weight >= 0 per bin, not all 0; errors name `key`.
+void check_rotation_bin_weights(const std::vector<double>& weights, int rotation_bins, std::string_view key);
 
 class PairSampler {
  public:

@@ -173,20 +173,8 @@ std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConf
   // whatever a recipe's training share of rotations (data.rotation_bin_weights), so that every
   // recipe is measured on the same pairs.
   DataOptions data = config.data;
-  const std::vector<double>& w = config.run.val_rotation_bin_weights;
-  if (!w.empty()) {
-    if (int(w.size()) != data.rotation_bins)
-      core::throw_input_error("run.val_rotation_bin_weights must have one weight per rotation bin ({}), got {}",
-                              data.rotation_bins, w.size());
-    double sum = 0.0;
-    for (double x : w) {
-      if (!(x >= 0.0 && std::isfinite(x)))
-        core::throw_input_error("run.val_rotation_bin_weights must be finite and >= 0, got {}", x);
-      sum += x;
-    }
-    if (!(sum > 0.0)) core::throw_input_error("run.val_rotation_bin_weights must not all be 0");
-  }
-  data.rotation_bin_weights = w;
+  check_rotation_bin_weights(config.run.val_rotation_bin_weights, data.rotation_bins, "run.val_rotation_bin_weights");
+  data.rotation_bin_weights = config.run.val_rotation_bin_weights;
   const PairSampler sampler(*index, data);
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }

@@ -447,16 +447,20 @@ TEST(Preprocess, ResizeKeepsAnEdgeSharpWhereItShould) {
 // grow_decoder: the grown model computes the same function (bit-identical outputs: the new blocks
 // add exact zeros), the layout keeps the head's levels, new blocks learn (their zeroed residual
 // outputs get gradients), and a depth whose levels cannot hold the original blocks is refused.
+void randomise_biases(const PointmapNet& net, core::Rng& rng) {
+  for (const WeightSpec& w : net.table())
+    if (w.name.find("bias") != std::string::npos) {
+      const Tensor& t = net.param(w.name);
+      for (int64_t i = 0; i < t.numel(); ++i) t.data()[i] = float(rng.uniform(-0.1, 0.1));
+    }
+}
+
 TEST(GrowDecoder, SameFunctionKeptLevelsAndTrainableNewBlocks) {
   for (const auto& [name, depth] : std::vector<std::pair<std::string, int64_t>>{{"tiny", 4}, {"host3r_tiny", 8}}) {
     PointmapNet net(load(name));
     core::Rng rng(3);
     net.init_vit(rng);
-    for (const WeightSpec& w : net.table())  // init_vit zeroes biases; give every tensor values
-      if (w.name.find("bias") != std::string::npos) {
-        const Tensor& t = net.param(w.name);
-        for (int64_t i = 0; i < t.numel(); ++i) t.data()[i] = float(rng.uniform(-0.1, 0.1));
-      }
+    randomise_biases(net, rng);  // init_vit zeroes biases; give every tensor values
     const PointmapNet grown = grow_decoder(net, depth);
     EXPECT_EQ(grown.config().dec_depth, depth);
     const Tensor a = Tensor::uniform({1, 3, 48, 64}, rng, -1.0f, 1.0f), b = Tensor::uniform({1, 3, 48, 64}, rng, -1.0f, 1.0f);
@@ -507,11 +511,7 @@ TEST(ConvStem, SameFunctionTrainableAndChecked) {
   PointmapNet net(load("tiny"));
   core::Rng rng(7);
   net.init_vit(rng);
-  for (const WeightSpec& w : net.table())  // init_vit zeroes biases; give every tensor values
-    if (w.name.find("bias") != std::string::npos) {
-      const Tensor& t = net.param(w.name);
-      for (int64_t i = 0; i < t.numel(); ++i) t.data()[i] = float(rng.uniform(-0.1, 0.1));
-    }
+  randomise_biases(net, rng);  // init_vit zeroes biases; give every tensor values
   PointmapNet stem = add_conv_stem(net, {4, 8, 16, 32}, 3);
   EXPECT_EQ(stem.config().conv_stem, (std::vector<int64_t>{4, 8, 16, 32}));
   EXPECT_EQ(stem.num_parameters() - net.num_parameters(),
