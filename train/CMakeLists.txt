@@ -5,6 +5,7 @@ host3r_add_library(train
     dist.cpp
     loss.cpp
     matching_loss.cpp
+    online_scenes.cpp
     optimizer.cpp
     pair_data.cpp
     trainer.cpp

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "train/correspondences.h"
+#include "train/online_scenes.h"
 
 #include <algorithm>
 #include <cmath>
@@ -66,6 +67,13 @@ void DataOptions::check() const {
     if (!(x >= 0.0 && x < 1.0)) core::throw_input_error("data: colour jitter factors must be in [0, 1), got {}", x);
   if (!(hue >= 0.0 && hue <= 0.5)) core::throw_input_error("data.hue must be in [0, 0.5], got {}", hue);
   if (prefetch_batches < 1) core::throw_input_error("data.prefetch_batches must be >= 1, got {}", prefetch_batches);
+  if (!(online_share >= 0.0 && online_share <= 1.0))
+    core::throw_input_error("data.online_share must be in [0, 1], got {}", online_share);
+  // data.online_config is checked where it is read (OnlineScenes), so that --set overrides may
+  // name the share before the config.
+  if (online_share > 0.0 && max_pair_draws > kOnlineScenesPerPair)
+    core::throw_input_error("data.max_pair_draws must be <= {} with data.online_share > 0 (scene redraws per pair), got {}",
+                            kOnlineScenesPerPair, max_pair_draws);
 }
 
 namespace {
@@ -294,10 +302,16 @@ double covisibility(const datagen::MvView& a, const datagen::MvView& b, double t
   return total > 0 ? double(seen) / double(total) : 0.0;
 }
 
-double relative_rotation_deg(const ViewMeta& a, const ViewMeta& b) {
-  const Eigen::Matrix3d r = a.cam_from_world.topLeftCorner<3, 3>() * b.cam_from_world.topLeftCorner<3, 3>().transpose();
+namespace {
+double rotation_between_deg(const Eigen::Matrix4d& a_cam_from_world, const Eigen::Matrix4d& b_cam_from_world) {
+  const Eigen::Matrix3d r = a_cam_from_world.topLeftCorner<3, 3>() * b_cam_from_world.topLeftCorner<3, 3>().transpose();
   const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
   return core::rad_to_deg(std::acos(c));
+}
+}  // namespace
+
+double relative_rotation_deg(const ViewMeta& a, const ViewMeta& b) {
+  return rotation_between_deg(a.cam_from_world, b.cam_from_world);
 }
 
 PairSample PairSample::swapped() const {
@@ -317,6 +331,7 @@ PairSample PairSample::swapped() const {
   s.camera2 = camera1;
   s.cam1_from_cam2 = cam2_from_cam1.matrix();
   s.scene = scene;
+  s.online_scene = online_scene;
   s.view1 = view2;
   s.view2 = view1;
   s.covisibility = covisibility;
@@ -326,6 +341,7 @@ PairSample PairSample::swapped() const {
 
 PairSampler::PairSampler(const SceneIndex& index, const DataOptions& options) : index_(index), options_(options) {
   options_.check();
+  if (options_.online_share > 0.0) online_ = std::make_shared<const OnlineScenes>(options_.online_config);
   const auto& scenes = index_.scenes();
   const int rb = options_.rotation_bins, ob = options_.occlusion_bins;
   for (size_t s = 0; s < scenes.size(); ++s) {
@@ -507,6 +523,89 @@ PairSample PairSampler::draw(core::Rng& rng, size_t resolution, bool augment) co
   }
 }
 
+PairSample PairSampler::draw_online(core::Rng& rng, size_t resolution, uint64_t first_scene) const {
+  HOST3R_CHECK(online_ != nullptr);
+  const auto& res = options_.resolutions.at(resolution);
+  const int tw = res[0], th = res[1];
+  const int rb = options_.rotation_bins, ob = options_.occlusion_bins;
+  int bin = -1;  // the rotation bin all redraws stay in (weighted bins only)
+  if (!options_.rotation_bin_weights.empty()) {
+    double total = 0.0;
+    for (double w : options_.rotation_bin_weights) total += w;
+    const double u = rng.uniform() * total;
+    double run = 0.0;
+    for (bin = 0; bin + 1 < rb; ++bin) {
+      run += options_.rotation_bin_weights[size_t(bin)];
+      if (u < run) break;
+    }
+  }
+  // The best pair seen, in the drawn bin when any scene had one there.
+  struct Best {
+    std::shared_ptr<const datagen::MvScene> scene;
+    uint64_t index = 0;
+    int a = 0, b = 0;
+    double cov = -1.0;
+    bool in_bin = false;
+  } best;
+  int fitting = 0;
+  for (int k = 0; k < options_.max_pair_draws; ++k) {
+    const uint64_t index = first_scene + uint64_t(k);
+    auto scene = std::make_shared<const datagen::MvScene>(online_->render(index));
+    const auto& views = scene->views;
+    if (views.size() < 2) continue;
+    const int w = views[0].camera.width, h = views[0].camera.height;
+    if ((tw > th && w < h) || (th > tw && h < w)) continue;
+    ++fitting;
+    std::vector<std::vector<std::pair<int, int>>> cells(size_t(rb * ob));
+    std::vector<std::pair<int, int>> any;
+    for (int a = 0; a < int(views.size()); ++a)
+      for (int b = a + 1; b < int(views.size()); ++b) {
+        const double rot = rotation_between_deg(views[size_t(a)].cam_from_world, views[size_t(b)].cam_from_world);
+        if (rot > options_.max_rotation_deg) continue;
+        any.emplace_back(a, b);
+        const int r = std::min(int(rot / options_.max_rotation_deg * rb), rb - 1);
+        if (bin >= 0 && r != bin) continue;
+        const double vis = std::min(views[size_t(a)].object_visibility, views[size_t(b)].object_visibility);
+        cells[size_t(r * ob + std::clamp(int(vis * ob), 0, ob - 1))].emplace_back(a, b);
+      }
+    std::vector<int> nonempty;
+    for (size_t c = 0; c < cells.size(); ++c)
+      if (!cells[c].empty()) nonempty.push_back(int(c));
+    const bool in_bin = !nonempty.empty();
+    std::vector<std::pair<int, int>> order;
+    if (in_bin) {
+      order = cells[size_t(nonempty[size_t(rng.uniform_int(0, int64_t(nonempty.size()) - 1))])];
+    } else if (!best.in_bin) {
+      order = any;  // no pair in the bin here: a fallback candidate only
+    }
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[size_t(rng.uniform_int(0, int64_t(i) - 1))]);
+    for (auto [a, b] : order) {
+      if (rng.bernoulli(0.5)) std::swap(a, b);
+      const datagen::MvView& va = views[size_t(a)];
+      const datagen::MvView& vb = views[size_t(b)];
+      const double cov = std::min(covisibility(va, vb, options_.covisibility_depth_tolerance),
+                                  covisibility(vb, va, options_.covisibility_depth_tolerance));
+      if ((in_bin && !best.in_bin) || cov > best.cov) best = Best{scene, index, a, b, cov, in_bin};
+      if (in_bin && cov >= options_.min_covisibility) break;
+    }
+    if (best.in_bin && best.scene == scene && best.cov >= options_.min_covisibility) break;
+  }
+  if (best.scene == nullptr)
+    core::throw_input_error("{}: none of the {} scenes rendered for a training pair ({} with an aspect that fits {}x{}) "
+                            "has two views within data.max_rotation_deg = {}",
+                            online_->config_path().string(), options_.max_pair_draws, fitting, tw, th,
+                            options_.max_rotation_deg);
+  const datagen::MvView& va = best.scene->views[size_t(best.a)];
+  const datagen::MvView& vb = best.scene->views[size_t(best.b)];
+  PairSample p = build_pair(va, vb, tw, th, options_, &rng);
+  p.scene = -1;
+  p.online_scene = int64_t(best.index);
+  p.view1 = best.a;
+  p.view2 = best.b;
+  p.covisibility = best.cov;
+  return p;
+}
+
 Batch collate(const std::vector<PairSample>& items, bool keep_samples) {
   HOST3R_CHECK(!items.empty());
   const int64_t bsz = int64_t(items.size());
@@ -549,7 +648,9 @@ std::vector<PairSample> draw_items(const PairSampler& sampler, uint64_t seed, in
   for (int k = 0; k < pairs; ++k) {
     const int64_t g = (int64_t(micro) * world + rank) * pairs + k;
     core::Rng rng = step_rng.substream(uint64_t(1 + g));
-    PairSample p = sampler.draw(rng, res, true);
+    PairSample p = sampler.online() != nullptr && rng.bernoulli(sampler.options().online_share)
+                       ? sampler.draw_online(rng, res, OnlineScenes::first_scene(step, g))
+                       : sampler.draw(rng, res, true);
     if (with_matches) {
       const DataOptions& o = sampler.options();
       std::vector<Correspondence> all = ground_truth_correspondences(p);

@@ -47,6 +47,8 @@ class MvShardReader;
 
 namespace host3r::train {
 
+class OnlineScenes;
+
 // Labels of datagen/mv_obman.h counted as hand-object pixels.
 inline bool hand_object_label(uint8_t label) { return label == 1 || label == 2; }
 
@@ -120,7 +122,8 @@ struct PairSample {
   std::vector<uint8_t> valid1, valid2;
   core::PinholeCamera camera1, camera2;
   Eigen::Matrix4d cam1_from_cam2 = Eigen::Matrix4d::Identity();
-  int64_t scene = 0;  // SceneIndex position
+  int64_t scene = 0;  // SceneIndex position; -1 for a pair rendered on the fly
+  int64_t online_scene = -1;  // the rendered scene's index (train/online_scenes.h), -1 for shard pairs
   int view1 = 0, view2 = 0;
   double covisibility = 0;
   // Sampled ground-truth correspondences (train/correspondences.h), training pairs of a model
@@ -147,6 +150,16 @@ class PairSampler {
   PairSample draw(core::Rng& rng, size_t resolution, bool augment) const;
   // Builds a pair from two given views.
   PairSample make_pair(int64_t scene, int view1, int view2, size_t resolution, core::Rng* augment_rng) const;
+  // data.online_share > 0 only: the renderer of fresh scenes (nullptr otherwise).
+  const OnlineScenes* online() const { return online_.get(); }
+  // A pair for resolution r from scenes rendered on the fly, first_scene, first_scene + 1, ...
+  // (OnlineScenes::first_scene): a scene whose aspect does not fit r is skipped; the rotation
+  // bin is drawn first by data.rotation_bin_weights (when given), then a (rotation, occlusion)
+  // cell among the scene's non-empty ones and the cell's view pairs in random order until one
+  // passes data.min_covisibility; a scene without such a pair is followed by the next, up to
+  // data.max_pair_draws scenes, after which the best pair seen is taken (the bin dropped when
+  // no scene had a pair in it).
+  PairSample draw_online(core::Rng& rng, size_t resolution, uint64_t first_scene) const;
 
  private:
   struct Candidate {
@@ -163,6 +176,7 @@ class PairSampler {
   };
   const SceneIndex& index_;
   DataOptions options_;
+  std::shared_ptr<const OnlineScenes> online_;
   std::vector<Candidate> candidates_;
   std::vector<Stratum> strata_;  // per resolution
 };

@@ -62,6 +62,12 @@ struct DataOptions {
   // match_cell cell of each view (train/correspondences.h), e.g. the patch size.
   int match_cell = 0;
   int prefetch_batches = 3; // batches prepared ahead by the loader thread (the memory bound)
+  // Pairs rendered on the fly (train/online_scenes.h): each training pair is, with probability
+  // online_share, drawn from a fresh scene rendered with the datagen config online_config
+  // (e.g. the config that made the shards) instead of from the shards; 0 = shards only (the
+  // shards are still read for the rest and for their scene index). Validation never renders.
+  double online_share = 0.0;
+  std::string online_config;
 
   template <typename V>
   void visit(V& v) {
@@ -87,6 +93,8 @@ struct DataOptions {
     v("matches_per_pair", matches_per_pair, "GT correspondences sampled per pair for the matching loss (matching head only)");
     v("match_cell", match_cell, "0 = sample matches over pixels; N = at most one match per N x N cell of each view");
     v("prefetch_batches", prefetch_batches, "batches prepared ahead (memory bound)");
+    v("online_share", online_share, "share of training pairs rendered on the fly from fresh scenes (0 = shards only)");
+    v("online_config", online_config, "datagen config of the scenes rendered on the fly (data.online_share > 0)");
   }
   void check() const;
 };

@@ -175,6 +175,7 @@ std::vector<PairSample> load_validation(const fs::path& val_dir, const TrainConf
   DataOptions data = config.data;
   check_rotation_bin_weights(config.run.val_rotation_bin_weights, data.rotation_bins, "run.val_rotation_bin_weights");
   data.rotation_bin_weights = config.run.val_rotation_bin_weights;
+  data.online_share = 0.0;  // validation pairs come from the validation shards only
   const PairSampler sampler(*index, data);
   return draw_validation_pairs(sampler, config.run.val_seed, config.run.val_pairs);
 }

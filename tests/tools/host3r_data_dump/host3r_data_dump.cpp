@@ -182,6 +182,7 @@ void dump_pair(const fs::path& d, const train::PairSample& p) {
   npy(d / "img1.npy", {3, H, W}, p.img1);
   npy(d / "img2.npy", {3, H, W}, p.img2);
   const json meta = {{"scene", p.scene},
+                     {"online_scene", p.online_scene},
                      {"view1", p.view1},
                      {"view2", p.view2},
                      {"covisibility", p.covisibility},
