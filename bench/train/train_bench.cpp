@@ -42,7 +42,7 @@ void dump(const std::string& path, const nn::Tensor& t) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   std::string config_path, data, dump_dir;
   int iters = 5, warmup = 1, threads = nn::num_threads();
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -144,4 +144,13 @@ int main(int argc, char** argv) {
                             {"openblas_coretype", core != nullptr ? core : "(unset)"}};
   std::printf("%s\n", j.dump().c_str());
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {  // bad config keys, unreadable shards: the message names the file
+    std::fprintf(stderr, "bench_train: error: %s\n", e.what());
+    return 1;
+  }
 }
