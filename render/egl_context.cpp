@@ -213,6 +213,8 @@ EglContext::EglContext(const ContextOptions& options) {
   HOST3R_LOG_DEBUG("EGL context: {}", describe());
 }
 
+void release_egl_thread() { eglReleaseThread(); }
+
 EglContext::~EglContext() {
   if (context_ == nullptr) return;
   if (eglGetCurrentContext() == context_) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);

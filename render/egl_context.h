@@ -29,6 +29,11 @@ struct ContextOptions {
   int gl_minor = 5;
 };
 
+// Frees the calling thread's EGL state (eglReleaseThread). A thread that made contexts current
+// and ends without it leaves that state allocated; call it last, after the thread's contexts are
+// destroyed (a context still current on the thread is released as well).
+void release_egl_thread();
+
 class EglContext {
  public:
   explicit EglContext(const ContextOptions& options = {});

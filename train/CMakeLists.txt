@@ -38,6 +38,15 @@ host3r_add_test(train
     trainer_test.cpp
   DEPS host3r::train host3r::train_testing nlohmann_json::nlohmann_json
   TIMEOUT 300)
+# Pairs rendered on the fly (needs EGL: label "render", like the renderer's own tests).
+host3r_add_test(train_online
+  SOURCES online_scenes_test.cpp
+  DEPS host3r::train host3r::train_testing
+  LABELS render
+  TIMEOUT 120)
+if(TARGET test_train_online)
+  target_compile_definitions(test_train_online PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 if(TARGET test_train)
   target_compile_definitions(test_train PRIVATE HOST3R_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)

@@ -22,10 +22,18 @@ OnlineScenes::OnlineScenes(const std::filesystem::path& datagen_config)
 
 datagen::MvScene OnlineScenes::render(uint64_t index) const {
   // One renderer per thread, destroyed by the thread that made it (an EGL context is current
-  // to one thread).
-  thread_local std::unique_ptr<render::Renderer> renderer;
-  if (!renderer) renderer = std::make_unique<render::Renderer>();
-  return generator_.generate(*renderer, index);
+  // to one thread), which then frees its EGL thread state.
+  struct ThreadRenderer {
+    std::unique_ptr<render::Renderer> renderer;
+    ~ThreadRenderer() {
+      if (!renderer) return;
+      renderer.reset();
+      render::release_egl_thread();
+    }
+  };
+  thread_local ThreadRenderer local;
+  if (!local.renderer) local.renderer = std::make_unique<render::Renderer>();
+  return generator_.generate(*local.renderer, index);
 }
 
 uint64_t OnlineScenes::first_scene(int64_t step, int64_t g) {
