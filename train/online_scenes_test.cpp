@@ -11,10 +11,13 @@
 #include <filesystem>
 #include <thread>
 
+#include "core/io/config.h"
 #include "core/io/io_test_util.h"
+#include "core/util/fs.h"
 #include "train/pair_data.h"
 #include "train/testing/pair_checks.h"
 #include "train/testing/synthetic_shards.h"
+#include "train/trainer.h"
 
 namespace host3r::train {
 namespace {
@@ -130,6 +133,48 @@ TEST_F(PairDataTest, OnlineOptionsAreChecked) {
   EXPECT_TRUE(core::testing::throws_input_error([&] { PairSampler(index, o); }, {"data.max_pair_draws"}));
   EXPECT_TRUE(core::testing::throws_input_error([&] { OnlineScenes::first_scene(0, kOnlineMaxPairsPerStep); },
                                                 {"data.online_share"}));
+}
+
+// A run on rendered pairs: the keys are saved with the run, it trains other weights than the
+// shard run, and a killed run resumes to byte-identical weights (the rendered pairs depend only
+// on the seeds and the step).
+TEST_F(PairDataTest, TrainingOnRenderedPairsSavesItsKeysAndResumesBitForBit) {
+  TrainConfig c;
+  c.model = std::string(HOST3R_TEST_SOURCE_DIR) + "/configs/model/tiny.yaml";
+  c.seed = 3;
+  c.data = online_options(1.0);
+  c.data.resolutions = {{32, 32}};
+  c.data.prefetch_batches = 2;
+  c.optim.batch_size = 2;
+  c.optim.steps = 6;
+  c.optim.warmup_steps = 2;
+  c.optim.lr = 1e-3;
+  c.run.log_every = 1;
+  c.run.checkpoint_every = 3;
+  c.run.keep_last = 1;
+  c.run.val_every = 0;
+  c.run.threads = 2;
+  auto run = [&](const TrainConfig& config, const std::string& name, bool resume, int stop_after) {
+    TrainInputs in;
+    in.data_dir = dir_;
+    in.out_dir = dir_ / name;
+    in.resume = resume;
+    if (stop_after > 0) in.after_step = [stop_after](int64_t step) { return step < stop_after; };
+    return run_training(config, in);
+  };
+  auto bytes = [](const fs::path& p) { return core::read_file_text(p); };
+  EXPECT_EQ(run(c, "online_whole", false, 0).last_step, 6);
+  const TrainConfig saved = core::load_config<TrainConfig>(dir_ / "online_whole" / "train_config.yaml");
+  EXPECT_DOUBLE_EQ(saved.data.online_share, 1.0);
+  EXPECT_EQ(saved.data.online_config, c.data.online_config);
+  TrainConfig shards = c;
+  shards.data.online_share = 0.0;
+  run(shards, "online_off", false, 0);
+  EXPECT_NE(bytes(dir_ / "online_whole" / "model.safetensors"), bytes(dir_ / "online_off" / "model.safetensors"));
+  run(c, "online_killed", false, 4);
+  EXPECT_EQ(run(c, "online_killed", true, 0).last_step, 6);
+  EXPECT_EQ(bytes(dir_ / "online_whole" / "checkpoints" / "step_00000006" / "model.safetensors"),
+            bytes(dir_ / "online_killed" / "checkpoints" / "step_00000006" / "model.safetensors"));
 }
 
 }  // namespace
