@@ -139,21 +139,9 @@ TEST_F(PairDataTest, OnlineOptionsAreChecked) {
 // shard run, and a killed run resumes to byte-identical weights (the rendered pairs depend only
 // on the seeds and the step).
 TEST_F(PairDataTest, TrainingOnRenderedPairsSavesItsKeysAndResumesBitForBit) {
-  TrainConfig c;
-  c.model = std::string(HOST3R_TEST_SOURCE_DIR) + "/configs/model/tiny.yaml";
-  c.seed = 3;
-  c.data = online_options(1.0);
-  c.data.resolutions = {{32, 32}};
-  c.data.prefetch_batches = 2;
-  c.optim.batch_size = 2;
-  c.optim.steps = 6;
-  c.optim.warmup_steps = 2;
-  c.optim.lr = 1e-3;
-  c.run.log_every = 1;
-  c.run.checkpoint_every = 3;
-  c.run.keep_last = 1;
-  c.run.val_every = 0;
-  c.run.threads = 2;
+  TrainConfig c = testing::tiny_train_config(HOST3R_TEST_SOURCE_DIR);
+  c.data.online_share = 1.0;
+  c.data.online_config = online_options(1.0).online_config;
   auto run = [&](const TrainConfig& config, const std::string& name, bool resume, int stop_after) {
     TrainInputs in;
     in.data_dir = dir_;

@@ -20,6 +20,7 @@
 #include "nn/model/weight_io.h"
 #include "train/checkpoint.h"
 #include "datagen/mv_shard.h"
+#include "train/testing/pair_checks.h"
 #include "train/testing/synthetic_shards.h"
 
 namespace host3r::train {
@@ -35,25 +36,7 @@ class TrainerTest : public ::testing::Test {
     testing::write_synthetic_shards(root_ / "val", 2, 3, 48, 48, 99, 2);
   }
   static void TearDownTestSuite() { fs::remove_all(root_); }
-  static TrainConfig config() {
-    TrainConfig c;
-    c.model = std::string(HOST3R_TEST_SOURCE_DIR) + "/configs/model/tiny.yaml";
-    c.seed = 3;
-    c.data.resolutions = {{32, 32}};
-    c.data.min_covisibility = 0.0;
-    c.data.prefetch_batches = 2;
-    c.optim.batch_size = 2;
-    c.optim.steps = 6;
-    c.optim.warmup_steps = 2;
-    c.optim.lr = 1e-3;
-    c.run.log_every = 1;
-    c.run.checkpoint_every = 3;
-    c.run.keep_last = 1;
-    c.run.val_every = 0;
-    c.run.val_pairs = 2;
-    c.run.threads = 2;
-    return c;
-  }
+  static TrainConfig config() { return testing::tiny_train_config(HOST3R_TEST_SOURCE_DIR); }
   static TrainInputs inputs(const std::string& name) {
     TrainInputs in;
     in.data_dir = root_ / "data";

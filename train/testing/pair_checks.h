@@ -8,6 +8,7 @@
 #include <string>
 
 #include "train/pair_data.h"
+#include "train/train_config.h"
 #include "train/testing/synthetic_shards.h"
 
 namespace host3r::train::testing {
@@ -55,6 +56,28 @@ inline void expect_consistent(const PairSample& p, double tol_px) {
       }
   }
   EXPECT_GT(checked, 100);
+}
+
+// The trainer tests' run: configs/model/tiny.yaml (under source_dir) at 32 x 32, 6 steps of 2
+// items, checkpoints every 3 steps, no periodic validation, 2 threads.
+inline TrainConfig tiny_train_config(const std::string& source_dir) {
+  TrainConfig c;
+  c.model = source_dir + "/configs/model/tiny.yaml";
+  c.seed = 3;
+  c.data.resolutions = {{32, 32}};
+  c.data.min_covisibility = 0.0;
+  c.data.prefetch_batches = 2;
+  c.optim.batch_size = 2;
+  c.optim.steps = 6;
+  c.optim.warmup_steps = 2;
+  c.optim.lr = 1e-3;
+  c.run.log_every = 1;
+  c.run.checkpoint_every = 3;
+  c.run.keep_last = 1;
+  c.run.val_every = 0;
+  c.run.val_pairs = 2;
+  c.run.threads = 2;
+  return c;
 }
 
 }  // namespace host3r::train::testing
