@@ -7,6 +7,9 @@
 #     under 15 deg, rotation scale (estimated / true angle), pointmap error;
 #   the same pairs' pose from ground-truth matches with the own-view pointmaps (the bound of
 #     the matches route) and, for a model with a matching head, from its matches;
+#   a turntable-shaped draw of held-out pairs (--turntable-pairs N, default 192; 0 = none): N
+#     pairs with every 30-deg rotation bin equally often (run.val_rotation_bin_weights), as a
+#     turntable video's complete graph has them: median / share under 15 deg / scale;
 #   tuning sequences (datagen sequence seeds 2001.., not bench/e2e's 1001..): RRE and
 #     @30cm&30deg of `host3r infer --relative-pose R` + `host3r eval run` with the variant's
 #     model (R = --relative-pose, default procrustes; matches for a matching-head variant).
@@ -15,7 +18,7 @@
 #   bench/recipes/run_recipe.sh --name NAME --config CONFIG --data SHARDS --val SHARDS
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
 #       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--pairs P] [--host3r EXE] [--out DIR]
-#       [--weights MODEL] [--tuning-config FILE] [--rotation-gain G]
+#       [--weights MODEL] [--tuning-config FILE] [--rotation-gain G] [--turntable-pairs N]
 # --weights measures MODEL without training (a reference row, "0" steps): the config and --set
 # values still pick the network's resolutions for the held-out pairs.
 # --tuning K uses tuning seeds 2001..2000+K (default 10; rows before 2026-12-23 used 2).
@@ -48,6 +51,7 @@ relative_pose=procrustes
 pairs=all
 weights=""
 tuning_config=configs/demo/sequence.yaml
+turntable_pairs=192
 rotation_gain=1
 sets=()
 command_line="$*"
@@ -70,6 +74,7 @@ while [ $# -gt 0 ]; do
     --pairs) pairs=$2; shift 2 ;;
     --weights) weights=$2; shift 2 ;;
     --tuning-config) tuning_config=$2; shift 2 ;;
+    --turntable-pairs) turntable_pairs=$2; shift 2 ;;
     --rotation-gain) rotation_gain=$2; shift 2 ;;
     -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
@@ -80,6 +85,7 @@ for v in name config data val; do
 done
 case "$name" in *[!A-Za-z0-9._-]*) echo "run_recipe.sh: --name '$name': letters, digits, '.', '_', '-' only" >&2; exit 2 ;; esac
 [[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "run_recipe.sh: --steps must be a positive integer, got '$steps'" >&2; exit 2; }
+[[ "$turntable_pairs" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --turntable-pairs must be an integer >= 0, got '$turntable_pairs'" >&2; exit 2; }
 [[ "$tuning" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --tuning must be an integer >= 0, got '$tuning'" >&2; exit 2; }
 for f in "$host3r" "$config" "$data" "$val" "$tuning_config" ${init:+"$init"} ${weights:+"$weights"}; do
   [ -e "$f" ] || { echo "run_recipe.sh: '$f' not found" >&2; exit 1; }
@@ -113,6 +119,12 @@ echo "== $name: held-out pairs"
   --val "$val" 2>"$dir/val_all.err" | tail -n 1 > "$dir/val_all.json"
 "$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --set 'data.rotation_bin_weights=[]' --set data.max_rotation_deg=60 --set data.rotation_bins=4 \
   --weights "$model" --val "$val" 2>"$dir/val_60.err" | tail -n 1 > "$dir/val_60.json"
+rm -f "$dir/val_tt.json"
+if [ "$turntable_pairs" -gt 0 ]; then
+  "$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" --set 'data.rotation_bin_weights=[]' \
+    --set data.max_rotation_deg=180 --set data.rotation_bins=6 --set run.val_pairs="$turntable_pairs" \
+    --set 'run.val_rotation_bin_weights=[1,1,1,1,1,1]' --weights "$model" --val "$val" 2>"$dir/val_tt.err" | tail -n 1 > "$dir/val_tt.json"
+fi
 
 seq_args=()
 for ((i = 0; i < tuning; i++)); do
@@ -146,6 +158,10 @@ keys = ("rotation_procrustes_median_deg", "rotation_procrustes_under_15", "rotat
 row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": int(train_s), "command": cmd,
        "relative_pose": relative_pose,
        "all": {k: a.get(k, 0) for k in keys}, "le60": {k: b.get(k, 0) for k in keys}}
+if os.path.exists(os.path.join(d, "val_tt.json")):
+    tt = val("val_tt.json")
+    row["turntable"] = {k: tt.get(k, 0) for k in keys}
+    row["turntable"]["pairs"] = tt.get("pairs", 0)
 if int(tuning) > 0:
     pose = json.load(open(os.path.join(d, "eval", "results.json")))["pose"]
     agg = pose["aggregate"]
@@ -164,18 +180,26 @@ r = row["all"]
 cells += [f"{r['rotation_gt_matches_median_deg']:.1f}"]
 cells += ([f"{r['rotation_matches_median_deg']:.1f} / {100 * r['rotation_matches_under_15']:.1f}",
            f"{100 * r['match_precision']:.1f}"] if r["matching_pairs"] else ["-", "-"])
+tt = row.get("turntable")
+cells += ([f"{tt['rotation_procrustes_median_deg']:.1f} / {100 * tt['rotation_procrustes_under_15']:.1f} / "
+           f"{tt['rotation_procrustes_scale']:.2f}"] if tt else ["-"])
 t = row.get("tuning")
 cells += ([relative_pose, f"{t['rre_mean_deg']:.1f}", f"{t['at30_percent']:.1f}", f"{t['detection_percent']:.1f}"]
           if t else [relative_pose, "", "", ""])
 header = ("| variant | steps | train min | all: median deg | all: % < 15 | all: scale | all: mm | "
           "<=60: median deg | <=60: % < 15 | <=60: scale | <=60: mm | all: GT-match bound deg | "
-          "all: matches deg / % < 15 | match precision % | tuning pose | tuning RRE deg (posed frames) | tuning @30 % | "
+          "all: matches deg / % < 15 | match precision % | turntable-shaped: median deg / % < 15 / scale | tuning pose | tuning RRE deg (posed frames) | tuning @30 % | "
           "tuning detection % |")
 md = os.path.join(out, "rows.md")
-new = not os.path.exists(md)
+# A new table where the file's last one has other columns (rows of an earlier version).
+last_header = None
+if os.path.exists(md):
+    for line in open(md):
+        if line.startswith("| variant |"):
+            last_header = line.rstrip("\n")
 with open(md, "a") as fh:
-    if new:
-        fh.write(header + "\n|" + "---|" * (header.count("|") - 1) + "\n")
+    if last_header != header:
+        fh.write(("\n" if last_header else "") + header + "\n|" + "---|" * (header.count("|") - 1) + "\n")
     fh.write("| " + " | ".join(cells) + " |\n")
 print(header)
 print("| " + " | ".join(cells) + " |")
