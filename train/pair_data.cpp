@@ -308,6 +308,24 @@ double rotation_between_deg(const Eigen::Matrix4d& a_cam_from_world, const Eigen
   const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
   return core::rad_to_deg(std::acos(c));
 }
+
+// The sampler's rules, shared by the shard and the rendered draws: a w x h view serves a
+// tw x th size when its aspect allows (landscape sizes take w >= h, portrait sizes h >= w);
+// a pair's (rotation, occlusion) cell; the pair's co-visibility (the lower of both directions);
+// a bin drawn from running weight sums (the first whose sum exceeds u; bins that add nothing
+// are never drawn, since u < the total).
+bool fits_aspect(int tw, int th, int w, int h) { return !((tw > th && w < h) || (th > tw && h < w)); }
+int pair_cell(const DataOptions& o, double rot_deg, double object_visibility) {
+  const int rot = std::min(int(rot_deg / o.max_rotation_deg * o.rotation_bins), o.rotation_bins - 1);
+  return rot * o.occlusion_bins + std::clamp(int(object_visibility * o.occlusion_bins), 0, o.occlusion_bins - 1);
+}
+double pair_covisibility(const datagen::MvView& a, const datagen::MvView& b, const DataOptions& o) {
+  return std::min(covisibility(a, b, o.covisibility_depth_tolerance), covisibility(b, a, o.covisibility_depth_tolerance));
+}
+size_t draw_bin(core::Rng& rng, const std::vector<double>& cdf) {
+  const double u = rng.uniform() * cdf.back();
+  return size_t(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
+}
 }  // namespace
 
 double relative_rotation_deg(const ViewMeta& a, const ViewMeta& b) {
@@ -341,7 +359,11 @@ PairSample PairSample::swapped() const {
 
 PairSampler::PairSampler(const SceneIndex& index, const DataOptions& options) : index_(index), options_(options) {
   options_.check();
-  if (options_.online_share > 0.0) online_ = std::make_shared<const OnlineScenes>(options_.online_config);
+  if (options_.online_share > 0.0) {
+    online_ = std::make_shared<const OnlineScenes>(options_.online_config);
+    double total = 0.0;
+    for (double w : options_.rotation_bin_weights) online_bin_cdf_.push_back(total += w);
+  }
   const auto& scenes = index_.scenes();
   const int rb = options_.rotation_bins, ob = options_.occlusion_bins;
   for (size_t s = 0; s < scenes.size(); ++s) {
@@ -357,15 +379,13 @@ PairSampler::PairSampler(const SceneIndex& index, const DataOptions& options) : 
     for (size_t c = 0; c < candidates_.size(); ++c) {
       const Candidate& cand = candidates_[c];
       const SceneMeta& m = scenes[size_t(cand.scene)];
-      if ((tw > th && m.width < m.height) || (th > tw && m.height < m.width)) continue;
+      if (!fits_aspect(tw, th, m.width, m.height)) continue;
       const ViewMeta& va = m.views[cand.a];
       const ViewMeta& vb = m.views[cand.b];
       const double rot_deg = relative_rotation_deg(va, vb);
       if (rot_deg > options_.max_rotation_deg) continue;
-      const int rot = std::min(int(rot_deg / options_.max_rotation_deg * rb), rb - 1);
-      const double vis = std::min(va.object_visibility, vb.object_visibility);
-      const int occ = std::clamp(int(vis * ob), 0, ob - 1);
-      st.cells[size_t(rot * ob + occ)].push_back(uint32_t(c));
+      st.cells[size_t(pair_cell(options_, rot_deg, std::min(va.object_visibility, vb.object_visibility)))].push_back(
+          uint32_t(c));
     }
     for (size_t c = 0; c < st.cells.size(); ++c)
       if (!st.cells[c].empty()) st.nonempty.push_back(int(c));
@@ -481,8 +501,7 @@ PairSample PairSampler::make_pair(int64_t scene, int view1, int view2, size_t re
   p.scene = scene;
   p.view1 = view1;
   p.view2 = view2;
-  p.covisibility = std::min(covisibility(va, vb, options_.covisibility_depth_tolerance),
-                            covisibility(vb, va, options_.covisibility_depth_tolerance));
+  p.covisibility = pair_covisibility(va, vb, options_);
   return p;
 }
 
@@ -496,10 +515,7 @@ PairSample PairSampler::draw(core::Rng& rng, size_t resolution, bool augment) co
   // Weighted bins: the rotation bin once, the cells (and redraws) inside it.
   const std::vector<int>* cells = &st.nonempty;
   if (!st.bin_cdf.empty()) {
-    const double u = rng.uniform() * st.bin_cdf.back();
-    // The first bin whose running sum exceeds u: bins without pairs or weight add nothing, so
-    // they are never it (u < the total).
-    const size_t bin = size_t(std::upper_bound(st.bin_cdf.begin(), st.bin_cdf.end(), u) - st.bin_cdf.begin());
+    const size_t bin = draw_bin(rng, st.bin_cdf);  // bins without pairs or weight add nothing
     HOST3R_CHECK(bin < st.bin_cells.size() && !st.bin_cells[bin].empty());
     cells = &st.bin_cells[bin];
   }
@@ -511,8 +527,7 @@ PairSample PairSampler::draw(core::Rng& rng, size_t resolution, bool augment) co
     if (rng.bernoulli(0.5)) std::swap(a, b);
     const datagen::MvView va = index_.read_view(c.scene, a);
     const datagen::MvView vb = index_.read_view(c.scene, b);
-    const double cov = std::min(covisibility(va, vb, options_.covisibility_depth_tolerance),
-                                covisibility(vb, va, options_.covisibility_depth_tolerance));
+    const double cov = pair_covisibility(va, vb, options_);
     if (cov < options_.min_covisibility && attempt + 1 < options_.max_pair_draws) continue;
     PairSample p = build_pair(va, vb, res[0], res[1], options_, augment ? &rng : nullptr);
     p.scene = c.scene;
@@ -527,18 +542,8 @@ PairSample PairSampler::draw_online(core::Rng& rng, size_t resolution, uint64_t 
   HOST3R_CHECK(online_ != nullptr);
   const auto& res = options_.resolutions.at(resolution);
   const int tw = res[0], th = res[1];
-  const int rb = options_.rotation_bins, ob = options_.occlusion_bins;
-  int bin = -1;  // the rotation bin all redraws stay in (weighted bins only)
-  if (!options_.rotation_bin_weights.empty()) {
-    double total = 0.0;
-    for (double w : options_.rotation_bin_weights) total += w;
-    const double u = rng.uniform() * total;
-    double run = 0.0;
-    for (bin = 0; bin + 1 < rb; ++bin) {
-      run += options_.rotation_bin_weights[size_t(bin)];
-      if (u < run) break;
-    }
-  }
+  // The rotation bin all redraws stay in (weighted bins only).
+  const int bin = online_bin_cdf_.empty() ? -1 : int(draw_bin(rng, online_bin_cdf_));
   // The best pair seen, in the drawn bin when any scene had one there.
   struct Best {
     std::shared_ptr<const datagen::MvScene> scene;
@@ -554,19 +559,18 @@ PairSample PairSampler::draw_online(core::Rng& rng, size_t resolution, uint64_t 
     const auto& views = scene->views;
     if (views.size() < 2) continue;
     const int w = views[0].camera.width, h = views[0].camera.height;
-    if ((tw > th && w < h) || (th > tw && h < w)) continue;
+    if (!fits_aspect(tw, th, w, h)) continue;
     ++fitting;
-    std::vector<std::vector<std::pair<int, int>>> cells(size_t(rb * ob));
+    std::vector<std::vector<std::pair<int, int>>> cells(size_t(options_.rotation_bins * options_.occlusion_bins));
     std::vector<std::pair<int, int>> any;
     for (int a = 0; a < int(views.size()); ++a)
       for (int b = a + 1; b < int(views.size()); ++b) {
         const double rot = rotation_between_deg(views[size_t(a)].cam_from_world, views[size_t(b)].cam_from_world);
         if (rot > options_.max_rotation_deg) continue;
         any.emplace_back(a, b);
-        const int r = std::min(int(rot / options_.max_rotation_deg * rb), rb - 1);
-        if (bin >= 0 && r != bin) continue;
-        const double vis = std::min(views[size_t(a)].object_visibility, views[size_t(b)].object_visibility);
-        cells[size_t(r * ob + std::clamp(int(vis * ob), 0, ob - 1))].emplace_back(a, b);
+        const int cell = pair_cell(options_, rot, std::min(views[size_t(a)].object_visibility, views[size_t(b)].object_visibility));
+        if (bin >= 0 && cell / options_.occlusion_bins != bin) continue;
+        cells[size_t(cell)].emplace_back(a, b);
       }
     std::vector<int> nonempty;
     for (size_t c = 0; c < cells.size(); ++c)
@@ -583,8 +587,7 @@ PairSample PairSampler::draw_online(core::Rng& rng, size_t resolution, uint64_t 
       if (rng.bernoulli(0.5)) std::swap(a, b);
       const datagen::MvView& va = views[size_t(a)];
       const datagen::MvView& vb = views[size_t(b)];
-      const double cov = std::min(covisibility(va, vb, options_.covisibility_depth_tolerance),
-                                  covisibility(vb, va, options_.covisibility_depth_tolerance));
+      const double cov = pair_covisibility(va, vb, options_);
       if ((in_bin && !best.in_bin) || cov > best.cov) best = Best{scene, index, a, b, cov, in_bin};
       if (in_bin && cov >= options_.min_covisibility) break;
     }

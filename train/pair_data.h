@@ -177,6 +177,7 @@ class PairSampler {
   const SceneIndex& index_;
   DataOptions options_;
   std::shared_ptr<const OnlineScenes> online_;
+  std::vector<double> online_bin_cdf_;  // running sums of data.rotation_bin_weights (draw_online)
   std::vector<Candidate> candidates_;
   std::vector<Stratum> strata_;  // per resolution
 };
