@@ -33,6 +33,7 @@ host3r_add_library(nn
     autograd/ops/upsample.cpp
     autograd/ops/views.cpp
     optim/adamw.cpp
+    optim/grad_norm.cpp
   DEPS host3r::core_util
   PRIVATE_DEPS host3r_openblas Threads::Threads Eigen3::Eigen)
 # host3r's own AVX-512 sgemm (autograd/sgemm_avx512.h says why): only that file is compiled with

@@ -5,6 +5,7 @@
 
 #include "core/io/safetensors.h"
 #include "core/util/check.h"
+#include "nn/optim/grad_norm.h"
 
 namespace host3r::train {
 
@@ -79,28 +80,9 @@ void TrainOptimizer::zero_grad() {
   if (no_decay_) no_decay_->zero_grad();
 }
 
-double TrainOptimizer::grad_norm() const {
-  double sq = 0;
-  for (const Slot& s : slots_) {
-    const nn::Tensor g = s.param.grad();
-    if (!g.defined()) continue;
-    const nn::Tensor gc = g.is_contiguous() ? g : g.detach().contiguous();
-    const float* d = gc.data();
-    for (int64_t i = 0; i < gc.numel(); ++i) sq += double(d[i]) * double(d[i]);
-  }
-  return std::sqrt(sq);
-}
+double TrainOptimizer::grad_norm() const { return nn::grad_norm(params()); }
 
-void TrainOptimizer::scale_grads(double f) {
-  for (const Slot& s : slots_) {
-    const nn::Tensor g = s.param.grad();
-    if (!g.defined()) continue;
-    HOST3R_CHECK(g.is_contiguous());
-    float* d = g.data();
-    const float ff = float(f);
-    for (int64_t i = 0; i < g.numel(); ++i) d[i] *= ff;
-  }
-}
+void TrainOptimizer::scale_grads(double f) { nn::scale_grads(params(), float(f)); }
 
 void TrainOptimizer::step(double lr) {
   if (decay_) {

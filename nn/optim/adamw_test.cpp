@@ -4,7 +4,10 @@
 
 #include <cmath>
 
+#include "core/util/rng.h"
 #include "nn/autograd/ops.h"
+#include "nn/autograd/threads.h"
+#include "nn/optim/grad_norm.h"
 
 namespace host3r::nn {
 namespace {
@@ -39,6 +42,45 @@ TEST(AdamW, MatchesTheClosedFormUpdate) {
 
 TEST(AdamW, RejectsNonParameters) {
   EXPECT_THROW(AdamW({Tensor::zeros({2})}, AdamWOptions{}), std::invalid_argument);
+}
+
+// The global gradient norm equals the double sum over every element (parameters without a
+// gradient skipped, a strided gradient read in element order), bit-identical for one and two
+// threads; scaling multiplies every element and leaves gradient-free parameters alone.
+TEST(GradNorm, GlobalNormAndScaling) {
+  core::Rng rng(3);
+  std::vector<Tensor> params;
+  for (int64_t n : {1, 7, 4096, 100003, 33}) params.push_back(Tensor::uniform({n}, rng, -1, 1).set_requires_grad());
+  Tensor no_grad = Tensor::uniform({5}, rng, -1, 1).set_requires_grad();
+  params.push_back(no_grad);
+  // grad of sum(p * c) = c for a random c per parameter (all but the last).
+  std::vector<Tensor> coef;
+  Tensor loss;
+  for (size_t i = 0; i + 1 < params.size(); ++i) {
+    coef.push_back(Tensor::uniform(params[i].shape(), rng, -2, 2));
+    const Tensor term = sum(mul(params[i], coef.back()));
+    loss = loss.defined() ? add(loss, term) : term;
+  }
+  loss.backward();
+  double ref = 0.0;
+  for (const Tensor& c : coef)
+    for (float v : c.to_vector()) ref += static_cast<double>(v) * v;
+  const int saved = num_threads();
+  set_num_threads(1);
+  const double one = grad_norm(params);
+  set_num_threads(2);
+  const double two = grad_norm(params);
+  set_num_threads(saved);
+  EXPECT_EQ(one, two);
+  EXPECT_NEAR(one, std::sqrt(ref), 1e-12 * std::sqrt(ref));
+  EXPECT_EQ(grad_norm({no_grad}), 0.0);
+  scale_grads(params, 0.5f);
+  for (size_t i = 0; i < coef.size(); ++i) {
+    const std::vector<float> g = params[i].grad().to_vector(), c = coef[i].to_vector();
+    for (size_t k = 0; k < g.size(); ++k) ASSERT_EQ(g[k], 0.5f * c[k]);
+  }
+  EXPECT_FALSE(no_grad.grad().defined());
+  EXPECT_NEAR(grad_norm(params), 0.5 * std::sqrt(ref), 1e-12 * std::sqrt(ref));
 }
 
 }  // namespace
