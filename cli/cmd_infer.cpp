@@ -27,7 +27,7 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--pairs", c.pairs,
                  "auto (similar:3 with the network, all with --pointmaps-from-depth) | all | window:K | knn:K | "
                  "similar:K (consecutive frames + each frame's K most similar by its encoder features, chosen "
-                 "before the pair forwards)")
+                 "before the pair forwards) | ladder:K (each frame with the frames 1, 2, 4, ..., 2^(K-1) later)")
       ->capture_default_str();
   app.add_option("--crop", c.crop,
                  "hand-object: crop every frame to one centred rectangle around the masks' union (needs --masks); "

@@ -29,6 +29,15 @@ std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection sele
     }
     return {set.begin(), set.end()};
   }
+  if (selection == PairSelection::kLadder) {
+    std::set<std::pair<int, int>> set;
+    for (int r = 0; r < std::min(window, 30); ++r) {
+      const int d = 1 << r;
+      if (d >= num_frames) break;
+      for (int i = 0; i + d < num_frames; ++i) set.emplace(i, i + d);
+    }
+    return {set.begin(), set.end()};
+  }
   for (int i = 0; i < num_frames; ++i) {
     const int last = selection == PairSelection::kComplete ? num_frames - 1 : std::min(num_frames - 1, i + window);
     for (int j = i + 1; j <= last; ++j) pairs.emplace_back(i, j);

@@ -20,9 +20,11 @@ enum class PairSelection {
   kNearest,   // each frame with its `window` nearest frames in time (|i - j| ascending, the
               // earlier frame first on ties), union over frames; differs from kWindow at the ends
   kSimilar,   // select_similar_pairs: by a cheap per-frame feature before the expensive forwards
+  kLadder,    // (i, i + d) for d = 1, 2, 4, ..., 2^(window - 1): every time scale of the video, so
+              // the short edges' drift is tied down by longer ones at a cost linear in the frames
 };
 
-// Pairs (i, j) with i < j, sorted. window is used by kWindow and kNearest (>= 1). kSimilar
+// Pairs (i, j) with i < j, sorted. window is used by kWindow, kNearest and kLadder (>= 1). kSimilar
 // needs features: use select_similar_pairs.
 std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection selection, int window = 0);
 

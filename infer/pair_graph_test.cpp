@@ -33,6 +33,15 @@ TEST(PairGraph, SelectPairs) {
   const auto k = select_pairs(5, PairSelection::kNearest, 2);
   const std::vector<std::pair<int, int>> expected = {{0, 1}, {0, 2}, {1, 2}, {2, 3}, {2, 4}, {3, 4}};
   EXPECT_EQ(k, expected);
+  // Ladder 3 on 6 frames: offsets 1, 2 and 4.
+  const auto l = select_pairs(6, PairSelection::kLadder, 3);
+  const std::vector<std::pair<int, int>> ladder = {{0, 1}, {0, 2}, {0, 4}, {1, 2}, {1, 3}, {1, 5},
+                                                   {2, 3}, {2, 4}, {3, 4}, {3, 5}, {4, 5}};
+  EXPECT_EQ(l, ladder);
+  // Offsets past the video are dropped; 60 frames with ladder:6 = 59 + 58 + 56 + 52 + 44 + 28.
+  EXPECT_EQ(select_pairs(6, PairSelection::kLadder, 10), select_pairs(6, PairSelection::kLadder, 3));
+  EXPECT_EQ(select_pairs(60, PairSelection::kLadder, 6).size(), 297u);
+  EXPECT_THROW(select_pairs(5, PairSelection::kLadder, 0), core::InputError);
 }
 
 // Frames on a circle visited in a shuffled order (so time order says nothing), feature = the

@@ -39,19 +39,20 @@ void parse_pair_selection(const std::string& text, PairSelection& selection, int
   }
   const auto colon = text.find(':');
   const std::string kind = text.substr(0, colon);
-  if (colon != std::string::npos && (kind == "window" || kind == "knn" || kind == "similar")) {
+  if (colon != std::string::npos && (kind == "window" || kind == "knn" || kind == "similar" || kind == "ladder")) {
     const std::string num = text.substr(colon + 1);
     char* end = nullptr;
     const long v = std::strtol(num.c_str(), &end, 10);
     if (!num.empty() && end && *end == '\0' && v >= 1 && v < 1000000) {
-      selection = kind == "window" ? PairSelection::kWindow
-                  : kind == "knn"  ? PairSelection::kNearest
-                                   : PairSelection::kSimilar;
+      selection = kind == "window"   ? PairSelection::kWindow
+                  : kind == "knn"    ? PairSelection::kNearest
+                  : kind == "ladder" ? PairSelection::kLadder
+                                     : PairSelection::kSimilar;
       k = static_cast<int>(v);
       return;
     }
   }
-  core::throw_input_error("--pairs: expected all, window:K, knn:K or similar:K (K >= 1), got '{}'", text);
+  core::throw_input_error("--pairs: expected all, window:K, knn:K, similar:K or ladder:K (K >= 1), got '{}'", text);
 }
 
 core::PinholeCamera InferResult::camera(int frame) const {

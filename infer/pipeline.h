@@ -124,7 +124,7 @@ struct InferResult {
 InferResult run_inference(PointmapSource& source, const std::vector<std::vector<uint8_t>>& masks,
                           const InferOptions& options);
 
-// "all", "window:K", "knn:K" -> selection and K; throws InputError otherwise.
+// "all", "window:K", "knn:K", "similar:K", "ladder:K" -> selection and K; throws InputError otherwise.
 void parse_pair_selection(const std::string& text, PairSelection& selection, int& k);
 
 }  // namespace host3r::infer

@@ -97,6 +97,7 @@ const char* selection_name(PairSelection s) {
     case PairSelection::kWindow: return "window";
     case PairSelection::kNearest: return "knn";
     case PairSelection::kSimilar: return "similar";
+    case PairSelection::kLadder: return "ladder";
   }
   return "?";
 }

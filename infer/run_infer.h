@@ -46,7 +46,7 @@ struct InferCommand {
   int num_frames = 60;
   // "auto": similar:3 with the network (encoder features choose the pairs before the pair
   // forwards; chosen on the tuning sequences, infer/README.md), all with --pointmaps-from-depth
-  // (no features); or all | window:K | knn:K | similar:K.
+  // (no features); or all | window:K | knn:K | similar:K | ladder:K.
   std::string pairs = "auto";
   std::string crop = "hand-object";  // "hand-object" (used when masks are given) or "full"
   double crop_margin = 0.1;

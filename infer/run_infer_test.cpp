@@ -710,6 +710,9 @@ TEST(PairSelection, Parse) {
   parse_pair_selection("similar:4", s, k);
   EXPECT_EQ(s, PairSelection::kSimilar);
   EXPECT_EQ(k, 4);
+  parse_pair_selection("ladder:5", s, k);
+  EXPECT_EQ(s, PairSelection::kLadder);
+  EXPECT_EQ(k, 5);
   parse_pair_selection("all", s, k);
   EXPECT_EQ(s, PairSelection::kComplete);
   EXPECT_THROW(parse_pair_selection("window:0", s, k), core::InputError);
