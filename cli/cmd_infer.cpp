@@ -25,7 +25,7 @@ int cmd_infer(int argc, char** argv) {
   app.add_option("--out", c.out, "output folder")->required();
   app.add_option("--num-frames", c.num_frames, "evenly spaced frames to use (<= 0: all)")->capture_default_str();
   app.add_option("--pairs", c.pairs,
-                 "auto (similar:3 with the network, all with --pointmaps-from-depth) | all | window:K | knn:K | "
+                 "auto (similar:10 with the network, all with --pointmaps-from-depth) | all | window:K | knn:K | "
                  "similar:K (consecutive frames + each frame's K most similar by its encoder features, chosen "
                  "before the pair forwards) | ladder:K (each frame with the frames 1, 2, 4, ..., 2^(K-1) later)")
       ->capture_default_str();

@@ -310,7 +310,7 @@ json infer_json(const InferCommand& command, const InferOptions& options, const 
 InferResult run_infer_command(const InferCommand& command) {
   core::Timer total;
   InferOptions options = command.options;
-  const std::string pairs = command.pairs != "auto" ? command.pairs : command.depth_dir.empty() ? "similar:3" : "all";
+  const std::string pairs = command.pairs != "auto" ? command.pairs : command.depth_dir.empty() ? "similar:10" : "all";
   parse_pair_selection(pairs, options.pairs, options.pair_k);
   options.check();
   check_command(command);

@@ -44,7 +44,7 @@ struct InferCommand {
   core::fs::path depth_dir;     // ground-truth mode
   core::fs::path out;
   int num_frames = 60;
-  // "auto": similar:3 with the network (encoder features choose the pairs before the pair
+  // "auto": similar:10 with the network (encoder features choose the pairs before the pair
   // forwards; chosen on the tuning sequences, infer/README.md), all with --pointmaps-from-depth
   // (no features); or all | window:K | knn:K | similar:K | ladder:K.
   std::string pairs = "auto";

@@ -28,7 +28,7 @@
 # --rotation-gain G measures held-out pairs and tuning videos with `infer --rotation-gain G` (each
 # directed pair's rotation angle times G; run.val_rotation_gain for the pairs; default 1 = off).
 # --pairs is the tuning infer's pair selection (default all, the complete graph of the study
-# table's rows; infer's own default is auto = similar:3).
+# table's rows; infer's own default is auto = similar:10).
 # --steps is the budget (default 3000 steps of the config's batch); --max-minutes (default 0 =
 # none) is only a safety bound: a variant stopped by it is marked "(time bound)" in its row.
 # Read every difference against the baseline's seed-to-seed spread: run the baseline with two
