@@ -45,7 +45,7 @@ TEST(AdamW, RejectsNonParameters) {
 }
 
 // The global gradient norm equals the double sum over every element (parameters without a
-// gradient skipped, a strided gradient read in element order), bit-identical for one and two
+// gradient skipped), bit-identical for one and two
 // threads; scaling multiplies every element and leaves gradient-free parameters alone.
 TEST(GradNorm, GlobalNormAndScaling) {
   core::Rng rng(3);
