@@ -30,13 +30,10 @@ std::vector<std::pair<int, int>> select_pairs(int num_frames, PairSelection sele
     return {set.begin(), set.end()};
   }
   if (selection == PairSelection::kLadder) {
-    std::set<std::pair<int, int>> set;
-    for (int r = 0; r < std::min(window, 30); ++r) {
-      const int d = 1 << r;
-      if (d >= num_frames) break;
-      for (int i = 0; i + d < num_frames; ++i) set.emplace(i, i + d);
-    }
-    return {set.begin(), set.end()};
+    // Offsets ascending per frame: the pairs come out sorted and distinct.
+    for (int i = 0; i < num_frames; ++i)
+      for (int r = 0; r < std::min(window, 30) && i + (1 << r) < num_frames; ++r) pairs.emplace_back(i, i + (1 << r));
+    return pairs;
   }
   for (int i = 0; i < num_frames; ++i) {
     const int last = selection == PairSelection::kComplete ? num_frames - 1 : std::min(num_frames - 1, i + window);
