@@ -45,8 +45,8 @@ TEST(AdamW, RejectsNonParameters) {
 }
 
 // The global gradient norm equals the double sum over every element (parameters without a
-// gradient skipped), bit-identical for one and two
-// threads; scaling multiplies every element and leaves gradient-free parameters alone.
+// gradient skipped), bit-identical for one and two threads; scaling multiplies every element
+// and leaves gradient-free parameters alone.
 TEST(GradNorm, GlobalNormAndScaling) {
   core::Rng rng(3);
   std::vector<Tensor> params;
