@@ -54,6 +54,15 @@ int cmd_infer(int argc, char** argv) {
                  "edge is measured (the correction of a network that shrinks its rotations; 1 = off)")
       ->check(CLI::Range(0.25, 4.0))
       ->capture_default_str();
+  app.add_option("--photometric", c.options.photometric,
+                 "refine each close pair's pose by direct photometric alignment of the two frames (view a's own "
+                 "pointmap warps its hand-object pixels into view b; Gauss-Newton, coarse to fine); edges.json says "
+                 "per direction whether it was kept")
+      ->capture_default_str();
+  app.add_option("--photometric-max-deg", c.options.photometric_max_deg,
+                 "--photometric refines the directions whose pose turns by less than this")
+      ->check(CLI::Range(0.0, 180.0))
+      ->capture_default_str();
   app.add_option("--batch-size", c.options.batch_size, "directed pairs per network forward")->capture_default_str();
   app.add_option("--encoder-reuse", c.encoder_reuse,
                  "encode each frame once and reuse it in every pair (true) or encode per pair (false; same bits)")

@@ -7,6 +7,7 @@ host3r_add_library(infer
     matching.cpp
     pair_graph.cpp
     pair_measurement.cpp
+    photometric.cpp
     pnp.cpp
     procrustes.cpp
     robust_kernel.cpp
@@ -43,6 +44,7 @@ host3r_add_test(infer
     match_pose_test.cpp
     matching_test.cpp
     pair_graph_test.cpp
+    photometric_test.cpp
     pnp_test.cpp
     procrustes_test.cpp
     rotation_averaging_test.cpp

@@ -1,5 +1,7 @@
 #include "infer/pipeline.h"
 
+#include "core/geometry/angles.h"
+#include "core/geometry/so3.h"
 #include "core/util/check.h"
 #include "core/util/log.h"
 #include "core/util/progress.h"
@@ -23,6 +25,9 @@ void InferOptions::check() const {
     core::throw_input_error("relative_confidence: expected in [0, 1), got {}", relative_confidence);
   if (!(rotation_gain >= 0.25 && rotation_gain <= 4.0))
     core::throw_input_error("rotation_gain: expected in [0.25, 4], got {}", rotation_gain);
+  if (!(photometric_max_deg > 0.0 && photometric_max_deg <= 180.0))
+    core::throw_input_error("photometric_max_deg: expected in (0, 180], got {}", photometric_max_deg);
+  photometric_options.check();
   pnp.check();
   matching.check();
   match_pose.check();
@@ -90,7 +95,52 @@ struct Run {
   int n = 0;
   PointmapsByPair adjacent;
   PnpByPair pnp;
+  std::vector<GreyPyramid> pyramids;  // options.photometric: one per frame
+  double photometric_seconds = 0.0;   // spent in refine_pair (part of stage 2's time)
 };
+
+// options.photometric: both directions of pair {a, b} refined from the pair's measurement (the
+// mean of the two directions, measure_pair: each direction alone is off by about twice as much,
+// in opposite senses), each with its own order's pointmap of its first view; only when that
+// measurement turns by less than photometric_max_deg. ab: order (a, b); ba: order (b, a).
+void refine_pair(Run& run, const Directed& d, const PairPointmaps& ab, const PairPointmaps& ba) {
+  if (!run.options.photometric) return;
+  const Directed rev{d.second, d.first};
+  DirectedPnp& x = run.pnp[d];
+  DirectedPnp& y = run.pnp[rev];
+  const PairMeasurement m = measure_pair(x, y, run.options.direction);
+  if (!m.ok) return;
+  const core::Rigid3d b_from_a = m.cam_i_from_cam_j.inverse();  // measure_pair's i = d.first
+  if (core::rad_to_deg(core::so3::angle(b_from_a.rotation)) >= run.options.photometric_max_deg) return;
+  const core::Timer timer;
+  auto refine = [&](DirectedPnp& z, const Directed& dir, const PairPointmaps& pm, const core::Rigid3d& start) {
+    if (!z.ok) return;
+    const PhotometricResult r =
+        refine_photometric(run.pyramids[size_t(dir.first)], run.pyramids[size_t(dir.second)], pm.pts_a,
+                           run.masks[size_t(dir.first)], run.result.camera(dir.first), run.result.camera(dir.second),
+                           start, run.options.photometric_options);
+    z.photometric_tried = true;
+    z.photometric_ok = r.ok;
+    z.photometric_change_deg = r.change_deg;
+    z.photometric_cost_before = r.cost_before;
+    z.photometric_cost_after = r.cost_after;
+    z.photometric_pixels = r.pixels;
+    z.photometric_failure = r.failure;
+    if (r.ok) z.cam_b_from_cam_a = r.cam_b_from_cam_a;
+  };
+  // The start: the mean's rotation, turned about the hand-object's centre (centre_in_a) so that
+  // the centre stays where the direction's own pose puts it (swapping only the rotation would
+  // turn the object about the camera and move it out of view b); translation in the
+  // direction's own units.
+  auto start_for = [](const DirectedPnp& z, const core::Rigid3d& pose) {
+    if (!z.has_centre) return z.cam_b_from_cam_a;
+    const Eigen::Vector3d c = z.centre_in_a;
+    return core::Rigid3d(pose.rotation, z.cam_b_from_cam_a * c - pose.rotation * c);
+  };
+  refine(x, d, ab, start_for(x, b_from_a));
+  refine(y, rev, ba, start_for(y, m.cam_i_from_cam_j));
+  run.photometric_seconds += timer.seconds();
+}
 
 // Stage 1: adjacent pairs -> focal per frame. False when no frame has a focal (every frame
 // failed; nothing else runs).
@@ -204,6 +254,7 @@ void measure_edges(Run& run) {
           align_direction(pnp[d], pm, *other, masks[d.second]);
           align_direction(pnp[rev], *other, pm, masks[rev.second]);
         }
+        refine_pair(run, d, pm, *other);
         if (w != waiting.end()) waiting.erase(w);
       } else if (!run.adjacent.count(d)) {
         waiting.emplace(d, pm);
@@ -228,6 +279,7 @@ void measure_edges(Run& run) {
   flush();
   progress.finish();
   HOST3R_CHECK(waiting.empty());
+  if (options.photometric) result.timings.emplace_back("pairs_photometric", run.photometric_seconds);
   for (auto [i, j] : pairs) {
     EdgeRecord rec;
     rec.i = i;
@@ -369,7 +421,7 @@ void depth_maps(Run& run) {
 }  // namespace
 
 InferResult run_inference(PointmapSource& source, const std::vector<std::vector<uint8_t>>& masks,
-                          const InferOptions& options) {
+                          const InferOptions& options, const std::vector<core::ImageU8>& images) {
   options.check();
   InferResult result;
   const int n = static_cast<int>(masks.size());
@@ -381,8 +433,19 @@ InferResult run_inference(PointmapSource& source, const std::vector<std::vector<
   result.translation_scale = options.global.translation.scale;
   result.frames.resize(n);
   for (const auto& m : masks) HOST3R_CHECK(m.empty() || m.size() == static_cast<size_t>(w) * h);
-  Run run{source, masks, options, result, {}, n, {}, {}};
+  Run run{source, masks, options, result, {}, n, {}, {}, {}};
   run.progress.enabled = options.progress;
+  if (options.photometric) {
+    if (options.relative_pose == RelativePose::kPnp)
+      core::throw_input_error("infer: --photometric refines the procrustes or matches poses; --relative-pose pnp has none");
+    if (images.size() != masks.size())
+      core::throw_input_error("infer: --photometric needs the {} frames' images, got {}", masks.size(), images.size());
+    for (const core::ImageU8& im : images) {
+      HOST3R_CHECK_MSG(im.width == w && im.height == h, "photometric: image {}x{}, source {}x{}", im.width, im.height, w, h);
+      run.pyramids.push_back(build_grey_pyramid(im.data.data(), im.width, im.height, im.channels,
+                                                masks[run.pyramids.size()], options.photometric_options.levels));
+    }
+  }
   if (!estimate_focals(run)) return result;
   measure_edges(run);
   filter_pair_edges(run);

@@ -37,6 +37,7 @@
 #include "infer/global_poses.h"
 #include "infer/pair_measurement.h"
 #include "infer/pair_graph.h"
+#include "infer/photometric.h"
 #include "infer/pnp.h"
 #include "infer/pointmap_source.h"
 
@@ -74,6 +75,12 @@ struct InferOptions {
   // (infer/pair_measurement.h gain_rotation), before the edge is measured: the correction of a
   // network whose relative rotations come out shrunk by 1 / gain. 1 = off.
   double rotation_gain = 1.0;
+  // Direct photometric refinement (infer/photometric.h) of each direction whose pose turns by
+  // less than photometric_max_deg, from that pose, with view a's own pointmap; needs the frames'
+  // images (run_inference's `images`). Off by default.
+  bool photometric = false;
+  double photometric_max_deg = 20.0;
+  PhotometricOptions photometric_options;
   int batch_size = 8;          // directed pairs per forward pass
   PnpOptions pnp;
   MatchOptions matching;       // kMatches
@@ -121,8 +128,10 @@ struct InferResult {
 };
 
 // masks: per frame (H x W, non-zero = hand-object) or empty.
+// images: the frames as the source sees them (its width x height; the network's input), one per
+// mask; needed by options.photometric only (may be empty otherwise).
 InferResult run_inference(PointmapSource& source, const std::vector<std::vector<uint8_t>>& masks,
-                          const InferOptions& options);
+                          const InferOptions& options, const std::vector<core::ImageU8>& images = {});
 
 // "all", "window:K", "knn:K", "similar:K", "ladder:K" -> selection and K; throws InputError otherwise.
 void parse_pair_selection(const std::string& text, PairSelection& selection, int& k);

@@ -265,6 +265,8 @@ json infer_json(const InferCommand& command, const InferOptions& options, const 
         {"direction", edge_direction_name(options.direction)},
         {"relative_pose", relative_pose_name(options.relative_pose)},
         {"rotation_gain", options.rotation_gain},
+        {"photometric", options.photometric},
+        {"photometric_max_deg", options.photometric_max_deg},
         {"encoder_reuse", command.encoder_reuse},
         {"gemm", nn::gemm_backend_name(nn::gemm_backend())},
         {"shared_focal", options.shared_focal},
@@ -341,7 +343,7 @@ InferResult run_infer_command(const InferCommand& command) {
     HOST3R_LOG_INFO("infer: known focal {:.2f} px ({:.2f} px of the network input)", command.focal_px,
                     options.known_focal);
   }
-  InferResult result = run_inference(*prepared.source, masks, options);
+  InferResult result = run_inference(*prepared.source, masks, options, prepared.images);
   timings.insert(timings.end(), result.timings.begin(), result.timings.end());
   t.reset();
   bool any_mask = false;

@@ -36,12 +36,27 @@ using nlohmann::json;
 std::string name(int id) { return fmt::format("{:010d}", id); }
 
 // A sequence folder as datagen writes it: an object (two overlapping spheres) seen by cameras
-// orbiting it; rgb, mask, depth, poses.json (world_from_cam), intrinsics.json.
-std::vector<core::Rigid3d> write_sequence(const fs::path& dir, int frames, int width, int height, double fov_deg) {
+// orbiting it; rgb, mask, depth, poses.json (world_from_cam), intrinsics.json. The rgb is a
+// pattern of the pixel index, or with object_texture a smooth texture of the world point (the
+// same surface point has the same colour in every view, as photometric alignment needs).
+// turntable_step_deg > 0: a video-like path instead of random cameras, the camera circling the
+// object at 0.6 m and 20 deg elevation by this many degrees per frame.
+std::vector<core::Rigid3d> write_sequence(const fs::path& dir, int frames, int width, int height, double fov_deg,
+                                          bool object_texture = false, double turntable_step_deg = 0.0) {
   core::Rng rng(11);
   OrbitSceneOptions orbit;
   orbit.num_frames = frames;
-  const std::vector<core::Rigid3d> cam_from_world = make_orbit_cameras(orbit, rng);
+  std::vector<core::Rigid3d> cam_from_world = make_orbit_cameras(orbit, rng);
+  if (turntable_step_deg > 0.0)
+    for (int f = 0; f < frames; ++f) {
+      const double az = f * turntable_step_deg * M_PI / 180.0, el = 20.0 * M_PI / 180.0;
+      const Eigen::Vector3d centre = 0.6 * Eigen::Vector3d(std::cos(el) * std::cos(az), std::sin(el), std::cos(el) * std::sin(az));
+      const Eigen::Vector3d z = (-centre).normalized();
+      const Eigen::Vector3d x = Eigen::Vector3d(0.0, 1.0, 0.0).cross(z).normalized();
+      Eigen::Matrix3d world_from_cam_r;
+      world_from_cam_r << x, z.cross(x), z;
+      cam_from_world[size_t(f)] = core::Rigid3d(world_from_cam_r, centre).inverse();
+    }
   core::PinholeCamera cam = core::PinholeCamera::from_fov_x(width, height, fov_deg * M_PI / 180.0);
   for (const char* sub : {"rgb", "mask", "depth"}) fs::create_directories(dir / sub);
   json poses = {{"format", "host3r.poses"}, {"frames", json::array()}};
@@ -57,7 +72,12 @@ std::vector<core::Rigid3d> write_sequence(const fs::path& dir, int frames, int w
       depth[p] = z;
       if (z > 0) {
         mask.data[p] = 255;
-        for (int c = 0; c < 3; ++c) rgb.data[3 * p + c] = static_cast<uint8_t>((p * (7 + 13 * c)) % 200 + 40);
+        const Eigen::Vector3d xw =
+            cam_from_world[f].inverse() * cam.unproject(Eigen::Vector2d(double(p % width), double(p / width)), z);
+        const double t = 0.5 + 0.25 * std::sin(60.0 * xw.x()) * std::cos(50.0 * xw.y()) + 0.2 * std::sin(45.0 * (xw.y() + xw.z()));
+        for (int c = 0; c < 3; ++c)
+          rgb.data[3 * p + c] = object_texture ? static_cast<uint8_t>(std::lround(40.0 + 180.0 * std::clamp(t, 0.0, 1.0)))
+                                               : static_cast<uint8_t>((p * (7 + 13 * c)) % 200 + 40);
       }
     }
     core::write_depth_exr(dir / "depth" / (name(f) + ".exr"), width, height, depth);
@@ -806,6 +826,77 @@ TEST(FrameSource, VideoFramesEvenlySpaced) {
   EXPECT_EQ(loaded[1].id, 4);
   std::ofstream(tmp / "bad.mp4") << "not a video";
   EXPECT_THROW(read_video_frames(tmp / "bad.mp4", 2), core::InputError);
+}
+
+// --photometric on ground-truth pointmaps of an object-textured sequence: the exact poses stay
+// exact (every refinement starts at the truth), edges.json and infer.json report it, and the
+// combinations it cannot serve are input errors.
+TEST(InferCommand, PhotometricRefinementKeepsExactPoses) {
+  core::testing::TempDir tmp("infer_photometric");
+  const int frames = 8;
+  write_sequence(tmp / "seq", frames, 128, 96, 60.0, /*object_texture=*/true, /*turntable_step_deg=*/6.0);
+  InferCommand c = gt_depth_command(tmp / "seq", tmp / "out");
+  c.options.photometric = true;  // the complete graph: pairs 6 to 42 deg apart, those under 20 refined
+  const InferResult r = run_infer_command(c);
+  EXPECT_TRUE(r.failed.empty());
+  const auto gt = core::read_poses_json(tmp / "seq" / "poses.json");
+  const auto est = core::read_poses_json(tmp / "out" / "poses.json");
+  const eval::SequencePoseResult m = eval::evaluate_poses(gt, est);
+  EXPECT_LT(m.rre_mean_deg, 0.1);
+  int tried = 0, kept = 0;
+  double worst_change = 0.0;
+  std::vector<double> changes;
+  for (const EdgeRecord& e : r.edges)
+    for (const DirectedPnp* d : {&e.forward, &e.backward}) {
+      if (!d->photometric_tried) continue;
+      ++tried;
+      if (d->photometric_ok) {
+        ++kept;
+        worst_change = std::max(worst_change, d->photometric_change_deg);
+        changes.push_back(d->photometric_change_deg);
+        EXPECT_LE(d->photometric_cost_after, d->photometric_cost_before);
+      } else {
+        EXPECT_FALSE(d->photometric_failure.empty());
+      }
+    }
+  EXPECT_EQ(tried, 2 * (7 + 6 + 5));  // both directions of the pairs 1, 2 and 3 frames apart
+  // From the truth a refinement moves by what 8-bit grey levels, bilinear sampling and the
+  // spheres' occlusion of each other allow (~1,500 pixels a view here): 0.02-0.62 deg, median
+  // ~0.1; the averaged poses stay within 0.05 deg.
+  EXPECT_LT(worst_change, 1.0);
+  std::sort(changes.begin(), changes.end());
+  ASSERT_FALSE(changes.empty());
+  EXPECT_LT(changes[changes.size() / 2], 0.2);
+  const json edges = json::parse(core::read_file_text(tmp / "out" / "edges.json"));
+  int reported = 0;
+  for (const json& e : edges["edges"])
+    for (const char* dir : {"forward", "backward"})
+      if (e[dir].contains("photometric")) {
+        ++reported;
+        EXPECT_TRUE(e[dir]["photometric"].contains("change_deg"));
+      }
+  EXPECT_EQ(reported, tried);
+  const json info = json::parse(core::read_file_text(tmp / "out" / "infer.json"));
+  EXPECT_TRUE(info["timings_s"].contains("pairs_photometric"));
+  EXPECT_EQ(info["options"]["photometric"], true);
+  EXPECT_GT(kept, 0);
+
+  InferCommand pnp = c;
+  pnp.out = tmp / "out_pnp";
+  pnp.options.relative_pose = RelativePose::kPnp;
+  EXPECT_THROW(run_infer_command(pnp), core::InputError);
+  // run_inference without the frames' images: an error naming the need, not a silent skip.
+  const OrbitSphere o = orbit_sphere(3, 12, Eigen::Vector3d(0.02, -0.01, 0.0));
+  DepthPointmaps source(o.depths, std::vector<core::PinholeCamera>(o.cams.size(), o.cam), o.cams);
+  InferOptions options;
+  options.progress = false;
+  options.photometric = true;
+  try {
+    run_inference(source, std::vector<std::vector<uint8_t>>(o.cams.size()), options);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--photometric needs the 3 frames' images"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
