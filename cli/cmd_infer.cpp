@@ -54,10 +54,11 @@ int cmd_infer(int argc, char** argv) {
                  "edge is measured (the correction of a network that shrinks its rotations; 1 = off)")
       ->check(CLI::Range(0.25, 4.0))
       ->capture_default_str();
-  app.add_option("--photometric", c.options.photometric,
-                 "refine each close pair's pose by direct photometric alignment of the two frames (view a's own "
-                 "pointmap warps its hand-object pixels into view b; Gauss-Newton, coarse to fine); edges.json says "
-                 "per direction whether it was kept")
+  app.add_option("--photometric", c.photometric,
+                 "auto (on with the network, off with --pointmaps-from-depth) | on | off: refine each close pair's "
+                 "pose by direct photometric alignment of the two frames (view a's own depth warps its hand-object "
+                 "pixels into view b; Gauss-Newton, coarse to fine); edges.json says per direction whether it was kept")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
   app.add_option("--photometric-max-deg", c.options.photometric_max_deg,
                  "--photometric refines the directions whose pose turns by less than this")

@@ -56,3 +56,20 @@ expect_run(ARGS infer ${common} --relative-pose matches --out ${dir}/bad RC 1
            STDERR "needs a model with a matching head")
 expect_run(ARGS infer ${common} --pairs similar:2 --out ${dir}/bad RC 1
            STDERR "needs per-frame features")
+# --photometric: auto is off with ground-truth pointmaps (infer.json), on works there, and it
+# cannot refine PnP's poses or take a value outside auto|on|off.
+file(READ ${dir}/default/infer.json info)
+string(JSON photometric GET "${info}" options photometric)
+if(photometric)
+  message(FATAL_ERROR "${dir}/default/infer.json: photometric is ${photometric} with --pointmaps-from-depth (auto = off)")
+endif()
+expect_run(ARGS infer ${common} --photometric on --out ${dir}/photometric RC 0)
+file(READ ${dir}/photometric/infer.json info)
+string(JSON photometric GET "${info}" options photometric)
+if(NOT photometric)
+  message(FATAL_ERROR "${dir}/photometric/infer.json: photometric is ${photometric} with --photometric on")
+endif()
+expect_run(ARGS infer ${common} --photometric on --relative-pose pnp --out ${dir}/bad RC 1
+           STDERR "--photometric refines the procrustes or matches poses")
+expect_run(ARGS infer ${common} --photometric maybe --out ${dir}/bad RC 2
+           STDERR "--photometric: maybe not in \\{auto,on,off\\}")

@@ -77,7 +77,8 @@ struct InferOptions {
   double rotation_gain = 1.0;
   // Direct photometric refinement (infer/photometric.h) of each direction whose pose turns by
   // less than photometric_max_deg, from that pose, with view a's own pointmap; needs the frames'
-  // images (run_inference's `images`). Off by default.
+  // images (run_inference's `images`). Off here; `host3r infer` turns it on with the network
+  // (InferCommand::photometric "auto").
   bool photometric = false;
   double photometric_max_deg = 20.0;
   PhotometricOptions photometric_options;

@@ -314,6 +314,9 @@ InferResult run_infer_command(const InferCommand& command) {
   InferOptions options = command.options;
   const std::string pairs = command.pairs != "auto" ? command.pairs : command.depth_dir.empty() ? "similar:10" : "all";
   parse_pair_selection(pairs, options.pairs, options.pair_k);
+  if (command.photometric != "auto" && command.photometric != "on" && command.photometric != "off")
+    core::throw_input_error("--photometric: expected auto, on or off, got '{}'", command.photometric);
+  options.photometric = command.photometric == "auto" ? command.depth_dir.empty() : command.photometric == "on";
   options.check();
   check_command(command);
   // The backend for the whole command, restored at exit (the process may run further work).

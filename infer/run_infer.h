@@ -56,6 +56,10 @@ struct InferCommand {
   // GEMM backend of the network (nn/autograd/gemm.h): auto (HOST3R_GEMM, else float32 AVX-512) |
   // avx512 | avx512_bf16 (inputs rounded to bfloat16, float32 accumulation) | openblas.
   std::string gemm = "auto";
+  // Direct photometric refinement of the close pairs (infer/photometric.h, options.photometric):
+  // "auto" = on with the network (chosen on the tuning sequences, infer/README.md), off with
+  // --pointmaps-from-depth (exact already); "on" | "off".
+  std::string photometric = "auto";
   InferOptions options;
 };
 

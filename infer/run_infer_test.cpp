@@ -836,7 +836,9 @@ TEST(InferCommand, PhotometricRefinementKeepsExactPoses) {
   const int frames = 8;
   write_sequence(tmp / "seq", frames, 128, 96, 60.0, /*object_texture=*/true, /*turntable_step_deg=*/6.0);
   InferCommand c = gt_depth_command(tmp / "seq", tmp / "out");
-  c.options.photometric = true;  // the complete graph: pairs 6 to 42 deg apart, those under 20 refined
+  // Off by default with GT pointmaps. The complete graph: pairs 6 to 42 deg apart, those under 20
+  // refined.
+  c.photometric = "on";
   const InferResult r = run_infer_command(c);
   EXPECT_TRUE(r.failed.empty());
   const auto gt = core::read_poses_json(tmp / "seq" / "poses.json");
