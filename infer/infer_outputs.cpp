@@ -205,10 +205,10 @@ json directed_json(const DirectedPnp& d) {
   if (d.ok) j["cam_b_from_cam_a"] = pose_json(d.cam_b_from_cam_a);
   if (d.ok) j["pose_from"] = relative_pose_name(d.pose_from);
   if (!d.procrustes_failure.empty()) j["procrustes_failure"] = d.procrustes_failure;
-  if (d.photometric_tried) {
-    json p = {{"ok", d.photometric_ok}, {"change_deg", d.photometric_change_deg}, {"pixels", d.photometric_pixels},
-              {"cost_before", d.photometric_cost_before}, {"cost_after", d.photometric_cost_after}};
-    if (!d.photometric_ok) p["failure"] = d.photometric_failure;
+  if (const auto& r = d.photometric) {
+    json p = {{"ok", r->ok}, {"change_deg", r->change_deg}, {"pixels", r->pixels}, {"cost_before", r->cost_before},
+              {"cost_after", r->cost_after}};
+    if (!r->ok) p["failure"] = r->failure;
     j["photometric"] = p;
   }
   if (!d.ok) j["failure"] = d.failure;

@@ -29,8 +29,10 @@
 #include "infer/matching.h"
 #include "infer/pnp.h"
 #include "infer/pair_pointmaps.h"
+#include "infer/photometric.h"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,14 +58,8 @@ struct DirectedPnp {
   // b's mask (kMatches: of view a's matched points), i.e. the hand-object's centre.
   Eigen::Vector3d centre_in_a = Eigen::Vector3d::Zero();
   bool has_centre = false;
-  // infer --photometric: whether the refinement ran, its outcome (ok: cam_b_from_cam_a is the
-  // refined pose), and why not.
-  bool photometric_tried = false;
-  bool photometric_ok = false;
-  double photometric_change_deg = 0.0;
-  double photometric_cost_before = 0.0, photometric_cost_after = 0.0;
-  int photometric_pixels = 0;
-  std::string photometric_failure;
+  // infer --photometric: the refinement's outcome when it ran (ok: cam_b_from_cam_a is its pose).
+  std::optional<PhotometricResult> photometric;
 };
 
 // b_from_a with its rotation angle times `gain` (same axis), turned about the point centre_a

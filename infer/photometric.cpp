@@ -205,13 +205,16 @@ PhotometricResult refine_photometric(const GreyPyramid& a, const GreyPyramid& b,
     return res;
   }
   const int levels = std::min({options.levels, int(a.levels.size()), int(b.levels.size())});
+  // The finest level's points serve its iterations and the acceptance test below.
+  const LevelPoints lp0 = level_points(a.levels[0], pts, 1.0, options.stride);
   core::Rigid3d pose = start;
   Eval e;
   for (int l = levels - 1; l >= 0; --l) {
-    const Level& la = a.levels[size_t(l)];
     const Level& lb = b.levels[size_t(l)];
     const double s = std::ldexp(1.0, -l);
-    const LevelPoints lp = level_points(la, pts, s, std::max(options.stride, 1 << l));
+    const LevelPoints coarse =
+        l > 0 ? level_points(a.levels[size_t(l)], pts, s, std::max(options.stride, 1 << l)) : LevelPoints{};
+    const LevelPoints& lp = l > 0 ? coarse : lp0;
     double last_cost = std::numeric_limits<double>::infinity();
     core::Rigid3d last_pose = pose;
     for (int it = 0; it < options.iterations; ++it) {
@@ -253,7 +256,6 @@ PhotometricResult refine_photometric(const GreyPyramid& a, const GreyPyramid& b,
   }
   // Accept: the robust cost at the finest level, over the pixels valid under both poses, with
   // the start's robust scale.
-  const LevelPoints lp0 = level_points(a.levels[0], pts, 1.0, options.stride);
   Eval e0, e1;
   evaluate(b.levels[0], lp0, camera_b, 1.0, start, false, e0);
   evaluate(b.levels[0], lp0, camera_b, 1.0, pose, false, e1);

@@ -119,14 +119,8 @@ void refine_pair(Run& run, const Directed& d, const PairPointmaps& ab, const Pai
         refine_photometric(run.pyramids[size_t(dir.first)], run.pyramids[size_t(dir.second)], pm.pts_a,
                            run.masks[size_t(dir.first)], run.result.camera(dir.first), run.result.camera(dir.second),
                            start, run.options.photometric_options);
-    z.photometric_tried = true;
-    z.photometric_ok = r.ok;
-    z.photometric_change_deg = r.change_deg;
-    z.photometric_cost_before = r.cost_before;
-    z.photometric_cost_after = r.cost_after;
-    z.photometric_pixels = r.pixels;
-    z.photometric_failure = r.failure;
     if (r.ok) z.cam_b_from_cam_a = r.cam_b_from_cam_a;
+    z.photometric = r;
   };
   // The start: the mean's rotation, turned about the hand-object's centre (centre_in_a) so that
   // the centre stays where the direction's own pose puts it (swapping only the rotation would

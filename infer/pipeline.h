@@ -75,9 +75,10 @@ struct InferOptions {
   // (infer/pair_measurement.h gain_rotation), before the edge is measured: the correction of a
   // network whose relative rotations come out shrunk by 1 / gain. 1 = off.
   double rotation_gain = 1.0;
-  // Direct photometric refinement (infer/photometric.h) of each direction whose pose turns by
-  // less than photometric_max_deg, from that pose, with view a's own pointmap; needs the frames'
-  // images (run_inference's `images`). Off here; `host3r infer` turns it on with the network
+  // Direct photometric refinement (infer/photometric.h) of both directions of each pair whose
+  // measurement (the mean of its directions) turns by less than photometric_max_deg, from that
+  // mean, with each order's own pointmap of its first view; needs the frames' images
+  // (run_inference's `images`). Off here; `host3r infer` turns it on with the network
   // (InferCommand::photometric "auto").
   bool photometric = false;
   double photometric_max_deg = 20.0;

@@ -850,15 +850,15 @@ TEST(InferCommand, PhotometricRefinementKeepsExactPoses) {
   std::vector<double> changes;
   for (const EdgeRecord& e : r.edges)
     for (const DirectedPnp* d : {&e.forward, &e.backward}) {
-      if (!d->photometric_tried) continue;
+      if (!d->photometric) continue;
       ++tried;
-      if (d->photometric_ok) {
+      if (d->photometric->ok) {
         ++kept;
-        worst_change = std::max(worst_change, d->photometric_change_deg);
-        changes.push_back(d->photometric_change_deg);
-        EXPECT_LE(d->photometric_cost_after, d->photometric_cost_before);
+        worst_change = std::max(worst_change, d->photometric->change_deg);
+        changes.push_back(d->photometric->change_deg);
+        EXPECT_LE(d->photometric->cost_after, d->photometric->cost_before);
       } else {
-        EXPECT_FALSE(d->photometric_failure.empty());
+        EXPECT_FALSE(d->photometric->failure.empty());
       }
     }
   EXPECT_EQ(tried, 2 * (7 + 6 + 5));  // both directions of the pairs 1, 2 and 3 frames apart
