@@ -149,6 +149,12 @@ void check_ply_counts(std::ifstream& in, uint64_t size, const std::string& file)
       uint64_t need = 0;
       for (const Element& e : elements) {
         const uint64_t per = binary ? e.min_bytes : 2 * e.properties;
+        // An element with no property the check recognises takes no bytes, and assimp walks its
+        // count all the same: a 154-byte file declaring 10^12 such vertices hung it. Such a count
+        // may not exceed the bytes after the header (real files have none of these).
+        if (per == 0 && e.count > body)
+          throw_input_error("{}: PLY header declares {} {} elements with no properties, more than the {} bytes after its "
+                            "header", file, e.count, e.name, body);
         if (per != 0 && e.count > (body - std::min(need, body)) / per + 1)
           throw_input_error("{}: PLY header declares {} {} elements (at least {} bytes each), the file has {} bytes after "
                             "its header", file, e.count, e.name, per, body);

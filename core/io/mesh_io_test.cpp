@@ -183,6 +183,11 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   write_file_atomic(dir / "many.ply", ply_header + std::string(64, '\0'));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "many.ply"); },
                                  {"many.ply", "declares 1000000000000 vertex elements"}));
+  // Garbled property lines leave the vertices with no properties: assimp walked 10^12 of them.
+  write_file_atomic(dir / "bare.ply", std::string("ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n"
+                                                  "prope\1rty float x\nend_header\n") + std::string(24, '\0'));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "bare.ply"); },
+                                 {"bare.ply", "declares 1000000000000 vertex elements with no properties"}));
   // assimp reads the PLY magic in any case and looped for ever on this header without an end.
   write_file_atomic(dir / "case.ply", std::string("pLy\nformat ascii 1.\r`len0\nelement vertex 3\nprop"));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "case.ply"); }, {"case.ply", "no end_header"}));
