@@ -19,6 +19,12 @@
 #       [--set key=value]... [--init WEIGHTS] [--seed S] [--steps N] [--max-minutes M]
 #       [--tuning K] [--frames F] [--relative-pose pnp|procrustes|matches] [--pairs P] [--host3r EXE] [--out DIR]
 #       [--weights MODEL] [--tuning-config FILE] [--rotation-gain G] [--turntable-pairs N]
+#       [--paired N --baseline MODEL]
+# --paired N --baseline MODEL: the decision table (train/README.md, seventh session): the
+# variant and MODEL (the shipped model, measured once per N and cached in OUT/baseline_pairs/)
+# on the same N held-out pairs (run.val_pairs=N; duplicates of the draw count once), compared
+# pair by pair with 95 % bootstrap intervals (bench/recipes/paired_pairs.py); appended to
+# OUT/paired.md and to the row's JSON ("paired").
 # --weights measures MODEL without training (a reference row, "0" steps): the config and --set
 # values still pick the network's resolutions for the held-out pairs.
 # --tuning K uses tuning seeds 2001..2000+K (default 10; rows before 2026-12-23 used 2).
@@ -53,6 +59,8 @@ weights=""
 tuning_config=configs/demo/sequence.yaml
 turntable_pairs=192
 rotation_gain=1
+paired=0
+baseline=""
 sets=()
 command_line="$*"
 while [ $# -gt 0 ]; do
@@ -76,7 +84,9 @@ while [ $# -gt 0 ]; do
     --tuning-config) tuning_config=$2; shift 2 ;;
     --turntable-pairs) turntable_pairs=$2; shift 2 ;;
     --rotation-gain) rotation_gain=$2; shift 2 ;;
-    -h|--help) sed -n '2,30p' "$0"; exit 0 ;;
+    --paired) paired=$2; shift 2 ;;
+    --baseline) baseline=$2; shift 2 ;;
+    -h|--help) sed -n '2,41p' "$0"; exit 0 ;;
     *) echo "run_recipe.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
   esac
 done
@@ -86,8 +96,12 @@ done
 case "$name" in *[!A-Za-z0-9._-]*) echo "run_recipe.sh: --name '$name': letters, digits, '.', '_', '-' only" >&2; exit 2 ;; esac
 [[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "run_recipe.sh: --steps must be a positive integer, got '$steps'" >&2; exit 2; }
 [[ "$turntable_pairs" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --turntable-pairs must be an integer >= 0, got '$turntable_pairs'" >&2; exit 2; }
+[[ "$paired" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --paired must be an integer >= 0, got '$paired'" >&2; exit 2; }
+if [ "$paired" -gt 0 ] && [ -z "$baseline" ]; then
+  echo "run_recipe.sh: --paired needs --baseline MODEL (the model to compare with)" >&2; exit 2
+fi
 [[ "$tuning" =~ ^[0-9]+$ ]] || { echo "run_recipe.sh: --tuning must be an integer >= 0, got '$tuning'" >&2; exit 2; }
-for f in "$host3r" "$config" "$data" "$val" "$tuning_config" ${init:+"$init"} ${weights:+"$weights"}; do
+for f in "$host3r" "$config" "$data" "$val" "$tuning_config" ${init:+"$init"} ${weights:+"$weights"} ${baseline:+"$baseline"}; do
   [ -e "$f" ] || { echo "run_recipe.sh: '$f' not found" >&2; exit 1; }
 done
 [ -n "$seed" ] && sets+=(--set "seed=$seed")
@@ -126,6 +140,30 @@ if [ "$turntable_pairs" -gt 0 ]; then
     --set 'run.val_rotation_bin_weights=[1,1,1,1,1,1]' --weights "$model" --val "$val" 2>"$dir/val_tt.err" | tail -n 1 > "$dir/val_tt.json"
 fi
 
+rm -f "$dir/paired.json"
+if [ "$paired" -gt 0 ]; then
+  # The baseline's pairs, once per (model, N, validation folder): keyed by their hashes.
+  key=$( (sha256sum "$baseline" | cut -c1-16; realpath "$val") | sha256sum | cut -c1-16)
+  base_pairs="$out/baseline_pairs/$(basename "$baseline" .safetensors)_${key}_$paired.jsonl"
+  mkdir -p "$out/baseline_pairs"
+  if [ ! -f "$base_pairs" ]; then
+    echo "== baseline $(basename "$baseline"): $paired held-out pairs"
+    "$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_pairs="$paired" --weights "$baseline" \
+      --val "$val" --pairs-out "$base_pairs.tmp" > "$dir/paired_baseline.log" 2>&1 ||
+      { echo "run_recipe.sh: the baseline's pairs failed (see $dir/paired_baseline.log)" >&2; exit 1; }
+    mv "$base_pairs.tmp" "$base_pairs"
+  fi
+  echo "== $name: $paired held-out pairs, paired with the baseline"
+  "$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" \
+    --set run.val_pairs="$paired" --weights "$model" --val "$val" --pairs-out "$dir/pairs_$paired.jsonl" > "$dir/paired.log" 2>&1 ||
+    { echo "run_recipe.sh: the variant's $paired pairs failed (see $dir/paired.log)" >&2; exit 1; }
+  bench/recipes/paired_pairs.py "$base_pairs" "$dir/pairs_$paired.jsonl" --name "$name" --json > "$dir/paired.json"
+  paired_header="| variant | baseline | pairs | all: median deg / % < 15 / scale | <= 60: median deg / % < 15 | diff all median [95 %] | diff all % < 15 | diff <= 60 median | diff <= 60 % < 15 | diff all scale |"
+  [ -f "$out/paired.md" ] || printf '%s\n|%s\n' "$paired_header" "$(printf -- '---|%.0s' {1..10})" > "$out/paired.md"
+  bench/recipes/paired_pairs.py "$base_pairs" "$dir/pairs_$paired.jsonl" --name "$name" |
+    sed "s#^| $name | #| $name | $(basename "$baseline") | #" | tee -a "$out/paired.md"
+fi
+
 seq_args=()
 for ((i = 0; i < tuning; i++)); do
   s=$((2001 + i))
@@ -158,6 +196,8 @@ keys = ("rotation_procrustes_median_deg", "rotation_procrustes_under_15", "rotat
 row = {"name": name, "steps": int(last), "budget_steps": int(steps), "train_s": int(train_s), "command": cmd,
        "relative_pose": relative_pose,
        "all": {k: a.get(k, 0) for k in keys}, "le60": {k: b.get(k, 0) for k in keys}}
+if os.path.exists(os.path.join(d, "paired.json")):
+    row["paired"] = val("paired.json")
 if os.path.exists(os.path.join(d, "val_tt.json")):
     tt = val("val_tt.json")
     row["turntable"] = {k: tt.get(k, 0) for k in keys}
