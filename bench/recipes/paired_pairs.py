@@ -11,9 +11,11 @@ baseline) come with 95 % bootstrap intervals over pairs, resampled together for 
   all pairs: rotation scale (median of estimated / true rotation angle; 1 = no shrinkage).
 A variant is better in a column when the interval excludes 0 on the good side.
 
-  bench/recipes/paired_pairs.py BASELINE.jsonl VARIANT.jsonl [--name NAME] [--resamples N] [--seed S] [--json]
+  bench/recipes/paired_pairs.py BASELINE.jsonl VARIANT.jsonl [--name NAME] [--resamples N] [--seed S]
+      [--json] [--json-out FILE]
 
-Prints one Markdown row (or, with --json, one JSON object). Standard library only.
+Prints one Markdown row (or, with --json, one JSON object; --json-out writes the object to FILE
+as well as printing the row). Standard library only.
 """
 import argparse
 import json
@@ -68,6 +70,7 @@ def main():
     ap.add_argument("--resamples", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--json-out", default="")
     a = ap.parse_args()
     if a.resamples < 100:
         sys.exit("paired_pairs.py: --resamples must be >= 100")
@@ -99,6 +102,9 @@ def main():
         v.sort()
         ci[k] = (v[int(0.025 * len(v))], v[min(len(v) - 1, int(0.975 * len(v)))])
     out = {"name": a.name, "pairs": n, "le60_pairs": sum(near), "baseline": s0, "variant": s1, "diff": diff, "ci95": ci}
+    if a.json_out:
+        with open(a.json_out, "w") as fh:
+            fh.write(json.dumps(out) + "\n")
     if a.json:
         print(json.dumps(out))
         return

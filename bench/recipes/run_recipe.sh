@@ -21,7 +21,7 @@
 #       [--weights MODEL] [--tuning-config FILE] [--rotation-gain G] [--turntable-pairs N]
 #       [--paired N --baseline MODEL]
 # --paired N --baseline MODEL: the decision table (train/README.md, seventh session): the
-# variant and MODEL (the shipped model, measured once per N and cached in OUT/baseline_pairs/)
+# variant and MODEL (the shipped model, measured once per config and N, cached in OUT/baseline_pairs/)
 # on the same N held-out pairs (run.val_pairs=N; duplicates of the draw count once), compared
 # pair by pair with 95 % bootstrap intervals (bench/recipes/paired_pairs.py); appended to
 # OUT/paired.md and to the row's JSON ("paired").
@@ -142,8 +142,9 @@ fi
 
 rm -f "$dir/paired.json"
 if [ "$paired" -gt 0 ]; then
-  # The baseline's pairs, once per (model, N, validation folder): keyed by their hashes.
-  key=$( (sha256sum "$baseline" | cut -c1-16; realpath "$val") | sha256sum | cut -c1-16)
+  # The baseline's pairs, once per (model, config, N, validation folder): keyed by their hashes.
+  # (A variant whose --set changes the network's input resolution needs an OUT of its own.)
+  key=$( (sha256sum "$baseline" "$config" | cut -c1-16; realpath "$val") | sha256sum | cut -c1-16)
   base_pairs="$out/baseline_pairs/$(basename "$baseline" .safetensors)_${key}_$paired.jsonl"
   mkdir -p "$out/baseline_pairs"
   if [ ! -f "$base_pairs" ]; then
@@ -157,10 +158,9 @@ if [ "$paired" -gt 0 ]; then
   "$host3r" train --eval-only --config "$config" "${sets[@]}" --set run.val_rotation_gain="$rotation_gain" \
     --set run.val_pairs="$paired" --weights "$model" --val "$val" --pairs-out "$dir/pairs_$paired.jsonl" > "$dir/paired.log" 2>&1 ||
     { echo "run_recipe.sh: the variant's $paired pairs failed (see $dir/paired.log)" >&2; exit 1; }
-  bench/recipes/paired_pairs.py "$base_pairs" "$dir/pairs_$paired.jsonl" --name "$name" --json > "$dir/paired.json"
   paired_header="| variant | baseline | pairs | all: median deg / % < 15 / scale | <= 60: median deg / % < 15 | diff all median [95 %] | diff all % < 15 | diff <= 60 median | diff <= 60 % < 15 | diff all scale |"
   [ -f "$out/paired.md" ] || printf '%s\n|%s\n' "$paired_header" "$(printf -- '---|%.0s' {1..10})" > "$out/paired.md"
-  bench/recipes/paired_pairs.py "$base_pairs" "$dir/pairs_$paired.jsonl" --name "$name" |
+  bench/recipes/paired_pairs.py "$base_pairs" "$dir/pairs_$paired.jsonl" --name "$name" --json-out "$dir/paired.json" |
     sed "s#^| $name | #| $name | $(basename "$baseline") | #" | tee -a "$out/paired.md"
 fi
 
