@@ -153,12 +153,12 @@ def main():
     put("mesh", "glb_off_crash", b"\3OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n" + b"\xff" * 16 + b"3 0 13 1 0\n0 \n 020 \n")
     # Found next by the CI-mode run here: a glTF header declaring 8 bytes in all hid its 4 GB JSON
     # chunk from the check.
+    put("mesh", "glb_short_length_oom", b"\3glTF" + struct.pack("<III", 2, 8, 0xFFFFFFF0) + b"JSON" + struct.pack("<I", 0))
     # CI's fuzzing found it: 10^12 vertices whose property lines are garbled, so no property is
     # declared and each vertex takes no bytes; assimp walked the count.
     put("mesh", "ply_no_properties_hang", b"\1ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n"
                                           b"prope\1\0rty float x\npropert\x81 float y\npropUrty float z\nend_header\n"
                                           + b"\0" * 24)
-    put("mesh", "glb_short_length_oom", b"\3glTF" + struct.pack("<III", 2, 8, 0xFFFFFFF0) + b"JSON" + struct.pack("<I", 0))
 
 
 if __name__ == "__main__":
