@@ -110,6 +110,58 @@ def main():
             f.create_dataset("x", shape=(2**28,), dtype="f8", chunks=(2**16,))
         put("hdf5", "unallocated", open(path, "rb").read())
 
+        # Multi-View ObMan shards (datagen/mv_shard.h's layout), as the trainer reads them: a
+        # valid two-scene shard, then the hostile-input issue's shard cases in small form.
+        def shard(name, views=2, width=8, height=6, cam=None, scene_attrs=None, complete=True):
+            rng = np.random.default_rng(7)
+            with h5py.File(path, "w") as f:
+                f.attrs["format"] = "host3r.mv_obman"
+                for k, v in (("version", 1), ("shard", 0), ("first_scene", 0), ("num_scenes", 2)):
+                    f.attrs[k] = np.int64(v)
+                f.attrs["config_hash"] = "0123456789abcdef"
+                for i in range(2):
+                    g = f.create_group("scene_%08d" % i)
+                    attrs = {"index": i, "seed": 1, "attempt": 0, "has_forearm": i, "grasp_valid": 1,
+                             "views": views, "width": width, "height": height}
+                    attrs.update(scene_attrs or {})
+                    for k, v in attrs.items():
+                        g.attrs[k] = np.int64(v)
+                    g.attrs["category"] = "box"
+                    g.attrs["object_name"] = "box_%d" % i
+                    g.attrs["grasp_score"] = 0.5
+                    g.attrs["skin_tone"] = 0.3
+                    v, h, w = views, height, width
+                    img = dict(chunks=True, compression="gzip", shuffle=True)
+                    g.create_dataset("rgb", data=rng.integers(0, 255, (v, h, w, 3), dtype=np.uint8),
+                                     **dict(img, chunks=(1, h, w, 3)))
+                    g.create_dataset("depth", data=rng.uniform(0.3, 0.5, (v, h, w)).astype(np.float32),
+                                     **dict(img, chunks=(1, h, w)))
+                    g.create_dataset("mask", data=rng.integers(0, 4, (v, h, w), dtype=np.uint8),
+                                     **dict(img, chunks=(1, h, w)))
+                    K = np.array([[10.0, 0, 4], [0, 10.0, 3], [0, 0, 1]])
+                    g.create_dataset("K", data=np.repeat(K[None], v, 0))
+                    T = np.eye(4)
+                    T[2, 3] = 0.4
+                    g.create_dataset("cam_from_world", data=np.repeat((T if cam is None else cam)[None], v, 0))
+                    g.create_dataset("visibility", data=np.full((v, 2), 0.5))
+                    g.create_dataset("pixels", data=np.full((v, 2), 10, np.int64))
+                    g.create_dataset("camera_params", data=np.tile([60.0, 0.4, 0, 0, 0], (v, 1)))
+                    for m in ("world_from_object", "world_from_hand", "world_from_forearm", "object_from_hand"):
+                        g.create_dataset(m, data=np.eye(4))
+                    g.create_dataset("hand_pose", data=np.zeros(48))
+                    g.create_dataset("hand_shape", data=np.zeros(10))
+                    g.create_dataset("hand_keypoints", data=rng.uniform(-0.05, 0.05, (21, 3)))
+                if complete:
+                    f.attrs["complete"] = np.int64(1)
+            put("shard", name, open(path, "rb").read())
+        shard("valid")
+        shard("partial", complete=False)
+        nan = np.eye(4)
+        nan[0, 0] = np.nan
+        shard("nan_cam_from_world", cam=nan)
+        shard("huge_size_attrs", scene_attrs={"width": 100000, "height": 100000})
+        shard("views_beyond_data", scene_attrs={"views": 5})
+
         # EXR through OpenImageIO's tool (a real file to mutate from)
         exr = os.path.join(tmp, "x.exr")
         subprocess.run(["oiiotool", "--create", "4x3", "1", "-d", "half", "-o", exr], check=True)
