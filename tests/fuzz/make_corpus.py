@@ -124,14 +124,14 @@ def main():
                     attrs = {"index": i, "seed": 1, "attempt": 0, "has_forearm": i, "grasp_valid": 1,
                              "views": views, "width": width, "height": height}
                     attrs.update(scene_attrs or {})
-                    for k, v in attrs.items():
-                        g.attrs[k] = np.int64(v)
+                    for k, value in attrs.items():
+                        g.attrs[k] = np.int64(value)
                     g.attrs["category"] = "box"
                     g.attrs["object_name"] = "box_%d" % i
                     g.attrs["grasp_score"] = 0.5
                     g.attrs["skin_tone"] = 0.3
                     v, h, w = views, height, width
-                    img = dict(chunks=True, compression="gzip", shuffle=True)
+                    img = dict(compression="gzip", shuffle=True)  # one view per chunk, as the writer stores them
                     g.create_dataset("rgb", data=rng.integers(0, 255, (v, h, w, 3), dtype=np.uint8),
                                      **dict(img, chunks=(1, h, w, 3)))
                     g.create_dataset("depth", data=rng.uniform(0.3, 0.5, (v, h, w)).astype(np.float32),
