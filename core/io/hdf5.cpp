@@ -697,6 +697,11 @@ void probe_in_child(const fs::path& path, const std::string& name) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file >= 0) {
+      // The root's attributes through the file handle, as File reads them: a corrupt root object
+      // header can make H5Oopen(".") fail (so the walk below skips them) while attribute reads
+      // through the file go on into the global heap (found by tests/fuzz: shard target).
+      hsize_t index = 0;
+      H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_NATIVE, &index, probe_attribute, nullptr);
       ProbeState state;
       H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_NATIVE, probe_object, &state, H5O_INFO_BASIC);
     }

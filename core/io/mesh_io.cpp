@@ -264,6 +264,10 @@ uint64_t check_declared_sizes(const fs::path& path, const std::string& file) {
     const uint32_t version = *read_u32(4), length = *read_u32(8);
     if (length > size)
       throw_input_error("{}: binary glTF header declares {} bytes, the file has {}", file, length, size);
+    // Only versions 1 and 2 exist: assimp took a 'glTF' header of version 0 as glTF 1 text and ran
+    // strlen past the end of its unterminated buffer (tests/fuzz: mesh target, 2026-12-25).
+    if (version != 1 && version != 2)
+      throw_input_error("{}: binary glTF header declares version {}, expected 1 or 2", file, version);
     // assimp reads the first chunk (and allocates what it declares) whatever the total length says:
     // a header declaring 8 bytes in all, then a 4 GB JSON chunk, took 4 GB. So a binary glTF must
     // have room for at least one chunk (v2) or its content header (v1), and those are checked too.

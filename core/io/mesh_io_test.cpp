@@ -172,6 +172,11 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   testing::write_bytes(dir / "v1.glb", v1_glb);
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "v1.glb"); },
                                  {"v1.glb", "(version 1) declares 4294967280 bytes of content in a file of 24"}));
+  // Version 0 (no such glTF): assimp read it as glTF 1 text past its buffer's end (fuzzing).
+  std::vector<uint8_t> v0_glb = v1_glb;
+  v0_glb[4] = 0;
+  testing::write_bytes(dir / "v0.glb", v0_glb);
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "v0.glb"); }, {"v0.glb", "version 0, expected 1 or 2"}));
   std::vector<uint8_t> stl(80, 'x');
   u32(stl, 1000000000u);
   stl.resize(84 + 50, 0);
