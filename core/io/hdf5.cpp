@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 #include <mutex>
 
@@ -667,7 +668,8 @@ herr_t probe_object(hid_t file, const char* name, const H5O_info_t* info, void* 
   const hid_t o = H5Oopen(file, name, H5P_DEFAULT);
   if (o < 0) return 0;
   hsize_t index = 0;
-  H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_NATIVE, &index, probe_attribute, nullptr);
+  // The root's attributes ("."): read through the file handle before the walk (probe_in_child).
+  if (std::strcmp(name, ".") != 0) H5Aiterate2(o, H5_INDEX_NAME, H5_ITER_NATIVE, &index, probe_attribute, nullptr);
   if (info->type == H5O_TYPE_DATASET) {
     const hid_t t = H5Dget_type(o), space = H5Dget_space(o);
     if (t >= 0 && space >= 0 && H5Tget_class(t) == H5T_STRING &&
