@@ -17,6 +17,7 @@
 #include <cstring>
 #include <fstream>
 #include <optional>
+#include <regex>
 #include <sstream>
 
 #include "core/io/image.h"
@@ -191,11 +192,25 @@ void check_off(const fs::path& path, uint64_t size, const std::string& file) {
       throw_input_error("{}:{}: OFF {} '{}', expected a non-negative integer", file, line_no, what, w);
     return std::stoull(w);
   };
+  // assimp reads C strings: a NUL ends its view of the file where this check would read on.
+  if (const size_t nul = lines.str().find('\0'); nul != std::string::npos)
+    throw_input_error("{}: OFF file has a NUL byte at offset {} (expected text)", file, nul);
   std::vector<std::string> words;
-  std::string keyword = next(words) ? words[0] : std::string();
-  std::transform(keyword.begin(), keyword.end(), keyword.begin(), [](unsigned char c) { return char(std::toupper(c)); });
-  if (keyword.find("OFF") == std::string::npos)
-    throw_input_error("{}: not an OFF file (no OFF keyword on the first line)", file);
+  const std::string keyword = next(words) ? words[0] : std::string();
+  // The keyword is a whole word: assimp reads the counts straight after the letters OFF, so
+  // 'OFF88888888888888000' declared 8.9e16 vertices to it and a word this check did not count
+  // (assimp then allocated 11 GB; tests/fuzz: mesh target, CI run of 2026-12-25).
+  if (keyword.size() >= 4 && keyword.compare(keyword.size() - 4, 4, "nOFF") == 0)
+    throw_input_error("{}: OFF keyword '{}' declares its own vertex dimension, which is not supported", file, keyword);
+  std::string upper = keyword;
+  std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char c) { return char(std::toupper(c)); });
+  static const std::regex kKeyword("(ST)?C?N?4?OFF");
+  if (!std::regex_match(upper, kKeyword)) {
+    if (upper.find("OFF") == std::string::npos)
+      throw_input_error("{}: not an OFF file (no OFF keyword on the first line)", file);
+    throw_input_error("{}:{}: OFF keyword '{}', expected OFF with its prefixes (ST, C, N, 4) and a space before the "
+                      "counts", file, line_no, keyword.size() > 40 ? keyword.substr(0, 40) + "..." : keyword);
+  }
   if (words.size() > 1 && words[1] == "BINARY") throw_input_error("{}: binary OFF is not supported", file);
   words.erase(words.begin());
   if (words.empty() && !next(words)) throw_input_error("{}: OFF file ends before its counts", file);

@@ -212,6 +212,15 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
   write_file_atomic(dir / "counts.off", std::string("OFF\n4 2 0\n0 0 0\n1 0 0\n"));
   EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "counts.off"); },
                                  {"counts.off", "declares 4 vertices and 2 faces, more than its 22 bytes"}));
+  // The keyword is a whole word: assimp reads counts glued to it ('OFF88888888888888000' took 11 GB).
+  write_file_atomic(dir / "glued.off", std::string("OFF88888888888888000\n1 0 0\n0 1 0\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "glued.off"); },
+                                 {"glued.off:1:", "OFF keyword 'OFF88888888888888000'", "a space before the counts"}));
+  write_file_atomic(dir / "dimension.off", std::string("nOFF\n3\n1 0 0\n0 0 0\n"));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "dimension.off"); },
+                                 {"dimension.off", "'nOFF' declares its own vertex dimension"}));
+  write_file_atomic(dir / "nul.off", std::string("OFF\n1 0 0\n0 0 0\0 9\n", 18));
+  EXPECT_TRUE(throws_input_error([&] { load_mesh(dir / "nul.off"); }, {"nul.off", "NUL byte at offset 15"}));
   // assimp offers a file its extension's importer declines to every importer that recognises the
   // content: OFF text under another extension is checked as OFF (a .glb holding one crashed
   // assimp's OFF reader), and a .glb must be binary glTF.
@@ -246,6 +255,9 @@ TEST(MeshIo, DeclaredSizesBeyondTheFileAreRefused) {
                     std::string("OFF # a comment\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n"
                                 "3 1 2 3 255 0 0\n"));
   EXPECT_EQ(load_mesh(dir / "tetra.off").faces.size(), 4u);
+  write_file_atomic(dir / "colour.off",  // prefixed keywords (colours per vertex) stay readable
+                    std::string("COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 0 1 0 1\n0 1 0 0 0 1 1\n3 0 1 2\n"));
+  EXPECT_EQ(load_mesh(dir / "colour.off").faces.size(), 1u);
   fs::copy_file(dir / "tetra.off", dir / "tetra.txt");  // found by its content
   EXPECT_EQ(load_mesh(dir / "tetra.txt").faces.size(), 4u);
   const TriangleMesh cube = textured_cube();

@@ -10,6 +10,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
 #include <span>
 #include <string>
 #include <system_error>
@@ -30,14 +33,21 @@ inline core::fs::path input_file(const uint8_t* data, size_t size, const std::st
     }
   };
   static Cleanup cleanup;
-  const core::fs::path path = core::fs::temp_directory_path() /
-                              ("host3r_fuzz_" + std::to_string(::getpid()) + "_input" + extension);
+  // The name has the same length in every process and the file is written in place: a reader's
+  // coverage then does not hang on the process id's digits (error messages quote the path), so a
+  // run with a fixed seed and input budget tries the same inputs every time (tests/fuzz/ci_runs.txt).
+  char name[64];
+  std::snprintf(name, sizeof name, "host3r_fuzz_%010ld_input", static_cast<long>(::getpid()));
+  const core::fs::path path = core::fs::temp_directory_path() / (name + extension);
   if (cleanup.path != path) {
     std::error_code ec;
     if (!cleanup.path.empty()) core::fs::remove(cleanup.path, ec);
     cleanup.path = path;
   }
-  core::write_file_atomic(path, std::span<const uint8_t>(data, size));
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  out.close();
+  if (!out) throw std::runtime_error("fuzz harness: cannot write " + path.string());
   return path;
 }
 
