@@ -1,6 +1,7 @@
 #include "train/optimizer.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "core/io/safetensors.h"
@@ -45,9 +46,32 @@ bool no_weight_decay(const std::string& name, const nn::Dims& shape) {
   return shape.size() <= 1 || name == "mask_token";
 }
 
+std::vector<std::pair<std::string, double>> parse_lr_scale(const std::vector<std::string>& entries) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const std::string& e : entries) {
+    const size_t eq = e.rfind('=');
+    double factor = 0;
+    bool ok = eq != std::string::npos && eq > 0 && eq + 1 < e.size();
+    if (ok) {
+      const std::string number = e.substr(eq + 1);
+      char* end = nullptr;
+      factor = std::strtod(number.c_str(), &end);
+      ok = end == number.c_str() + number.size() && std::isfinite(factor) && factor > 0;
+    }
+    if (!ok) core::throw_input_error("optim.lr_scale: entry '{}', expected 'prefix=factor' with a factor > 0", e);
+    const std::string prefix = e.substr(0, eq);
+    for (const auto& [p, f] : out)
+      if (p == prefix) core::throw_input_error("optim.lr_scale: prefix '{}' is given twice", prefix);
+    out.emplace_back(prefix, factor);
+  }
+  return out;
+}
+
 TrainOptimizer::TrainOptimizer(const nn::PointmapNet& net, const OptimOptions& options) : options_(options) {
   std::vector<bool> used(options.freeze.size(), false);
-  std::vector<nn::Tensor> decay, no_decay;
+  const auto scales = parse_lr_scale(options.lr_scale);
+  std::vector<bool> scale_used(scales.size(), false);
+  std::vector<std::vector<nn::Tensor>> members;
   for (const auto& spec : net.table()) {
     nn::Tensor p = net.param(spec.name);
     bool frozen = spec.name == "mask_token";  // unused by the forward pass: never gets a gradient
@@ -59,39 +83,59 @@ TrainOptimizer::TrainOptimizer(const nn::PointmapNet& net, const OptimOptions& o
     p.set_requires_grad(!frozen);
     if (frozen) continue;
     const bool d = !no_weight_decay(spec.name, spec.shape);
-    auto& group = d ? decay : no_decay;
-    slots_.push_back({spec.name, p, d, group.size()});
+    double factor = 1;
+    size_t longest = 0;
+    for (size_t k = 0; k < scales.size(); ++k)
+      if (spec.name.rfind(scales[k].first, 0) == 0) {
+        scale_used[k] = true;
+        if (scales[k].first.size() > longest) {
+          longest = scales[k].first.size();
+          factor = scales[k].second;
+        }
+      }
+    size_t g = 0;
+    while (g < groups_.size() && !(groups_[g].decay == d && groups_[g].factor == factor)) ++g;
+    if (g == groups_.size()) {
+      groups_.push_back({d, factor, nullptr});
+      members.emplace_back();
+    }
+    slots_.push_back({spec.name, p, g, members[g].size()});
     names_.push_back(spec.name);
-    group.push_back(p);
+    members[g].push_back(p);
   }
   for (size_t k = 0; k < used.size(); ++k)
     if (!used[k]) core::throw_input_error("optim.freeze: prefix '{}' matches no parameter", options.freeze[k]);
+  for (size_t k = 0; k < scales.size(); ++k)
+    if (!scale_used[k])
+      core::throw_input_error("optim.lr_scale: prefix '{}' matches no trainable parameter", scales[k].first);
   if (slots_.empty()) core::throw_input_error("optim.freeze: every parameter is frozen");
-  const nn::AdamWOptions base{float(options.lr), float(options.beta1), float(options.beta2), float(options.eps),
-                              float(options.weight_decay)};
-  nn::AdamWOptions nd = base;
-  nd.weight_decay = 0.0f;
-  if (!decay.empty()) decay_ = std::make_unique<nn::AdamW>(decay, base);
-  if (!no_decay.empty()) no_decay_ = std::make_unique<nn::AdamW>(no_decay, nd);
+  for (size_t g = 0; g < groups_.size(); ++g) {
+    const nn::AdamWOptions o{float(options.lr * groups_[g].factor), float(options.beta1), float(options.beta2),
+                             float(options.eps), groups_[g].decay ? float(options.weight_decay) : 0.0f};
+    groups_[g].adamw = std::make_unique<nn::AdamW>(members[g], o);
+  }
+}
+
+double TrainOptimizer::lr_factor(const std::string& name) const {
+  for (const Slot& s : slots_)
+    if (s.name == name) return groups_[s.group].factor;
+  core::throw_input_error("optimizer: '{}' is not a trainable parameter", name);
 }
 
 void TrainOptimizer::zero_grad() {
-  if (decay_) decay_->zero_grad();
-  if (no_decay_) no_decay_->zero_grad();
+  for (Group& g : groups_) g.adamw->zero_grad();
 }
 
 double TrainOptimizer::grad_norm() const { return nn::grad_norm(params()); }
 
 void TrainOptimizer::scale_grads(double f) { nn::scale_grads(params(), float(f)); }
 
+// Decoupled weight decay scales with each group's rate (p -= lr * factor * wd * p), as in
+// PyTorch's AdamW with per-group lr.
 void TrainOptimizer::step(double lr) {
-  if (decay_) {
-    decay_->set_lr(float(lr));
-    decay_->step();
-  }
-  if (no_decay_) {
-    no_decay_->set_lr(float(lr));
-    no_decay_->step();
+  for (Group& g : groups_) {
+    g.adamw->set_lr(float(lr * g.factor));
+    g.adamw->step();
   }
 }
 
@@ -108,7 +152,7 @@ int64_t TrainOptimizer::num_trainable() const {
 }
 
 const nn::Tensor& TrainOptimizer::moment(const Slot& s, bool second) const {
-  const nn::AdamW& o = s.decay ? *decay_ : *no_decay_;
+  const nn::AdamW& o = *groups_[s.group].adamw;
   return second ? o.exp_avg_sq(s.index) : o.exp_avg(s.index);
 }
 
@@ -160,8 +204,7 @@ void TrainOptimizer::load(const core::fs::path& path, int64_t expected_steps) {
                             "skipped ones): the two files are not of one checkpoint",
                             path.string(), saved_steps, expected_steps);
   zero_grad();
-  if (decay_) decay_->set_steps(saved_steps);
-  if (no_decay_) no_decay_->set_steps(saved_steps);
+  for (Group& g : groups_) g.adamw->set_steps(saved_steps);
 }
 
 }  // namespace host3r::train

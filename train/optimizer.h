@@ -1,10 +1,12 @@
 #pragma once
-// Optimisation pieces of the trainer: AdamW (nn/optim/adamw.h) in two parameter groups -
-// weights with decoupled weight decay, and norms / biases / mask_token without - plus the
-// learning-rate schedule, the global gradient-norm clip and freezing by name prefix.
+// Optimisation pieces of the trainer: AdamW (nn/optim/adamw.h) in parameter groups - weights
+// with decoupled weight decay, and norms / biases / mask_token without, each split again by its
+// learning-rate factor (optim.lr_scale) - plus the learning-rate schedule, the global
+// gradient-norm clip and freezing by name prefix.
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/util/fs.h"
@@ -22,6 +24,10 @@ double learning_rate(const OptimOptions& o, int64_t step);
 // every bias) and mask_token.
 bool no_weight_decay(const std::string& name, const nn::Dims& shape);
 
+// optim.lr_scale parsed: (prefix, factor) pairs. Throws core::InputError on an entry that is not
+// "prefix=factor" with a non-empty prefix and a finite factor > 0, or on a prefix given twice.
+std::vector<std::pair<std::string, double>> parse_lr_scale(const std::vector<std::string>& entries);
+
 class TrainOptimizer {
  public:
   // Marks the trainable parameters (all but the frozen prefixes) as requiring grad, the
@@ -35,8 +41,10 @@ class TrainOptimizer {
   void scale_grads(double f);
   // One AdamW update at learning rate lr.
   void step(double lr);
-  int64_t steps() const { return decay_ ? decay_->steps() : no_decay_->steps(); }
+  int64_t steps() const { return groups_.front().adamw->steps(); }
   const std::vector<std::string>& names() const { return names_; }
+  // The learning-rate factor of a trainable parameter (1 unless optim.lr_scale names it).
+  double lr_factor(const std::string& name) const;
   // The trainable parameters, in table order.
   std::vector<nn::Tensor> params() const;
   int64_t num_trainable() const;
@@ -52,14 +60,19 @@ class TrainOptimizer {
   struct Slot {
     std::string name;
     nn::Tensor param;
-    bool decay;
+    size_t group;
     size_t index;  // within its group
+  };
+  struct Group {
+    bool decay;
+    double factor;
+    std::unique_ptr<nn::AdamW> adamw;
   };
   const nn::Tensor& moment(const Slot& s, bool second) const;
   OptimOptions options_;
   std::vector<Slot> slots_;
   std::vector<std::string> names_;
-  std::unique_ptr<nn::AdamW> decay_, no_decay_;
+  std::vector<Group> groups_;
 };
 
 }  // namespace host3r::train

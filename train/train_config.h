@@ -119,6 +119,10 @@ struct OptimOptions {
   // the Kabsch rotation between view 2's GT and predicted points); 0 = off (DUSt3R's loss).
   double pose_weight = 0.0;
   std::vector<std::string> freeze;  // parameter-name prefixes kept fixed, e.g. "enc_", "patch_embed"
+  // "prefix=factor" entries: parameters whose name starts with prefix learn at factor times the
+  // schedule's rate (the longest matching prefix wins), e.g. "dec_blocks.5.=10" for a block grown
+  // as the identity (nn/model/grow.h), whose zero residual output a small rate barely moves.
+  std::vector<std::string> lr_scale;
   int max_bad_steps = 10;      // consecutive non-finite steps before the run stops
   // Matching head only (train/matching_loss.h): total = regression + matching_weight * matching.
   double matching_weight = 0.075;
@@ -142,6 +146,7 @@ struct OptimOptions {
     v("cross_view_weight", cross_view_weight, "loss: weight of view 2's term (points in view 1's frame); 1 = DUSt3R");
     v("pose_weight", pose_weight, "loss: weight of the relative-rotation term ||R - I||^2 of view 2; 0 = off");
     v("freeze", freeze, "parameter-name prefixes to freeze");
+    v("lr_scale", lr_scale, "'prefix=factor' entries: those parameters learn at factor x the rate (longest prefix wins)");
     v("max_bad_steps", max_bad_steps, "consecutive non-finite steps before stopping");
     v("matching_weight", matching_weight, "weight of the matching head's InfoNCE loss (matching head only)");
     v("matching_temperature", matching_temperature, "InfoNCE temperature");

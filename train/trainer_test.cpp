@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
 
 #include "core/io/config.h"
@@ -17,8 +18,10 @@
 #include "core/util/rng.h"
 #include "core/util/check.h"
 #include "nn/autograd/gemm.h"
+#include "nn/autograd/ops.h"
 #include "nn/model/weight_io.h"
 #include "train/checkpoint.h"
+#include "train/optimizer.h"
 #include "datagen/mv_shard.h"
 #include "train/testing/pair_checks.h"
 #include "train/testing/synthetic_shards.h"
@@ -532,6 +535,62 @@ TEST_F(TrainerTest, FrozenPrefixesKeepTheirInitialWeights) {
   TrainConfig bad = c;
   bad.optim.freeze = {"no_such_layer"};
   EXPECT_THROW(run_training(bad, inputs("freeze_bad")), core::InputError);
+}
+
+// optim.lr_scale: one AdamW step with every gradient 1 moves each parameter by exactly its
+// group's rate (p <- p * (1 - lr f wd) - lr f / (1 + eps), f the longest matching prefix's factor,
+// wd 0 for norms and biases); bad entries and unmatched prefixes are input errors; the moments of
+// the split groups save and load by name.
+TEST_F(TrainerTest, LearningRateFactorsByPrefix) {
+  const TrainConfig c = config();
+  nn::PointmapNet net(core::load_config<nn::PointmapNetConfig>(c.model));
+  core::Rng rng(c.seed, 7);
+  net.init_vit(rng);
+  OptimOptions o = c.optim;
+  o.lr = 1e-3;
+  o.weight_decay = 0.05;
+  o.lr_scale = {"dec_blocks.0.=10", "dec_blocks.0.mlp.=4", "dec_blocks2.=0.5"};
+  TrainOptimizer opt(net, o);
+  std::map<std::string, std::vector<float>> before;
+  for (const std::string& name : opt.names()) before[name] = net.param(name).to_vector();
+  opt.zero_grad();
+  for (const std::string& name : opt.names()) nn::sum(net.param(name)).backward();
+  opt.step(o.lr);
+  int checked[3] = {0, 0, 0};
+  for (const std::string& name : opt.names()) {
+    double f = 1;
+    if (name.rfind("dec_blocks.0.mlp.", 0) == 0) f = 4;
+    else if (name.rfind("dec_blocks.0.", 0) == 0) f = 10;
+    else if (name.rfind("dec_blocks2.", 0) == 0) f = 0.5;
+    EXPECT_EQ(opt.lr_factor(name), f) << name;
+    checked[f == 1 ? 0 : f == 0.5 ? 1 : 2]++;
+    const nn::Tensor& p = net.param(name);
+    const double wd = no_weight_decay(name, p.shape()) ? 0.0 : o.weight_decay;
+    const std::vector<float> now = p.to_vector();
+    for (size_t i = 0; i < now.size(); ++i) {
+      const double want = before[name][i] * (1 - o.lr * f * wd) - o.lr * f / (1 + o.eps);
+      ASSERT_NEAR(now[i], want, 1e-6 + 1e-6 * std::abs(want)) << name << "[" << i << "]";
+    }
+  }
+  EXPECT_GT(checked[0], 0);
+  EXPECT_GT(checked[1], 0);
+  EXPECT_GT(checked[2], 0);
+  const fs::path state = fs::path(::testing::TempDir()) / "lr_scale_optim.safetensors";
+  opt.save(state);
+  TrainOptimizer again(net, o);
+  again.load(state, 1);
+  EXPECT_EQ(again.steps(), 1);
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"dec_blocks.0."}, {"=3"}, {"dec_blocks.0.="}, {"dec_blocks.0.=0"},
+        {"dec_blocks.0.=-1"}, {"dec_blocks.0.=nan"}, {"dec_blocks.0.=2x"}, {"dec_blocks.0.=2", "dec_blocks.0.=3"},
+        {"no_such_layer=2"}}) {
+    OptimOptions b = o;
+    b.lr_scale = bad;
+    EXPECT_THROW(TrainOptimizer(net, b), core::InputError) << bad.back();
+  }
+  OptimOptions frozen = o;  // a prefix that names only frozen parameters matches nothing trainable
+  frozen.freeze = {"dec_blocks2."};
+  EXPECT_THROW(TrainOptimizer(net, frozen), core::InputError);
 }
 
 // Every shipped train config loads, names a model config that loads, and trains at sizes the
