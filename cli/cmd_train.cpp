@@ -1,7 +1,10 @@
 // host3r train: train the pointmap network on Multi-View ObMan shards, or validate a model.
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "cli/commands.h"
 #include "cli/subcommands.h"
@@ -64,8 +67,9 @@ int cmd_train(int argc, char** argv) {
   inputs.out_dir = out;
   inputs.resume = resume;
   const train::TrainSummary s = train::run_training(config, inputs);
-  std::printf("steps %lld..%lld, %.2f pairs/s, last loss %.4f, skipped %lld%s\n", static_cast<long long>(s.first_step),
-              static_cast<long long>(s.last_step), s.pairs_per_s, s.final_loss,
+  const std::string loss = std::isnan(s.final_loss) ? std::string("n/a (no step ran)") : fmt::format("{:.4f}", s.final_loss);
+  std::printf("steps %lld..%lld, %.2f pairs/s, last loss %s, skipped %lld%s\n", static_cast<long long>(s.first_step),
+              static_cast<long long>(s.last_step), s.pairs_per_s, loss.c_str(),
               static_cast<long long>(s.skipped_steps), s.stopped_early ? " (stopped early, resumable)" : "");
   if (s.validation) std::printf("validation: %s\n", train::validation_summary(*s.validation).c_str());
   return 0;

@@ -478,7 +478,8 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
     }
     state.step = step + 1;
     progress.advance();
-    if (state.step % config.run.log_every == 0 && acc_n > 0) {
+    // The schedule's last step closes its interval too, so a run always reports its last loss.
+    if ((state.step % config.run.log_every == 0 || state.step == oo.steps) && acc_n > 0) {
       const double rate = double(interval_items) / std::max(interval.seconds(), 1e-9);
       const double eta = rate > 0 ? double((oo.steps - state.step) * items_per_step) / rate : 0;
       const std::string match_text =

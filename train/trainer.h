@@ -14,6 +14,7 @@
 // (seed, step, item) and the whole optimiser state is saved.
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -43,7 +44,7 @@ struct TrainInputs {
 struct TrainSummary {
   int64_t first_step = 0, last_step = 0;  // steps run in this invocation: [first, last)
   int64_t skipped_steps = 0;
-  double final_loss = 0;                  // mean training loss of the last log interval
+  double final_loss = std::numeric_limits<double>::quiet_NaN();  // mean loss of the last log interval (NaN: none ran)
   double pairs_per_s = 0;                 // items per second in this invocation
   bool stopped_early = false;  // by --max-minutes or a signal (SIGINT / SIGTERM): resumable
   std::optional<ValidationResult> validation;  // the last one

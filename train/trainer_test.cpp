@@ -537,6 +537,19 @@ TEST_F(TrainerTest, FrozenPrefixesKeepTheirInitialWeights) {
   EXPECT_THROW(run_training(bad, inputs("freeze_bad")), core::InputError);
 }
 
+// The schedule's last step closes its log interval: 6 steps logged every 4 give records at steps
+// 4 and 6, and the summary's loss is the last one's (a run shorter than log_every reported 0).
+TEST_F(TrainerTest, TheLastStepIsAlwaysLogged) {
+  TrainConfig c = config();
+  c.run.log_every = 4;
+  const TrainSummary s = run_training(c, inputs("log_tail"));
+  EXPECT_EQ(train_record_values(root_ / "log_tail", "step"), (std::vector<double>{4, 6}));
+  const std::vector<double> losses = train_record_values(root_ / "log_tail", "loss");
+  ASSERT_EQ(losses.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.final_loss, losses.back());
+  EXPECT_GT(s.final_loss, 0.0);
+}
+
 // optim.lr_scale: one AdamW step with every gradient 1 moves each parameter by exactly its
 // group's rate (p <- p * (1 - lr f wd) - lr f / (1 + eps), f the longest matching prefix's factor,
 // wd 0 for norms and biases); bad entries and unmatched prefixes are input errors; the moments of
