@@ -1,6 +1,8 @@
 #include "core/io/hdf5.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -632,6 +634,11 @@ namespace {
 // not finish within probe_seconds() (10 s) turns into an InputError naming the file, instead of taking
 // the process down or hanging it. HDF5 errors in the child are ignored: the real open reports them.
 // HOST3R_HDF5_PROBE_SECONDS (1..600) overrides the bound (tests/fuzz/run.sh uses 1).
+// The child's memory is capped too (cap_child_memory): a variable-length string's length is a
+// 32-bit field of the attribute's own bytes, and libhdf5 allocates what it says before it reads
+// the heap, so a 45 KB shard took 4.3 GB and 13 s (tests/fuzz: shard target). A read the cap stops
+// ends the probe with kProbeOutOfMemory, and the open refuses the file without the parent making
+// the same allocation.
 int probe_seconds() {
   static const int seconds = [] {
     const char* v = std::getenv("HOST3R_HDF5_PROBE_SECONDS");
@@ -643,20 +650,55 @@ int probe_seconds() {
 constexpr int kProbeMaxObjects = 200000;
 constexpr hssize_t kProbeMaxStrings = 100000;
 
+// Memory the probe child may allocate beyond what it inherited: a base for libhdf5's own state
+// plus twice the file (no string a file holds is longer than the file).
+constexpr uint64_t kProbeBaseBytes = uint64_t(256) << 20;
+constexpr int kProbeOutOfMemory = 3;  // the child's exit status when a read hit the cap
+
+uint64_t probe_memory_cap(uint64_t file_bytes) { return kProbeBaseBytes + 2 * file_bytes; }
+
+// Caps the calling (child) process's address space at its present size plus extra bytes. Only
+// async-signal-safe calls: the parent may have had other threads at the fork.
+void cap_child_memory(uint64_t extra) {
+  const int fd = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return;
+  char buf[64] = {};
+  const ssize_t n = ::read(fd, buf, sizeof buf - 1);
+  ::close(fd);
+  if (n <= 0) return;
+  uint64_t pages = 0;
+  for (ssize_t i = 0; i < n && buf[i] >= '0' && buf[i] <= '9'; ++i) pages = pages * 10 + uint64_t(buf[i] - '0');
+  const long page = ::sysconf(_SC_PAGESIZE);
+  if (pages == 0 || page <= 0) return;
+  rlimit r{};
+  if (::getrlimit(RLIMIT_AS, &r) != 0) return;
+  rlim_t want = rlim_t(pages) * rlim_t(page) + rlim_t(extra);
+  if (r.rlim_max != RLIM_INFINITY && want > r.rlim_max) want = r.rlim_max;
+  if (r.rlim_cur != RLIM_INFINITY && want > r.rlim_cur) return;  // a tighter limit is already set
+  r.rlim_cur = want;
+  ::setrlimit(RLIMIT_AS, &r);
+}
+
 struct ProbeState {
   int objects = 0;
 };
+
+// Reads an attribute's or a dataset's strings in the child; a read that fails for want of memory
+// (malloc's ENOMEM under the cap) ends the child with kProbeOutOfMemory.
+void probe_strings(hid_t obj, bool is_attr) {
+  errno = 0;
+  try {
+    (void)read_string_values(obj, is_attr, "");
+  } catch (...) {
+    if (errno == ENOMEM) ::_exit(kProbeOutOfMemory);
+  }
+}
 
 herr_t probe_attribute(hid_t location, const char* name, const H5A_info_t*, void*) {
   const hid_t a = H5Aopen(location, name, H5P_DEFAULT);
   if (a < 0) return 0;
   const hid_t t = H5Aget_type(a);
-  if (t >= 0 && H5Tget_class(t) == H5T_STRING) {
-    try {
-      (void)read_string_values(a, true, "");
-    } catch (...) {
-    }
-  }
+  if (t >= 0 && H5Tget_class(t) == H5T_STRING) probe_strings(a, true);
   if (t >= 0) H5Tclose(t);
   H5Aclose(a);
   return 0;
@@ -673,12 +715,8 @@ herr_t probe_object(hid_t file, const char* name, const H5O_info_t* info, void* 
   if (info->type == H5O_TYPE_DATASET) {
     const hid_t t = H5Dget_type(o), space = H5Dget_space(o);
     if (t >= 0 && space >= 0 && H5Tget_class(t) == H5T_STRING &&
-        H5Sget_simple_extent_npoints(space) <= kProbeMaxStrings) {
-      try {
-        (void)read_string_values(o, false, "");
-      } catch (...) {
-      }
-    }
+        H5Sget_simple_extent_npoints(space) <= kProbeMaxStrings)
+      probe_strings(o, false);
     if (t >= 0) H5Tclose(t);
     if (space >= 0) H5Sclose(space);
   }
@@ -687,10 +725,14 @@ herr_t probe_object(hid_t file, const char* name, const H5O_info_t* info, void* 
 }
 
 void probe_in_child(const fs::path& path, const std::string& name) {
+  std::error_code ec;
+  const uint64_t file_bytes = fs::file_size(path, ec);
+  const uint64_t cap = probe_memory_cap(ec ? 0 : file_bytes);
   std::fflush(nullptr);
   const pid_t pid = ::fork();
   if (pid < 0) return;  // no child to spare: open without the probe
   if (pid == 0) {
+    cap_child_memory(cap);
 #if HOST3R_SANITIZER_BUILD
     // The child's crash is the parent's answer, not a finding: no report-time hook of the
     // parent's (a fuzzer's artifact writer) runs in it.
@@ -725,6 +767,9 @@ void probe_in_child(const fs::path& path, const std::string& name) {
   if (WIFSIGNALED(status))
     throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library crashed reading it (signal {})", name,
                       WTERMSIG(status));
+  if (WIFEXITED(status) && WEXITSTATUS(status) == kProbeOutOfMemory)
+    throw_input_error("{}: corrupt HDF5 metadata: reading its strings needs more than {} MB (the file has {} bytes)",
+                      name, cap >> 20, ec ? 0 : file_bytes);
   // The child exits 0 whatever HDF5 reported; another status is a sanitizer's report of a crash.
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
     throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library crashed reading it (exit {})", name,

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <hdf5.h>
+#include <sys/resource.h>
 
+#include <cstring>
 #include <numeric>
 
 #include "core/io/io_test_util.h"
@@ -185,6 +187,57 @@ TEST(Hdf5, DeclaredButUnstoredDataRefusedBeforeAllocation) {
   EXPECT_EQ(f.open_dataset("unallocated").numel(), uint64_t(1) << 28);
   EXPECT_TRUE(throws_input_error([&] { f.read<double>("unallocated"); },
                                  {"huge.h5:/unallocated", "268435456 elements", "stores 0 bytes"}));
+}
+
+// A variable-length string's length is a 32-bit field in the attribute's own bytes, and libhdf5
+// allocates what it says before reading the heap: a 4 GB length in a small file took 4.3 GB and
+// 13 s (tests/fuzz: shard target). The metadata probe's child runs under a memory cap and the
+// open refuses the file by name, with no such allocation in the caller.
+TEST(Hdf5, StringLengthBeyondTheFileRefusedWithoutTheAllocation) {
+  TempDir dir("h5");
+  const fs::path path = dir / "vlen.h5";
+  const std::string value(1234, 's');  // a length to find: 1234 = 0x04d2
+  {
+    File f = File::create(path);
+    f.set_attr_string("format", value);
+  }
+  EXPECT_EQ(File::open(path).attr_string("format"), value);
+  auto bytes = read_file_bytes(path);
+  // The disk form of one vlen element: length (u32), then the global heap collection's address
+  // (the offset of its "GCOL" signature) and the object's index.
+  size_t gcol = 0;
+  for (size_t i = 0; i + 4 <= bytes.size(); ++i)
+    if (std::memcmp(bytes.data() + i, "GCOL", 4) == 0) gcol = i;
+  ASSERT_GT(gcol, 0u);
+  int patched = 0;
+  for (size_t i = 0; i + 12 <= bytes.size(); ++i) {
+    uint32_t length = 0;
+    uint64_t address = 0;
+    std::memcpy(&length, bytes.data() + i, 4);
+    std::memcpy(&address, bytes.data() + i + 4, 8);
+    if (length == value.size() && address == gcol) {
+      const uint32_t huge = 0xfffffff0u;
+      std::memcpy(bytes.data() + i, &huge, 4);
+      ++patched;
+    }
+  }
+  ASSERT_EQ(patched, 1);
+  const fs::path bad = dir / "vlen_4gb.h5";
+  core::testing::write_bytes(bad, bytes);
+  rusage before{};
+  getrusage(RUSAGE_SELF, &before);
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan's allocator reports the child's failed allocation and ends it (abort_on_error) instead of
+  // returning null: the open refuses the file as a crash of the probe.
+  EXPECT_TRUE(throws_input_error([&] { File::open(bad).attr_string("format"); },
+                                 {"vlen_4gb.h5", "corrupt HDF5 metadata"}));
+#else
+  EXPECT_TRUE(throws_input_error([&] { File::open(bad).attr_string("format"); },
+                                 {"vlen_4gb.h5", "corrupt HDF5 metadata", "needs more than 256 MB"}));
+#endif
+  rusage after{};
+  getrusage(RUSAGE_SELF, &after);
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 100 * 1024);  // KB: nothing near 4 GB in this process
 }
 
 }  // namespace
