@@ -95,6 +95,11 @@ fuzz_one() {
     findings=$([ "$rc" = 0 ] && echo 0 || echo 1)
   fi
   findings=${findings:-0}
+  # Artifacts count too: one written by a forked child of the target (the HDF5 metadata probe's)
+  # is in no counter of libFuzzer's (25 oom-* files of the shard target once showed 0 findings).
+  local artifacts
+  artifacts=$(find "$dir" -maxdepth 1 -type f \( -name 'crash-*' -o -name 'leak-*' -o -name 'oom-*' -o -name 'timeout-*' \) | wc -l)
+  [ "$artifacts" -le "$findings" ] || findings=$artifacts
   echo "$findings | $t | ${runs:-?} | $elapsed | ${cov:-?} | $(ls "$root"/tests/fuzz/corpus/"$t" | wc -l) / $(ls "$dir/corpus" | wc -l) | $findings |" >"$dir/row.txt"
 }
 echo "| target | runs | seconds | coverage (edges) | corpus in / out | findings |"
