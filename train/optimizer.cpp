@@ -46,8 +46,12 @@ bool no_weight_decay(const std::string& name, const nn::Dims& shape) {
   return shape.size() <= 1 || name == "mask_token";
 }
 
-std::vector<std::pair<std::string, double>> parse_lr_scale(const std::vector<std::string>& entries) {
-  std::vector<std::pair<std::string, double>> out;
+namespace {
+
+// optim.lr_scale parsed. Throws core::InputError on an entry that is not "prefix=factor" with a
+// non-empty prefix and a finite factor > 0, or on a prefix given twice.
+std::vector<LrScale> parse_lr_scale(const std::vector<std::string>& entries) {
+  std::vector<LrScale> out;
   for (const std::string& e : entries) {
     const size_t eq = e.rfind('=');
     double factor = 0;
@@ -60,17 +64,19 @@ std::vector<std::pair<std::string, double>> parse_lr_scale(const std::vector<std
     }
     if (!ok) core::throw_input_error("optim.lr_scale: entry '{}', expected 'prefix=factor' with a factor > 0", e);
     const std::string prefix = e.substr(0, eq);
-    for (const auto& [p, f] : out)
-      if (p == prefix) core::throw_input_error("optim.lr_scale: prefix '{}' is given twice", prefix);
-    out.emplace_back(prefix, factor);
+    for (const LrScale& s : out)
+      if (s.prefix == prefix) core::throw_input_error("optim.lr_scale: prefix '{}' is given twice", prefix);
+    out.push_back({prefix, factor, 0});
   }
   return out;
 }
 
+}  // namespace
+
 TrainOptimizer::TrainOptimizer(const nn::PointmapNet& net, const OptimOptions& options) : options_(options) {
   std::vector<bool> used(options.freeze.size(), false);
-  const auto scales = parse_lr_scale(options.lr_scale);
-  std::vector<bool> scale_used(scales.size(), false);
+  scales_ = parse_lr_scale(options.lr_scale);
+  std::vector<bool> scale_used(scales_.size(), false);
   std::vector<std::vector<nn::Tensor>> members;
   for (const auto& spec : net.table()) {
     nn::Tensor p = net.param(spec.name);
@@ -83,16 +89,14 @@ TrainOptimizer::TrainOptimizer(const nn::PointmapNet& net, const OptimOptions& o
     p.set_requires_grad(!frozen);
     if (frozen) continue;
     const bool d = !no_weight_decay(spec.name, spec.shape);
-    double factor = 1;
-    size_t longest = 0;
-    for (size_t k = 0; k < scales.size(); ++k)
-      if (spec.name.rfind(scales[k].first, 0) == 0) {
+    LrScale* scale = nullptr;  // the longest matching prefix's entry
+    for (size_t k = 0; k < scales_.size(); ++k)
+      if (spec.name.rfind(scales_[k].prefix, 0) == 0) {
         scale_used[k] = true;
-        if (scales[k].first.size() > longest) {
-          longest = scales[k].first.size();
-          factor = scales[k].second;
-        }
+        if (!scale || scales_[k].prefix.size() > scale->prefix.size()) scale = &scales_[k];
       }
+    const double factor = scale ? scale->factor : 1.0;
+    if (scale) scale->parameters += p.numel();
     size_t g = 0;
     while (g < groups_.size() && !(groups_[g].decay == d && groups_[g].factor == factor)) ++g;
     if (g == groups_.size()) {
@@ -105,9 +109,9 @@ TrainOptimizer::TrainOptimizer(const nn::PointmapNet& net, const OptimOptions& o
   }
   for (size_t k = 0; k < used.size(); ++k)
     if (!used[k]) core::throw_input_error("optim.freeze: prefix '{}' matches no parameter", options.freeze[k]);
-  for (size_t k = 0; k < scales.size(); ++k)
+  for (size_t k = 0; k < scales_.size(); ++k)
     if (!scale_used[k])
-      core::throw_input_error("optim.lr_scale: prefix '{}' matches no trainable parameter", scales[k].first);
+      core::throw_input_error("optim.lr_scale: prefix '{}' matches no trainable parameter", scales_[k].prefix);
   if (slots_.empty()) core::throw_input_error("optim.freeze: every parameter is frozen");
   for (size_t g = 0; g < groups_.size(); ++g) {
     const nn::AdamWOptions o{float(options.lr * groups_[g].factor), float(options.beta1), float(options.beta2),

@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <memory>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "core/util/fs.h"
@@ -24,9 +23,13 @@ double learning_rate(const OptimOptions& o, int64_t step);
 // every bias) and mask_token.
 bool no_weight_decay(const std::string& name, const nn::Dims& shape);
 
-// optim.lr_scale parsed: (prefix, factor) pairs. Throws core::InputError on an entry that is not
-// "prefix=factor" with a non-empty prefix and a finite factor > 0, or on a prefix given twice.
-std::vector<std::pair<std::string, double>> parse_lr_scale(const std::vector<std::string>& entries);
+// One optim.lr_scale entry ("prefix=factor") and the trainable parameters (elements) it decides the
+// rate of (those whose longest matching prefix it is).
+struct LrScale {
+  std::string prefix;
+  double factor = 1;
+  int64_t parameters = 0;
+};
 
 class TrainOptimizer {
  public:
@@ -45,6 +48,8 @@ class TrainOptimizer {
   const std::vector<std::string>& names() const { return names_; }
   // The learning-rate factor of a trainable parameter (1 unless optim.lr_scale names it).
   double lr_factor(const std::string& name) const;
+  // optim.lr_scale's entries, in config order, with the parameters each decides.
+  const std::vector<LrScale>& lr_scales() const { return scales_; }
   // The trainable parameters, in table order.
   std::vector<nn::Tensor> params() const;
   int64_t num_trainable() const;
@@ -73,6 +78,7 @@ class TrainOptimizer {
   std::vector<Slot> slots_;
   std::vector<std::string> names_;
   std::vector<Group> groups_;
+  std::vector<LrScale> scales_;
 };
 
 }  // namespace host3r::train

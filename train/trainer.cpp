@@ -368,12 +368,9 @@ TrainSummary run_training(const TrainConfig& config, const TrainInputs& inputs) 
   HOST3R_LOG_INFO("train: {} scenes, {} views in {} shards; {} parameters ({} trainable), {} threads",
                   train_index.scenes().size(), train_index.num_views(), train_index.shard_paths().size(),
                   net.num_parameters(), opt.num_trainable(), nn::num_threads());
-  for (const auto& [prefix, factor] : parse_lr_scale(config.optim.lr_scale)) {
-    int64_t n = 0;
-    for (const std::string& name : opt.names())
-      if (name.rfind(prefix, 0) == 0 && opt.lr_factor(name) == factor) n += net.param(name).numel();
-    HOST3R_LOG_INFO("train: parameters under '{}' learn at {} x the rate ({} parameters)", prefix, factor, n);
-  }
+  for (const LrScale& s : opt.lr_scales())
+    HOST3R_LOG_INFO("train: parameters under '{}' learn at {} x the rate ({} parameters)", s.prefix, s.factor,
+                    s.parameters);
   std::unique_ptr<SceneIndex> val_index;
   std::vector<PairSample> val_pairs;
   if (!inputs.val_dir.empty() && root) val_pairs = load_validation(inputs.val_dir, config, val_index, verify);

@@ -570,12 +570,14 @@ TEST_F(TrainerTest, LearningRateFactorsByPrefix) {
   for (const std::string& name : opt.names()) nn::sum(net.param(name)).backward();
   opt.step(o.lr);
   int checked[3] = {0, 0, 0};
+  std::map<double, int64_t> elements;  // per factor
   for (const std::string& name : opt.names()) {
     double f = 1;
     if (name.rfind("dec_blocks.0.mlp.", 0) == 0) f = 4;
     else if (name.rfind("dec_blocks.0.", 0) == 0) f = 10;
     else if (name.rfind("dec_blocks2.", 0) == 0) f = 0.5;
     EXPECT_EQ(opt.lr_factor(name), f) << name;
+    elements[f] += net.param(name).numel();
     checked[f == 1 ? 0 : f == 0.5 ? 1 : 2]++;
     const nn::Tensor& p = net.param(name);
     const double wd = no_weight_decay(name, p.shape()) ? 0.0 : o.weight_decay;
@@ -588,6 +590,11 @@ TEST_F(TrainerTest, LearningRateFactorsByPrefix) {
   EXPECT_GT(checked[0], 0);
   EXPECT_GT(checked[1], 0);
   EXPECT_GT(checked[2], 0);
+  ASSERT_EQ(opt.lr_scales().size(), 3u);  // config order, each with the elements it decides
+  EXPECT_EQ(opt.lr_scales()[0].prefix, "dec_blocks.0.");
+  EXPECT_EQ(opt.lr_scales()[0].parameters, elements[10]);
+  EXPECT_EQ(opt.lr_scales()[1].parameters, elements[4]);
+  EXPECT_EQ(opt.lr_scales()[2].parameters, elements[0.5]);
   const fs::path state = fs::path(::testing::TempDir()) / "lr_scale_optim.safetensors";
   opt.save(state);
   TrainOptimizer again(net, o);

@@ -726,8 +726,9 @@ herr_t probe_object(hid_t file, const char* name, const H5O_info_t* info, void* 
 
 void probe_in_child(const fs::path& path, const std::string& name) {
   std::error_code ec;
-  const uint64_t file_bytes = fs::file_size(path, ec);
-  const uint64_t cap = probe_memory_cap(ec ? 0 : file_bytes);
+  const uint64_t size = fs::file_size(path, ec);
+  const uint64_t file_bytes = ec ? 0 : size;
+  const uint64_t cap = probe_memory_cap(file_bytes);
   std::fflush(nullptr);
   const pid_t pid = ::fork();
   if (pid < 0) return;  // no child to spare: open without the probe
@@ -769,7 +770,7 @@ void probe_in_child(const fs::path& path, const std::string& name) {
                       WTERMSIG(status));
   if (WIFEXITED(status) && WEXITSTATUS(status) == kProbeOutOfMemory)
     throw_input_error("{}: corrupt HDF5 metadata: reading its strings needs more than {} MB (the file has {} bytes)",
-                      name, cap >> 20, ec ? 0 : file_bytes);
+                      name, cap >> 20, file_bytes);
   // The child exits 0 whatever HDF5 reported; another status is a sanitizer's report of a crash.
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0)
     throw_input_error("{}: corrupt HDF5 metadata: the HDF5 library crashed reading it (exit {})", name,

@@ -171,7 +171,11 @@ void check_ply_counts(std::ifstream& in, uint64_t size, const std::string& file)
 // past its one vertex crashed host3r), so the whole file is checked here: the header's counts,
 // then every face's vertex count and indices against the vertices declared.
 void check_off(const fs::path& path, uint64_t size, const std::string& file) {
-  std::istringstream lines(read_file_text(path));
+  const std::string text = read_file_text(path);
+  // assimp reads C strings: a NUL ends its view of the file where this check would read on.
+  if (const size_t nul = text.find('\0'); nul != std::string::npos)
+    throw_input_error("{}: OFF file has a NUL byte at offset {} (expected text)", file, nul);
+  std::istringstream lines(text);
   std::string line;
   long line_no = 0;
   // Next line with content (comments after '#' dropped), split into words.
@@ -192,9 +196,6 @@ void check_off(const fs::path& path, uint64_t size, const std::string& file) {
       throw_input_error("{}:{}: OFF {} '{}', expected a non-negative integer", file, line_no, what, w);
     return std::stoull(w);
   };
-  // assimp reads C strings: a NUL ends its view of the file where this check would read on.
-  if (const size_t nul = lines.str().find('\0'); nul != std::string::npos)
-    throw_input_error("{}: OFF file has a NUL byte at offset {} (expected text)", file, nul);
   std::vector<std::string> words;
   const std::string keyword = next(words) ? words[0] : std::string();
   // The keyword is a whole word: assimp reads the counts straight after the letters OFF, so
